@@ -1,0 +1,23 @@
+# ftsmc::law - the HAL-free control law: math, model, reference, law. It
+# knows nothing of CAN or of a board; tests, the simulators and the MCU image
+# link it.
+add_library(ftsmc_law STATIC
+  src/math.cpp
+  src/model.cpp
+  src/reference.cpp
+  src/law.cpp
+  src/quantize.cpp)
+add_library(ftsmc::law ALIAS ftsmc_law)
+target_include_directories(ftsmc_law PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ftsmc_law PRIVATE ftsmc::firmware_flags)
+target_compile_features(ftsmc_law PUBLIC cxx_std_17)
+
+# ftsmc::firmware - the law plus the drive protocol and the control task:
+# everything that goes onto the MCU. It reaches hardware only through hal/.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
+else()
+  add_library(ftsmc_firmware INTERFACE)
+  add_library(ftsmc::firmware ALIAS ftsmc_firmware)
+  target_link_libraries(ftsmc_firmware INTERFACE ftsmc::law)
+endif()

@@ -1,0 +1,179 @@
+// The finite-time sliding mode law of the paper, (31)/(32):
+//   0 <= t <= tf  TVSMC:  S1 = (tf - t) dq~ + n (1 - e^{-q~}) + alpha(t)
+//                         u  = M0/(tf - t) E + C0 dq + G0 - v M0 sat(S1)
+//   t > tf        NTSMC:  S2 = q~ + K |dq~|^beta sgn(dq~)
+//                         u  = M0 F + C0 dq + G0 - v M0 sat(S2)
+// with sat(S) = S / (|S| + eps), all vector operations element-wise.
+//
+// Configuration (Params), state latched at arming (State) and the step are
+// separate; step() is a pure function of its arguments.
+#pragma once
+
+#include <cstdint>
+
+#include "ftsmc/math.hpp"
+#include "ftsmc/model.hpp"
+#include "ftsmc/reference.hpp"
+
+namespace ftsmc {
+namespace law {
+
+struct Params {
+  float n = 3.0f;      // TVSMC exponent; n > 2 for a torque that is continuous at tf
+  float T_s = 1.0f;    // alpha(t) switching time, 0 < T < tf
+  float tf_s = 5.0f;   // time at which the error reaches zero
+  int32_t beta_p1 = 5; // beta = p1/p2, p1 and p2 positive odd, p2 < p1 < 2 p2
+  int32_t beta_p2 = 3;
+  float K = 10.0f;     // NTSMC surface gain
+  float eps = 1e-3f;   // boundary layer thickness of sat()
+  float v = 5.0f;      // switching gain; must exceed ||M0^-1 d||max
+  TwoLinkParams nominal = kPaperNominalModel;
+
+  // Guard for the 1/(tf - t) term (paper-notes 8): the singular part of the
+  // TVSMC law divides by max(tf - t, tau_min_s). In exact arithmetic on the
+  // surface that part vanishes like (tf - t)^(n-2); a sampled controller
+  // inside a boundary layer is never exactly on the surface and the plain
+  // gain grows without bound. 10 ms = 10 samples at 1 kHz keeps the
+  // velocity-error gain (n - 1)/tau well inside the sampled loop's stability
+  // limit (about 2/dt). Must satisfy 0 < tau_min_s < tf - T.
+  float tau_min_s = 0.01f;
+
+  // Input plausibility (paper-notes 9): e^{-q~} overflows float for
+  // q~ < -88 rad and the torque is useless long before. Larger errors are a
+  // fault, not a command. 0 < max_abs_error_rad <= kMaxErrorLimit_rad.
+  float max_abs_error_rad = 10.0f;
+  // Largest plausible joint speed; faster feedback is a fault.
+  float max_abs_velocity_radps = 100.0f;
+};
+
+// e^{20} = 4.9e8: products with it stay far from float overflow (3.4e38).
+constexpr float kMaxErrorLimit_rad = 20.0f;
+
+// Why a parameter set is rejected, one code per condition of the paper (and
+// of the guards above). validate() reports the first failed check in this
+// order. The numbers are part of the interface (logged, sent over the bus):
+// never renumber.
+enum class ParamStatus : uint8_t {
+  kOk = 0,
+  kNonFinite = 1,              // some float parameter is NaN or Inf
+  kNNotAboveOne = 2,           // Theorem 1 needs n > 1
+  kNNotAboveTwo = 3,           // Remark 4 / Theorem 7 need n > 2 (non-singular, continuous u)
+  kTNotPositive = 4,           // 0 < T
+  kTNotBeforeTf = 5,           // T < tf
+  kBetaP1NotPositiveOdd = 6,   // p1 positive odd integer
+  kBetaP2NotPositiveOdd = 7,   // p2 positive odd integer
+  kBetaNotBetweenOneAndTwo = 8,// p2 < p1 < 2 p2, i.e. 1 < beta < 2
+  kKNotPositive = 9,           // K > 0
+  kEpsNotPositive = 10,        // eps > 0
+  kVNotPositive = 11,          // v > 0
+  kNominalModelInvalid = 12,   // masses, lengths > 0, g >= 0
+  kTauMinInvalid = 13,         // 0 < tau_min < tf - T
+  kErrorLimitInvalid = 14,     // 0 < max_abs_error_rad <= kMaxErrorLimit_rad
+  kVelocityLimitInvalid = 15,  // max_abs_velocity_radps > 0
+};
+
+const char* to_string(ParamStatus s);
+
+constexpr bool is_positive_odd(int32_t x) { return x > 0 && (x % 2) == 1; }
+
+constexpr ParamStatus validate(const Params& p) {
+  if (!is_finite(p.n) || !is_finite(p.T_s) || !is_finite(p.tf_s) || !is_finite(p.K) ||
+      !is_finite(p.eps) || !is_finite(p.v) || !is_finite(p.tau_min_s) ||
+      !is_finite(p.max_abs_error_rad) || !is_finite(p.max_abs_velocity_radps)) {
+    return ParamStatus::kNonFinite;
+  }
+  if (!(p.n > 1.0f)) return ParamStatus::kNNotAboveOne;
+  if (!(p.n > 2.0f)) return ParamStatus::kNNotAboveTwo;
+  if (!(p.T_s > 0.0f)) return ParamStatus::kTNotPositive;
+  if (!(p.T_s < p.tf_s)) return ParamStatus::kTNotBeforeTf;
+  if (!is_positive_odd(p.beta_p1)) return ParamStatus::kBetaP1NotPositiveOdd;
+  if (!is_positive_odd(p.beta_p2)) return ParamStatus::kBetaP2NotPositiveOdd;
+  // p2 < p1 < 2 p2, computed in 64 bits so that no int32 input overflows.
+  if (!(p.beta_p2 < p.beta_p1 && int64_t{p.beta_p1} < 2 * int64_t{p.beta_p2})) {
+    return ParamStatus::kBetaNotBetweenOneAndTwo;
+  }
+  if (!(p.K > 0.0f)) return ParamStatus::kKNotPositive;
+  if (!(p.eps > 0.0f)) return ParamStatus::kEpsNotPositive;
+  if (!(p.v > 0.0f)) return ParamStatus::kVNotPositive;
+  if (!model_is_valid(p.nominal)) return ParamStatus::kNominalModelInvalid;
+  if (!(p.tau_min_s > 0.0f && p.tau_min_s < p.tf_s - p.T_s)) return ParamStatus::kTauMinInvalid;
+  if (!(p.max_abs_error_rad > 0.0f && p.max_abs_error_rad <= kMaxErrorLimit_rad)) {
+    return ParamStatus::kErrorLimitInvalid;
+  }
+  if (!(p.max_abs_velocity_radps > 0.0f)) return ParamStatus::kVelocityLimitInvalid;
+  return ParamStatus::kOk;
+}
+
+// The paper's section 4 parameters as printed (v = 5; see
+// docs/paper-reproduction.md for why this v does not meet Theorem 2's bound).
+constexpr Params kPaperParams{};
+static_assert(validate(kPaperParams) == ParamStatus::kOk, "the paper's parameters are valid");
+
+enum class Phase : uint8_t {
+  kDisarmed = 0,       // not armed: zero torque
+  kTvsmcReaching = 1,  // 0 <= t <= T: TVSMC with alpha(t) active
+  kTvsmc = 2,          // T < t <= tf: TVSMC, alpha = 0
+  kNtsmc = 3,          // t > tf: NTSMC
+};
+
+const char* to_string(Phase p);
+
+// Why a step produced no torque. Numbered, never renumbered.
+enum class Fault : uint8_t {
+  kNone = 0,
+  kInvalidParams = 1,          // validate(params) != kOk
+  kNotArmed = 2,               // step() before a successful arm()
+  kNonFiniteTime = 3,          // t is NaN or Inf
+  kTimeBeforeArming = 4,       // t < 0
+  kNonFiniteMeasurement = 5,   // q or dq is NaN or Inf
+  kNonFiniteReference = 6,     // q_d, dq_d or ddq_d is NaN or Inf
+  kErrorOutOfRange = 7,        // |q - q_d| > max_abs_error_rad
+  kVelocityOutOfRange = 8,     // |dq| > max_abs_velocity_radps
+  kNonFiniteTorque = 9,        // the computed torque was not finite
+};
+
+const char* to_string(Fault f);
+
+struct Measurement {
+  Vec2 q_rad;
+  Vec2 dq_radps;
+};
+
+// Latched by arm() at t = 0 (paper-notes 10): alpha(t) = A t^2 + B t + D with
+// D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
+struct State {
+  bool armed = false;
+  Vec2 A;
+  Vec2 B;
+  Vec2 D;
+};
+
+struct Command {
+  Vec2 torque_Nm;      // zero whenever fault != kNone
+  Vec2 s;              // the active sliding variable (S1 or S2)
+  Vec2 sat_s;          // sat(s)
+  Vec2 error_rad;      // q~ = q - q_d
+  Vec2 derror_radps;   // dq~
+  float tau_s = 0.0f;  // the (tf - t) used in the division, after the guard
+  Phase phase = Phase::kDisarmed;
+  Fault fault = Fault::kNone;
+};
+
+// The time-varying term (13) and its derivative.
+Vec2 alpha(const Params& p, const State& s, float t_s);
+Vec2 alpha_dot(const Params& p, const State& s, float t_s);
+
+// Phase for time t (t relative to arming).
+Phase phase_at(const Params& p, float t_s);
+
+// Latches sigma(0) from the measurement and reference at arming (t = 0).
+// On any fault the state is left disarmed.
+Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0);
+
+// One control step at time t_s since arming. Never returns a non-finite
+// torque: any fault gives zero torque and the fault code.
+Command step(const Params& p, const State& s, float t_s, const Measurement& m,
+             const RefSample& ref);
+
+}  // namespace law
+}  // namespace ftsmc

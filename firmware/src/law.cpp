@@ -1,0 +1,188 @@
+#include "ftsmc/law.hpp"
+
+#include <cmath>
+
+namespace ftsmc {
+namespace law {
+
+const char* to_string(ParamStatus s) {
+  switch (s) {
+    case ParamStatus::kOk: return "ok";
+    case ParamStatus::kNonFinite: return "a parameter is not finite";
+    case ParamStatus::kNNotAboveOne: return "n must be > 1 (Theorem 1)";
+    case ParamStatus::kNNotAboveTwo: return "n must be > 2 (Remark 4, Theorem 7: non-singular, continuous torque)";
+    case ParamStatus::kTNotPositive: return "T must be > 0";
+    case ParamStatus::kTNotBeforeTf: return "T must be < tf";
+    case ParamStatus::kBetaP1NotPositiveOdd: return "beta p1 must be a positive odd integer";
+    case ParamStatus::kBetaP2NotPositiveOdd: return "beta p2 must be a positive odd integer";
+    case ParamStatus::kBetaNotBetweenOneAndTwo: return "beta = p1/p2 must satisfy p2 < p1 < 2 p2";
+    case ParamStatus::kKNotPositive: return "K must be > 0";
+    case ParamStatus::kEpsNotPositive: return "eps must be > 0";
+    case ParamStatus::kVNotPositive: return "v must be > 0";
+    case ParamStatus::kNominalModelInvalid: return "nominal model needs masses and lengths > 0 and g >= 0";
+    case ParamStatus::kTauMinInvalid: return "tau_min must satisfy 0 < tau_min < tf - T";
+    case ParamStatus::kErrorLimitInvalid: return "max_abs_error_rad must be in (0, 20]";
+    case ParamStatus::kVelocityLimitInvalid: return "max_abs_velocity_radps must be > 0";
+  }
+  return "unknown";
+}
+
+const char* to_string(Phase p) {
+  switch (p) {
+    case Phase::kDisarmed: return "disarmed";
+    case Phase::kTvsmcReaching: return "tvsmc_reaching";
+    case Phase::kTvsmc: return "tvsmc";
+    case Phase::kNtsmc: return "ntsmc";
+  }
+  return "unknown";
+}
+
+const char* to_string(Fault f) {
+  switch (f) {
+    case Fault::kNone: return "none";
+    case Fault::kInvalidParams: return "invalid_params";
+    case Fault::kNotArmed: return "not_armed";
+    case Fault::kNonFiniteTime: return "non_finite_time";
+    case Fault::kTimeBeforeArming: return "time_before_arming";
+    case Fault::kNonFiniteMeasurement: return "non_finite_measurement";
+    case Fault::kNonFiniteReference: return "non_finite_reference";
+    case Fault::kErrorOutOfRange: return "error_out_of_range";
+    case Fault::kVelocityOutOfRange: return "velocity_out_of_range";
+    case Fault::kNonFiniteTorque: return "non_finite_torque";
+  }
+  return "unknown";
+}
+
+namespace {
+
+bool ref_is_finite(const RefSample& r) {
+  return is_finite(r.q_rad) && is_finite(r.dq_radps) &&
+         is_finite(r.ddq_radps2);
+}
+
+// Checks shared by arm() and step(); fills the errors on success.
+Fault check_inputs(const Params& p, const Measurement& m, const RefSample& ref, Vec2& e,
+                   Vec2& de) {
+  if (!is_finite(m.q_rad) || !is_finite(m.dq_radps)) {
+    return Fault::kNonFiniteMeasurement;
+  }
+  if (!ref_is_finite(ref)) return Fault::kNonFiniteReference;
+  if (max_abs(m.dq_radps) > p.max_abs_velocity_radps) return Fault::kVelocityOutOfRange;
+  e = m.q_rad - ref.q_rad;
+  de = m.dq_radps - ref.dq_radps;
+  // A finite q minus a finite q_d can still overflow to Inf; the comparison
+  // below is false for Inf, so test the good case.
+  if (!(max_abs(e) <= p.max_abs_error_rad) || !is_finite(de)) {
+    return Fault::kErrorOutOfRange;
+  }
+  return Fault::kNone;
+}
+
+// n (1 - e^{-q~}) element-wise; |q~| <= 20 so e^{-q~} <= 4.9e8 is finite.
+Vec2 exp_term(float n, const Vec2& e) {
+  return {n * (1.0f - std::exp(-e[0])), n * (1.0f - std::exp(-e[1]))};
+}
+
+Vec2 sat(const Vec2& s, float eps) {
+  return {s[0] / (abs_f(s[0]) + eps), s[1] / (abs_f(s[1]) + eps)};
+}
+
+Command fault_command(Fault f, Phase ph) {
+  Command c;
+  c.phase = ph;
+  c.fault = f;
+  return c;
+}
+
+}  // namespace
+
+Vec2 alpha(const Params& p, const State& s, float t_s) {
+  if (t_s > p.T_s) return {};
+  return hadamard(s.A, Vec2{t_s * t_s, t_s * t_s}) + s.B * t_s + s.D;
+}
+
+Vec2 alpha_dot(const Params& p, const State& s, float t_s) {
+  if (t_s > p.T_s) return {};
+  return s.A * (2.0f * t_s) + s.B;
+}
+
+Phase phase_at(const Params& p, float t_s) {
+  if (t_s <= p.T_s) return Phase::kTvsmcReaching;
+  if (t_s <= p.tf_s) return Phase::kTvsmc;
+  return Phase::kNtsmc;
+}
+
+Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0) {
+  s = State{};
+  if (validate(p) != ParamStatus::kOk) return Fault::kInvalidParams;
+  Vec2 e, de;
+  const Fault f = check_inputs(p, m, ref0, e, de);
+  if (f != Fault::kNone) return f;
+  // sigma(0) = tf dq~(0) + n (1 - e^{-q~(0)})  (6) at t = 0.
+  const Vec2 sigma0 = de * p.tf_s + exp_term(p.n, e);
+  const float inv_T2 = 1.0f / (p.T_s * p.T_s);
+  s.D = -sigma0;
+  s.A = s.D * inv_T2;
+  s.B = s.A * (-2.0f * p.T_s);
+  s.armed = true;
+  return Fault::kNone;
+}
+
+Command step(const Params& p, const State& s, float t_s, const Measurement& m,
+             const RefSample& ref) {
+  if (validate(p) != ParamStatus::kOk) return fault_command(Fault::kInvalidParams, Phase::kDisarmed);
+  if (!s.armed) return fault_command(Fault::kNotArmed, Phase::kDisarmed);
+  if (!is_finite(t_s)) return fault_command(Fault::kNonFiniteTime, Phase::kDisarmed);
+  if (t_s < 0.0f) return fault_command(Fault::kTimeBeforeArming, Phase::kDisarmed);
+
+  Command c;
+  c.phase = phase_at(p, t_s);
+  const Fault f = check_inputs(p, m, ref, c.error_rad, c.derror_radps);
+  if (f != Fault::kNone) return fault_command(f, c.phase);
+  const Vec2& e = c.error_rad;
+  const Vec2& de = c.derror_radps;
+
+  const DynamicsTerms nom = terms(p.nominal, m.q_rad, m.dq_radps);
+  Vec2 accel;  // the bracket multiplied by M0, before the switching term
+  if (c.phase != Phase::kNtsmc) {
+    // (31) S1 = (tf - t) dq~ + n (1 - e^{-q~}) + alpha(t).
+    const float tf_minus_t = p.tf_s - t_s;
+    c.s = de * tf_minus_t + exp_term(p.n, e) + alpha(p, s, t_s);
+    // (32) M0/(tf - t) E, E = dq~ + (tf - t) qdd_d - n dq~ e^{-q~} - alpha',
+    // written as M0 [qdd_d + (dq~ (1 - n e^{-q~}) - alpha') / tau] so that the
+    // guard tau = max(tf - t, tau_min) touches only the singular part (the
+    // reference acceleration is not scaled by it). paper-notes 3: the
+    // printed qdd~_d is the reference acceleration qdd_d.
+    c.tau_s = tf_minus_t > p.tau_min_s ? tf_minus_t : p.tau_min_s;
+    const Vec2 ad = alpha_dot(p, s, t_s);
+    const float inv_tau = 1.0f / c.tau_s;
+    for (int i = 0; i < 2; ++i) {
+      const float singular = de[i] * (1.0f - p.n * std::exp(-e[i])) - ad[i];
+      accel[i] = ref.ddq_radps2[i] + singular * inv_tau;
+    }
+  } else {
+    // (22) S2 = q~ + K |dq~|^beta sgn(dq~); (24) F = qdd_d - dq~/(K beta |dq~|^(beta-1)),
+    // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
+    // (paper-notes 11).
+    const float beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
+    const float inv_k_beta = 1.0f / (p.K * beta);
+    for (int i = 0; i < 2; ++i) {
+      const float a = abs_f(de[i]);
+      const float sg = sign_f(de[i]);
+      c.s[i] = e[i] + p.K * std::pow(a, beta) * sg;
+      accel[i] = ref.ddq_radps2[i] - sg * std::pow(a, 2.0f - beta) * inv_k_beta;
+    }
+  }
+  c.sat_s = sat(c.s, p.eps);
+  c.torque_Nm = nom.M * (accel - c.sat_s * p.v) + nom.Cdq + nom.G;
+  if (!is_finite(c.torque_Nm) || !is_finite(c.s)) {
+    Command bad = fault_command(Fault::kNonFiniteTorque, c.phase);
+    bad.error_rad = c.error_rad;
+    bad.derror_radps = c.derror_radps;
+    return bad;
+  }
+  return c;
+}
+
+}  // namespace law
+}  // namespace ftsmc
