@@ -23,6 +23,8 @@ const char* to_string(ParamStatus s) {
     case ParamStatus::kTauMinInvalid: return "tau_min must satisfy 0 < tau_min < tf - T";
     case ParamStatus::kErrorLimitInvalid: return "max_abs_error_rad must be in (0, 20]";
     case ParamStatus::kVelocityLimitInvalid: return "max_abs_velocity_radps must be > 0";
+    case ParamStatus::kLayerDtInvalid: return "layer_dt must satisfy 0 <= layer_dt <= 1 s";
+    case ParamStatus::kNtsmcLayerInvalid: return "ntsmc_layer must be 'paper' or 'bumpless'";
   }
   return "unknown";
 }
@@ -173,7 +175,13 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
       accel[i] = ref.ddq_radps2[i] - sg * std::pow(a, 2.0f - beta) * inv_k_beta;
     }
   }
-  c.sat_s = sat(c.s, p.eps);
+  if (c.phase == Phase::kNtsmc) {
+    c.eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
+  } else {
+    const float sampled = p.layer_dt_s * (p.tf_s - t_s) * p.v;
+    c.eps = sampled > p.eps ? sampled : p.eps;
+  }
+  c.sat_s = sat(c.s, c.eps);
   c.torque_Nm = nom.M * (accel - c.sat_s * p.v) + nom.Cdq + nom.G;
   if (!is_finite(c.torque_Nm) || !is_finite(c.s)) {
     Command bad = fault_command(Fault::kNonFiniteTorque, c.phase);

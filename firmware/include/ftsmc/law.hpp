@@ -18,6 +18,17 @@
 namespace ftsmc {
 namespace law {
 
+// Boundary layer of the NTSMC phase. At t = tf, S1 = n (1 - e^{-q~}) ~ n q~
+// while S2 = q~ + K|dq~|^beta sgn(dq~) ~ q~: with the same eps in both
+// phases sat(S) jumps by a factor of up to n at the switch, and the torque
+// with it (3.8 N m in the paper's scenario at v = 20; docs/paper-reproduction.md).
+// Scaling the NTSMC layer by 1/n makes sat_eps(S1) and sat_{eps/n}(S2)
+// agree to first order at tf: the transfer is bumpless.
+enum class NtsmcLayer : uint8_t {
+  kSameAsTvsmc = 0,   // the paper: eps in both phases
+  kScaledByOneOverN = 1,  // eps / n after tf
+};
+
 struct Params {
   float n = 3.0f;      // TVSMC exponent; n > 2 for a torque that is continuous at tf
   float T_s = 1.0f;    // alpha(t) switching time, 0 < T < tf
@@ -27,6 +38,16 @@ struct Params {
   float K = 10.0f;     // NTSMC surface gain
   float eps = 1e-3f;   // boundary layer thickness of sat()
   float v = 5.0f;      // switching gain; must exceed ||M0^-1 d||max
+  NtsmcLayer ntsmc_layer = NtsmcLayer::kSameAsTvsmc;
+  // Sampling-aware boundary layer for the TVSMC phase. Inside the layer the
+  // sliding variable obeys dS1/dt = -(tf - t) (v/eps) S1 + ..., so a loop
+  // sampled every dt steps S1 by the factor 1 - dt (tf - t) v / eps: above
+  // 1 it overshoots and the torque chatters (140 N m per sample at 1 kHz,
+  // v = 20, eps = 1e-3). With layer_dt_s = dt > 0 the TVSMC layer is
+  // eps(t) = max(eps, layer_dt_s (tf - t) v), which keeps that factor <= 1
+  // and shrinks to eps at tf, so the accuracy at tf is the paper's.
+  // 0 = the paper's fixed layer. 0 <= layer_dt_s <= 1 s.
+  float layer_dt_s = 0.0f;
   TwoLinkParams nominal = kPaperNominalModel;
 
   // Guard for the 1/(tf - t) term (paper-notes 8): the singular part of the
@@ -70,6 +91,8 @@ enum class ParamStatus : uint8_t {
   kTauMinInvalid = 13,         // 0 < tau_min < tf - T
   kErrorLimitInvalid = 14,     // 0 < max_abs_error_rad <= kMaxErrorLimit_rad
   kVelocityLimitInvalid = 15,  // max_abs_velocity_radps > 0
+  kLayerDtInvalid = 16,        // 0 <= layer_dt_s <= 1
+  kNtsmcLayerInvalid = 17,     // ntsmc_layer is not a known NtsmcLayer
 };
 
 const char* to_string(ParamStatus s);
@@ -79,7 +102,8 @@ constexpr bool is_positive_odd(int32_t x) { return x > 0 && (x % 2) == 1; }
 constexpr ParamStatus validate(const Params& p) {
   if (!is_finite(p.n) || !is_finite(p.T_s) || !is_finite(p.tf_s) || !is_finite(p.K) ||
       !is_finite(p.eps) || !is_finite(p.v) || !is_finite(p.tau_min_s) ||
-      !is_finite(p.max_abs_error_rad) || !is_finite(p.max_abs_velocity_radps)) {
+      !is_finite(p.max_abs_error_rad) || !is_finite(p.max_abs_velocity_radps) ||
+      !is_finite(p.layer_dt_s) || !model_is_finite(p.nominal)) {
     return ParamStatus::kNonFinite;
   }
   if (!(p.n > 1.0f)) return ParamStatus::kNNotAboveOne;
@@ -101,6 +125,10 @@ constexpr ParamStatus validate(const Params& p) {
     return ParamStatus::kErrorLimitInvalid;
   }
   if (!(p.max_abs_velocity_radps > 0.0f)) return ParamStatus::kVelocityLimitInvalid;
+  if (!(p.layer_dt_s >= 0.0f && p.layer_dt_s <= 1.0f)) return ParamStatus::kLayerDtInvalid;
+  if (p.ntsmc_layer != NtsmcLayer::kSameAsTvsmc && p.ntsmc_layer != NtsmcLayer::kScaledByOneOverN) {
+    return ParamStatus::kNtsmcLayerInvalid;
+  }
   return ParamStatus::kOk;
 }
 
@@ -155,6 +183,7 @@ struct Command {
   Vec2 error_rad;      // q~ = q - q_d
   Vec2 derror_radps;   // dq~
   float tau_s = 0.0f;  // the (tf - t) used in the division, after the guard
+  float eps = 0.0f;    // the boundary layer used in sat()
   Phase phase = Phase::kDisarmed;
   Fault fault = Fault::kNone;
 };

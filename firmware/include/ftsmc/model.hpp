@@ -33,11 +33,15 @@ constexpr float kGravity_mps2 = 9.81f;
 constexpr TwoLinkParams kPaperTrueModel{0.5f, 0.8f, 1.0f, 0.8f, kGravity_mps2};
 constexpr TwoLinkParams kPaperNominalModel{0.3f, 0.5f, 1.0f, 0.8f, kGravity_mps2};
 
+constexpr bool model_is_finite(const TwoLinkParams& p) {
+  return is_finite(p.m1_kg) && is_finite(p.m2_kg) && is_finite(p.l1_m) && is_finite(p.l2_m) &&
+         is_finite(p.g_mps2);
+}
+
 // Physical plausibility of a model: masses and lengths positive and finite,
 // g finite and not negative. Used by parameter validation.
 constexpr bool model_is_valid(const TwoLinkParams& p) {
-  return is_finite(p.m1_kg) && is_finite(p.m2_kg) && is_finite(p.l1_m) &&
-         is_finite(p.l2_m) && is_finite(p.g_mps2) && p.m1_kg > 0.0f && p.m2_kg > 0.0f &&
+  return model_is_finite(p) && p.m1_kg > 0.0f && p.m2_kg > 0.0f &&
          p.l1_m > 0.0f && p.l2_m > 0.0f && p.g_mps2 >= 0.0f;
 }
 

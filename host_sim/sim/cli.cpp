@@ -1,0 +1,135 @@
+#include "cli.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+namespace ftsmc::cli {
+
+bool parse_double(const char* s, double& out) {
+  if (s == nullptr || *s == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (errno != 0 || *end != '\0' || !std::isfinite(v)) return false;
+  out = v;
+  return true;
+}
+
+bool parse_float(const char* s, float& out) {
+  double d = 0;
+  if (!parse_double(s, d)) return false;
+  const float f = static_cast<float>(d);
+  if (!std::isfinite(f)) return false;
+  out = f;
+  return true;
+}
+
+bool parse_int(const char* s, int64_t& out) {
+  if (s == nullptr || *s == '\0') return false;
+  char* end = nullptr;
+  errno = 0;
+  const long long v = std::strtoll(s, &end, 10);
+  if (errno != 0 || *end != '\0') return false;
+  out = v;
+  return true;
+}
+
+int parse_law_flag(const std::string& flag, const char* value, law::Params& p, std::string& err) {
+  struct FloatFlag {
+    const char* name;
+    float law::Params::*field;
+  };
+  static const FloatFlag kFloats[] = {
+      {"--n", &law::Params::n},         {"--T", &law::Params::T_s},
+      {"--tf", &law::Params::tf_s},     {"--K", &law::Params::K},
+      {"--eps", &law::Params::eps},     {"--v", &law::Params::v},
+      {"--tau-min", &law::Params::tau_min_s},
+      {"--max-error", &law::Params::max_abs_error_rad},
+      {"--layer-dt", &law::Params::layer_dt_s},
+  };
+  for (const auto& f : kFloats) {
+    if (flag == f.name) {
+      if (!parse_float(value, p.*(f.field))) {
+        err = flag + ": '" + (value ? value : "") + "' is not a finite number";
+        return -1;
+      }
+      return 1;
+    }
+  }
+  if (flag == "--nominal-m1" || flag == "--nominal-m2") {
+    float& m = flag == "--nominal-m1" ? p.nominal.m1_kg : p.nominal.m2_kg;
+    if (!parse_float(value, m)) {
+      err = flag + ": '" + (value ? value : "") + "' is not a finite number";
+      return -1;
+    }
+    return 1;
+  }
+  if (flag == "--ntsmc-layer") {
+    const std::string v = value ? value : "";
+    if (v == "paper") {
+      p.ntsmc_layer = law::NtsmcLayer::kSameAsTvsmc;
+    } else if (v == "bumpless") {
+      p.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+    } else {
+      err = flag + ": '" + v + "' is not 'paper' or 'bumpless'";
+      return -1;
+    }
+    return 1;
+  }
+  if (flag == "--beta-p1" || flag == "--beta-p2") {
+    int64_t v = 0;
+    if (!parse_int(value, v) || v < INT32_MIN || v > INT32_MAX) {
+      err = flag + ": '" + (value ? value : "") + "' is not a 32-bit integer";
+      return -1;
+    }
+    (flag == "--beta-p1" ? p.beta_p1 : p.beta_p2) = static_cast<int32_t>(v);
+    return 1;
+  }
+  return 0;
+}
+
+const char* flag_for(law::ParamStatus s) {
+  using S = law::ParamStatus;
+  switch (s) {
+    case S::kOk: return "";
+    case S::kNonFinite: return "(parameters)";
+    case S::kNNotAboveOne:
+    case S::kNNotAboveTwo: return "--n";
+    case S::kTNotPositive:
+    case S::kTNotBeforeTf: return "--T";
+    case S::kBetaP1NotPositiveOdd: return "--beta-p1";
+    case S::kBetaP2NotPositiveOdd: return "--beta-p2";
+    case S::kBetaNotBetweenOneAndTwo: return "--beta-p1/--beta-p2";
+    case S::kKNotPositive: return "--K";
+    case S::kEpsNotPositive: return "--eps";
+    case S::kVNotPositive: return "--v";
+    case S::kNominalModelInvalid: return "--nominal-m1/--nominal-m2";
+    case S::kTauMinInvalid: return "--tau-min";
+    case S::kErrorLimitInvalid: return "--max-error";
+    case S::kVelocityLimitInvalid: return "(velocity limit)";
+    case S::kLayerDtInvalid: return "--layer-dt";
+    case S::kNtsmcLayerInvalid: return "--ntsmc-layer";
+  }
+  return "(parameters)";
+}
+
+const char* law_flags_help() {
+  return "  --n X          TVSMC exponent n (> 2)                       [3]\n"
+         "  --T X          alpha switching time T, 0 < T < tf [s]       [1]\n"
+         "  --tf X         convergence time tf [s]                      [5]\n"
+         "  --beta-p1 N    beta numerator (odd)                         [5]\n"
+         "  --beta-p2 N    beta denominator (odd), p2 < p1 < 2 p2       [3]\n"
+         "  --K X          NTSMC gain K (> 0)                           [10]\n"
+         "  --eps X        boundary layer thickness (> 0)               [0.001]\n"
+         "  --v X          switching gain v (> 0)                       [5]\n"
+         "  --ntsmc-layer paper|bumpless  NTSMC boundary layer eps or eps/n [paper]\n"
+         "  --layer-dt X   sampling-aware TVSMC layer: eps(t) = max(eps, X (tf-t) v); 0 off [0]\n"
+         "  --tau-min X    floor on tf - t in the TVSMC division [s]    [0.01]\n"
+         "  --max-error X  largest accepted |q - q_d| [rad], <= 20      [10]\n"
+         "  --nominal-m1 X controller's nominal m1 [kg]                 [0.3]\n"
+         "  --nominal-m2 X controller's nominal m2 [kg]                 [0.5]\n";
+}
+
+}  // namespace ftsmc::cli

@@ -1,0 +1,30 @@
+// Command-line parsing shared by ftsmc-sim and ftsmc-controller: the law's
+// parameters as flags, validated before anything is written.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "ftsmc/law.hpp"
+
+namespace ftsmc::cli {
+
+// Parses a finite float / an integer; false on trailing garbage, overflow
+// or a non-finite value.
+bool parse_float(const char* s, float& out);
+bool parse_double(const char* s, double& out);
+bool parse_int(const char* s, int64_t& out);
+
+// If `flag` is one of the law's flags (--n --T --tf --beta-p1 --beta-p2 --K
+// --eps --v --tau-min --nominal-m1 --nominal-m2), consumes its value into
+// `p` and returns 1; returns 0 if the flag is not a law flag; returns -1 and
+// fills `err` if the value does not parse.
+int parse_law_flag(const std::string& flag, const char* value, law::Params& p, std::string& err);
+
+// The flag to blame for a validation status, e.g. "--n" for kNNotAboveOne.
+const char* flag_for(law::ParamStatus s);
+
+// Usage text for the law's flags.
+const char* law_flags_help();
+
+}  // namespace ftsmc::cli

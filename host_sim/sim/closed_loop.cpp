@@ -1,0 +1,208 @@
+#include "closed_loop.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <deque>
+
+#include "drive_io.hpp"
+#include "ftsmc/quantize.hpp"
+
+namespace ftsmc::sim {
+
+namespace {
+
+// What the controller receives at sample k.
+law::Measurement sense(const Config& c, const plant::TwoLinkPlant::State& x) {
+  law::Measurement m;
+  for (int i = 0; i < 2; ++i) {
+    if (c.wire) {
+      const int32_t counts = plant::encoder_counts(x.q_rad[i], c.wire_units);
+      const int32_t vel = plant::velocity_raw(x.dq_radps[i], c.wire_units);
+      m.q_rad[i] = from_fixed(counts, counts_lsb_rad(c.wire_units.encoder_cpr));
+      m.dq_radps[i] = from_fixed(vel, c.wire_units.velocity_lsb_radps);
+    } else if (c.encoder_cpr > 0) {
+      WireUnits w;
+      w.encoder_cpr = c.encoder_cpr;
+      m.q_rad[i] = from_fixed(plant::encoder_counts(x.q_rad[i], w), counts_lsb_rad(w.encoder_cpr));
+      m.dq_radps[i] = static_cast<float>(x.dq_radps[i]);
+    } else {
+      m.q_rad[i] = static_cast<float>(x.q_rad[i]);
+      m.dq_radps[i] = static_cast<float>(x.dq_radps[i]);
+    }
+  }
+  return m;
+}
+
+// The torque the plant sees for a command: on the wire an int16 at the
+// torque LSB, saturated at the int16 range as the controller's codec does.
+plant::Vec2d actuate(const Config& c, const Vec2& u) {
+  plant::Vec2d out{0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    if (c.wire) {
+      int32_t raw = 0;
+      if (!to_fixed(u[i], c.wire_units.torque_lsb_Nm, raw)) raw = 0;
+      raw = std::clamp<int32_t>(raw, INT16_MIN, INT16_MAX);
+      out[i] = plant::torque_from_raw(static_cast<int16_t>(raw), c.wire_units);
+    } else {
+      out[i] = static_cast<double>(u[i]);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample) {
+  Summary sum;
+  plant::TwoLinkPlant plant(c.plant, c.x0);
+  // The controller's nominal model in double, only for the M0^-1 d diagnostic.
+  plant::TwoLinkPlant nominal(plant::TwoLinkPlant::Params::from(c.law.nominal, false), c.x0);
+  const PaperReference ref;
+  law::State st;
+
+  const double dt = 1.0 / c.rate_hz;
+  const float dt_f = 1.0f / static_cast<float>(c.rate_hz);
+  const uint32_t n_samples = static_cast<uint32_t>(std::llround(c.duration_s * c.rate_hz)) + 1;
+  const double tf = static_cast<double>(c.law.tf_s);
+  const double T = static_cast<double>(c.law.T_s);
+  std::deque<Vec2> pending;  // commands not yet applied (the delay line)
+  Vec2 u_prev_applied;
+  bool have_prev = false;
+  law::Phase prev_phase = law::Phase::kDisarmed;
+  double sum_e2 = 0;
+  uint32_t n_after = 0, n_in_layer = 0;
+  const double layer = 10.0 * static_cast<double>(c.law.eps);
+
+  for (uint32_t k = 0; k < n_samples; ++k) {
+    const plant::TwoLinkPlant::State x = plant.state();
+    const double t = static_cast<double>(k) * dt;
+    const float t_f = static_cast<float>(k) * dt_f;
+    const law::Measurement y = sense(c, x);
+    const RefSample r = ref.sample(t_f);
+    if (k == 0) {
+      const law::Fault f = law::arm(c.law, st, y, r);
+      if (f != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
+        sum.first_fault = f;
+        sum.first_fault_sample = 0;
+      }
+    }
+    const law::Command cmd = law::step(c.law, st, t_f, y, r);
+    if (cmd.fault != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
+      sum.first_fault = cmd.fault;
+      sum.first_fault_sample = k;
+    }
+    pending.push_back(cmd.torque_Nm);
+    Vec2 u_applied;  // zero until the delay line fills
+    if (pending.size() > c.delay_samples) {
+      u_applied = pending.front();
+      pending.pop_front();
+    }
+    const plant::Vec2d u_plant = actuate(c, u_applied);
+
+    // M0^-1 d = qdd - M0^-1 (u - C0 dq - G0), with qdd the true acceleration.
+    const plant::Vec2d qdd = plant.acceleration(x.t_s, x.q_rad, x.dq_radps, u_plant);
+    const plant::TwoLinkPlant::Terms n0 = nominal.terms(x.q_rad, x.dq_radps);
+    const double r0 = u_plant[0] - n0.Cdq[0] - n0.G[0];
+    const double r1 = u_plant[1] - n0.Cdq[1] - n0.G[1];
+    const double det = n0.M11 * n0.M22 - n0.M12 * n0.M12;
+    const plant::Vec2d minv_d{qdd[0] - (n0.M22 * r0 - n0.M12 * r1) / det,
+                              qdd[1] - (n0.M11 * r1 - n0.M12 * r0) / det};
+
+    Sample smp{t, x.q_rad, x.dq_radps, y, r.q_rad, r.dq_radps, cmd.torque_Nm, u_applied,
+               cmd.s, cmd.phase, cmd.fault, minv_d};
+    if (on_sample) on_sample(smp);
+
+    // Summary figures, on the true plant state.
+    double e[2], de[2];
+    for (int i = 0; i < 2; ++i) {
+      e[i] = x.q_rad[i] - static_cast<double>(r.q_rad[i]);
+      de[i] = x.dq_radps[i] - static_cast<double>(r.dq_radps[i]);
+      sum.max_abs_u = std::max(sum.max_abs_u, std::fabs(static_cast<double>(cmd.torque_Nm[i])));
+      sum.max_minv_d[i] = std::max(sum.max_minv_d[i], std::fabs(minv_d[i]));
+      if (t > T) sum.max_minv_d_after_T[i] = std::max(sum.max_minv_d_after_T[i], std::fabs(minv_d[i]));
+      sum.max_abs_s[i] = std::max(sum.max_abs_s[i], std::fabs(static_cast<double>(cmd.s[i])));
+    }
+    if (std::fabs(static_cast<double>(cmd.s[0])) <= layer &&
+        std::fabs(static_cast<double>(cmd.s[1])) <= layer) {
+      ++n_in_layer;
+    }
+    if (k == static_cast<uint32_t>(std::llround(tf * c.rate_hz))) {
+      for (int i = 0; i < 2; ++i) {
+        sum.e_tf[i] = e[i];
+        sum.de_tf[i] = de[i];
+      }
+    }
+    if (t > tf) {
+      const double me = std::max(std::fabs(e[0]), std::fabs(e[1]));
+      sum.max_abs_e_after_tf = std::max(sum.max_abs_e_after_tf, me);
+      sum.max_abs_de_after_tf =
+          std::max(sum.max_abs_de_after_tf, std::max(std::fabs(de[0]), std::fabs(de[1])));
+      sum_e2 += e[0] * e[0] + e[1] * e[1];
+      ++n_after;
+    }
+    // Torque continuity: compare consecutive commands.
+    if (have_prev) {
+      const double du = std::max(
+          std::fabs(static_cast<double>(cmd.torque_Nm[0] - u_prev_applied[0])),
+          std::fabs(static_cast<double>(cmd.torque_Nm[1] - u_prev_applied[1])));
+      if (prev_phase != law::Phase::kNtsmc && cmd.phase == law::Phase::kNtsmc) {
+        sum.u_jump_at_tf = du;
+      } else if (t > 0.1) {
+        sum.max_du_elsewhere = std::max(sum.max_du_elsewhere, du);
+      }
+    }
+    u_prev_applied = cmd.torque_Nm;
+    prev_phase = cmd.phase;
+    have_prev = true;
+
+    if (k + 1 < n_samples) plant.step(dt, u_plant);
+  }
+  sum.samples = n_samples;
+  sum.rms_e_after_tf = n_after ? std::sqrt(sum_e2 / (2.0 * n_after)) : 0.0;
+  sum.frac_in_boundary_layer = static_cast<double>(n_in_layer) / n_samples;
+  sum.sliding_bound_ok =
+      static_cast<double>(c.law.v) > std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
+  return sum;
+}
+
+std::string summary_json(const Config& c, const Summary& s) {
+  char buf[4096];
+  const auto& p = c.law;
+  std::snprintf(
+      buf, sizeof buf,
+      "{\n"
+      "  \"params\": {\"n\": %.9g, \"T\": %.9g, \"tf\": %.9g, \"beta_p1\": %d, \"beta_p2\": %d, "
+      "\"K\": %.9g, \"eps\": %.9g, \"v\": %.9g, \"tau_min\": %.9g},\n"
+      "  \"rate_hz\": %.9g, \"delay_samples\": %u, \"duration_s\": %.9g, \"wire\": %s, "
+      "\"encoder_cpr\": %u,\n"
+      "  \"samples\": %u,\n"
+      "  \"e_tf\": [%.9e, %.9e],\n"
+      "  \"de_tf\": [%.9e, %.9e],\n"
+      "  \"max_abs_e_after_tf\": %.9e,\n"
+      "  \"max_abs_de_after_tf\": %.9e,\n"
+      "  \"rms_e_after_tf\": %.9e,\n"
+      "  \"max_abs_u\": %.9e,\n"
+      "  \"u_jump_at_tf\": %.9e,\n"
+      "  \"max_du_elsewhere\": %.9e,\n"
+      "  \"max_minv_d\": [%.9e, %.9e],\n"
+      "  \"max_minv_d_after_T\": [%.9e, %.9e],\n"
+      "  \"max_abs_s\": [%.9e, %.9e],\n"
+      "  \"frac_in_boundary_layer\": %.6f,\n"
+      "  \"sliding_bound_ok\": %s,\n"
+      "  \"fault\": \"%s\",\n"
+      "  \"first_fault_sample\": %u\n"
+      "}\n",
+      static_cast<double>(p.n), static_cast<double>(p.T_s), static_cast<double>(p.tf_s),
+      p.beta_p1, p.beta_p2, static_cast<double>(p.K), static_cast<double>(p.eps),
+      static_cast<double>(p.v), static_cast<double>(p.tau_min_s), c.rate_hz, c.delay_samples,
+      c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples, s.e_tf[0], s.e_tf[1],
+      s.de_tf[0], s.de_tf[1], s.max_abs_e_after_tf, s.max_abs_de_after_tf, s.rms_e_after_tf,
+      s.max_abs_u, s.u_jump_at_tf, s.max_du_elsewhere, s.max_minv_d[0], s.max_minv_d[1],
+      s.max_minv_d_after_T[0], s.max_minv_d_after_T[1], s.max_abs_s[0], s.max_abs_s[1],
+      s.frac_in_boundary_layer, s.sliding_bound_ok ? "true" : "false",
+      law::to_string(s.first_fault), s.first_fault_sample);
+  return buf;
+}
+
+}  // namespace ftsmc::sim

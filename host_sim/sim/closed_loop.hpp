@@ -1,0 +1,73 @@
+// In-process closed loop: the firmware law (float) sampled at a fixed rate
+// with zero-order hold against the true plant (double, RK4 sub-steps).
+//
+// Sample convention, shared with the CAN rig (ftsmc-drive-sim +
+// ftsmc-controller) so that the two can be compared value for value:
+//   t_k = k dt                      plant time (double)
+//   y_k = sense(x(t_k))             feedback sampled at SYNC k
+//   u_k = step(float(k) * dt_f, y_k) controller; armed on y_0
+//   over [t_k, t_{k+1}] the plant sees u_{k - delay} (zero for k < delay)
+// With --wire, y_k and u go through the bus's integer units
+// (ftsmc/wire_units.hpp, plant/drive_io.hpp); over CAN the delay is 1.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "ftsmc/law.hpp"
+#include "ftsmc/wire_units.hpp"
+#include "two_link_plant.hpp"
+
+namespace ftsmc::sim {
+
+struct Config {
+  law::Params law = law::kPaperParams;
+  plant::TwoLinkPlant::Params plant = plant::TwoLinkPlant::Params::from(kPaperTrueModel);
+  plant::TwoLinkPlant::State x0 = plant::TwoLinkPlant::paper_initial_state();
+  double rate_hz = 1000.0;
+  uint32_t delay_samples = 0;
+  double duration_s = 10.0;
+  bool wire = false;               // quantize feedback and torque as the bus does
+  WireUnits wire_units = kDefaultWireUnits;
+  uint32_t encoder_cpr = 0;        // >0: quantize position like an encoder (without --wire)
+};
+
+struct Sample {
+  double t_s;
+  plant::Vec2d q_rad, dq_radps;    // true plant state at t_k
+  law::Measurement y;              // what the controller received at t_k
+  Vec2 qd_rad, dqd_radps;          // reference at t_k
+  Vec2 u_cmd_Nm;                   // u_k computed from y_k
+  Vec2 u_applied_Nm;               // torque the plant sees over [t_k, t_{k+1}]
+  Vec2 s;                          // sliding variable of the active phase
+  law::Phase phase;
+  law::Fault fault;
+  plant::Vec2d minv_d;             // M0^-1 d at t_k (true plant, applied torque)
+};
+
+struct Summary {
+  double e_tf[2] = {0, 0};         // q - q_d at the sample t = tf
+  double de_tf[2] = {0, 0};
+  double max_abs_e_after_tf = 0;
+  double max_abs_de_after_tf = 0;
+  double rms_e_after_tf = 0;
+  double max_abs_u = 0;
+  double u_jump_at_tf = 0;         // max-norm of u(first NTSMC sample) - u(last TVSMC sample)
+  double max_du_elsewhere = 0;     // largest per-sample change of u outside the first 0.1 s and the tf step
+  double max_minv_d[2] = {0, 0};   // largest |M0^-1 d| per joint along the run
+  double max_minv_d_after_T[2] = {0, 0};  // the same over t > T (after the reaching phase)
+  double max_abs_s[2] = {0, 0};    // largest |S| per joint (S1 up to tf, S2 after)
+  double frac_in_boundary_layer = 0;  // share of samples with |S| <= 10 eps on both joints
+  bool sliding_bound_ok = false;   // v > max(max_minv_d)
+  uint32_t samples = 0;
+  uint32_t first_fault_sample = 0;
+  law::Fault first_fault = law::Fault::kNone;
+};
+
+// Runs the loop; `on_sample` (may be empty) sees every sample.
+Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample);
+
+std::string summary_json(const Config& c, const Summary& s);
+
+}  // namespace ftsmc::sim

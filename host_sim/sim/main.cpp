@@ -1,0 +1,152 @@
+// ftsmc-sim: the paper's scenario (or a variant) in closed loop, in process.
+// Writes a CSV trajectory and a JSON summary. Exit 0 on a completed run,
+// 1 if the controller faulted, 2 on bad flags or parameters (nothing is
+// written then).
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "cli.hpp"
+#include "closed_loop.hpp"
+
+namespace {
+
+const char* kUsage =
+    "usage: ftsmc-sim [flags]\n"
+    "Runs the paper's two-link scenario in closed loop and reports the result.\n"
+    "Controller parameters:\n"
+    "%s"
+    "Simulation:\n"
+    "  --duration X      simulated time [s]                                [10]\n"
+    "  --rate-hz X       controller sample rate [Hz]                       [1000]\n"
+    "  --delay-samples N samples between measurement and applied torque    [0]\n"
+    "  --wire            quantize feedback and torque like the CAN bus\n"
+    "  --encoder-cpr N   quantize position to N counts/rev (0: off)        [0]\n"
+    "  --substeps N      RK4 steps per control period                      [10]\n"
+    "  --true-m1 X       true plant m1 [kg]                                [0.5]\n"
+    "  --true-m2 X       true plant m2 [kg]                                [0.8]\n"
+    "  --no-disturbance  no external disturbance u_d\n"
+    "Output:\n"
+    "  --csv FILE            trajectory, one row per sample\n"
+    "  --summary-json FILE   summary (- for stdout)\n";
+
+int fail(const std::string& msg) {
+  std::fprintf(stderr, "ftsmc-sim: %s\n", msg.c_str());
+  return 2;
+}
+
+// Writes `text` to `path` atomically (temporary file + rename), so that no
+// partial file is left behind.
+bool write_file_atomic(const std::string& path, const std::string& text) {
+  if (path == "-") return std::fwrite(text.data(), 1, text.size(), stdout) == text.size();
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return false;
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ftsmc;
+  sim::Config cfg;
+  std::string csv_path, json_path;
+
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "-h" || flag == "--help") {
+      std::printf(kUsage, cli::law_flags_help());
+      return 0;
+    }
+    if (flag == "--wire") { cfg.wire = true; continue; }
+    if (flag == "--no-disturbance") { cfg.plant.disturbance = false; continue; }
+    if (i + 1 >= argc) return fail(flag + ": missing value (see --help)");
+    const char* value = argv[++i];
+    std::string err;
+    const int r = cli::parse_law_flag(flag, value, cfg.law, err);
+    if (r < 0) return fail(err);
+    if (r > 0) continue;
+    double d = 0;
+    int64_t n = 0;
+    if (flag == "--duration") {
+      if (!cli::parse_double(value, d) || !(d > 0.0) || d > 3600.0)
+        return fail("--duration: must be a number in (0, 3600] s");
+      cfg.duration_s = d;
+    } else if (flag == "--rate-hz") {
+      if (!cli::parse_double(value, d) || !(d >= 10.0) || d > 100000.0)
+        return fail("--rate-hz: must be a number in [10, 100000] Hz");
+      cfg.rate_hz = d;
+    } else if (flag == "--delay-samples") {
+      if (!cli::parse_int(value, n) || n < 0 || n > 1000)
+        return fail("--delay-samples: must be an integer in [0, 1000]");
+      cfg.delay_samples = static_cast<uint32_t>(n);
+    } else if (flag == "--encoder-cpr") {
+      if (!cli::parse_int(value, n) || n < 0 || n > (int64_t{1} << 30))
+        return fail("--encoder-cpr: must be an integer in [0, 2^30]");
+      cfg.encoder_cpr = static_cast<uint32_t>(n);
+    } else if (flag == "--substeps") {
+      if (!cli::parse_int(value, n) || n < 1 || n > 10000)
+        return fail("--substeps: must be an integer in [1, 10000]");
+      cfg.plant.substeps = static_cast<uint32_t>(n);
+    } else if (flag == "--true-m1" || flag == "--true-m2") {
+      if (!cli::parse_double(value, d) || !(d > 0.0))
+        return fail(flag + ": must be a mass > 0 kg");
+      (flag == "--true-m1" ? cfg.plant.m1_kg : cfg.plant.m2_kg) = d;
+    } else if (flag == "--csv") {
+      csv_path = value;
+    } else if (flag == "--summary-json") {
+      json_path = value;
+    } else {
+      return fail("unknown flag '" + flag + "' (see --help)");
+    }
+  }
+  const law::ParamStatus st = law::validate(cfg.law);
+  if (st != law::ParamStatus::kOk) {
+    return fail(std::string(cli::flag_for(st)) + ": " + law::to_string(st));
+  }
+
+  std::string csv;
+  if (!csv_path.empty()) {
+    csv.reserve(static_cast<size_t>(cfg.duration_s * cfg.rate_hz + 2) * 200);
+    csv += "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n";
+  }
+  const sim::Summary sum = sim::run(cfg, [&](const sim::Sample& s) {
+    if (csv_path.empty()) return;
+    char row[512];
+    // The controller's view of the loop (what ftsmc-controller logs too):
+    // measured q, dq; reference; commanded u; sliding variable. %.9g
+    // round-trips a float exactly.
+    std::snprintf(row, sizeof row,
+                  "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", s.t_s,
+                  static_cast<double>(s.y.q_rad[0]), static_cast<double>(s.y.q_rad[1]),
+                  static_cast<double>(s.y.dq_radps[0]), static_cast<double>(s.y.dq_radps[1]),
+                  static_cast<double>(s.qd_rad[0]), static_cast<double>(s.qd_rad[1]),
+                  static_cast<double>(s.dqd_radps[0]), static_cast<double>(s.dqd_radps[1]),
+                  static_cast<double>(s.u_cmd_Nm[0]), static_cast<double>(s.u_cmd_Nm[1]),
+                  static_cast<double>(s.s[0]), static_cast<double>(s.s[1]),
+                  static_cast<int>(s.phase));
+    csv += row;
+  });
+  if (!csv_path.empty() && !write_file_atomic(csv_path, csv)) {
+    std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
+    return 1;
+  }
+  const std::string json = sim::summary_json(cfg, sum);
+  if (!json_path.empty() && !write_file_atomic(json_path, json)) {
+    std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
+    return 1;
+  }
+  if (json_path.empty()) std::fputs(json.c_str(), stdout);
+  if (sum.first_fault != law::Fault::kNone) {
+    std::fprintf(stderr, "ftsmc-sim: controller fault '%s' at sample %u\n",
+                 law::to_string(sum.first_fault), sum.first_fault_sample);
+    return 1;
+  }
+  return 0;
+}
