@@ -113,7 +113,11 @@ constexpr ParamStatus validate(const Params& p) {
   if (!is_positive_odd(p.beta_p1)) return ParamStatus::kBetaP1NotPositiveOdd;
   if (!is_positive_odd(p.beta_p2)) return ParamStatus::kBetaP2NotPositiveOdd;
   // p2 < p1 < 2 p2, computed in 64 bits so that no int32 input overflows.
-  if (!(p.beta_p2 < p.beta_p1 && int64_t{p.beta_p1} < 2 * int64_t{p.beta_p2})) {
+  // The law uses beta as a float: it must stay inside (1, 2) after
+  // rounding too (5/3 does; 2147483647/1073741825 rounds to 2.0f).
+  if (!(p.beta_p2 < p.beta_p1 && int64_t{p.beta_p1} < 2 * int64_t{p.beta_p2}) ||
+      !(static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2) < 2.0f) ||
+      !(static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2) > 1.0f)) {
     return ParamStatus::kBetaNotBetweenOneAndTwo;
   }
   if (!(p.K > 0.0f)) return ParamStatus::kKNotPositive;

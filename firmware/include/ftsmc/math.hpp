@@ -4,16 +4,17 @@
 
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace ftsmc {
 
 // True for every finite float; false for NaN and +/-Inf. Written without
 // std::isfinite so that it is usable in constexpr parameter validation
-// (std::isfinite is not constexpr in C++17). x - x is 0 for finite x and NaN
-// for NaN or Inf, and NaN compares unequal to itself.
+// (std::isfinite is not constexpr in C++17): every comparison with NaN is
+// false, and Inf lies outside [-FLT_MAX, FLT_MAX]. Needs IEEE semantics: do
+// not build with -ffast-math (-ffinite-math-only folds this to true).
 constexpr bool is_finite(float x) {
-  const float d = x - x;
-  return d == d;
+  return x >= -std::numeric_limits<float>::max() && x <= std::numeric_limits<float>::max();
 }
 
 constexpr float abs_f(float x) { return x < 0.0f ? -x : x; }

@@ -1,0 +1,38 @@
+// Worst-case CAN bus load of the per-cycle frame set.
+//
+// A classic frame with an 11-bit id and n data bytes has 47 + 8n bits
+// (SOF, id, RTR, IDE, r0, DLC, data, CRC, delimiters, ACK, EOF, 3 bits of
+// intermission); of these 34 + 8n (SOF .. CRC) are subject to bit stuffing,
+// at worst one stuff bit per 4 after the first: floor((34 + 8n - 1) / 4)
+// (Davis et al., "Controller Area Network schedulability analysis", 2007).
+#pragma once
+
+#include <cstdint>
+
+namespace ftsmc::canopen {
+
+constexpr uint32_t worst_case_frame_bits(uint32_t data_bytes) {
+  return 47u + 8u * data_bytes + (34u + 8u * data_bytes - 1u) / 4u;
+}
+
+// One cycle: SYNC (0 bytes), one TPDO1 (8 bytes) and one RPDO1 (4 bytes) per drive.
+constexpr uint32_t kSyncBytes = 0;
+constexpr uint32_t kTpdo1Bytes = 8;
+constexpr uint32_t kRpdo1Bytes = 4;
+
+constexpr uint32_t cycle_bits(uint32_t drives) {
+  return worst_case_frame_bits(kSyncBytes) +
+         drives * (worst_case_frame_bits(kTpdo1Bytes) + worst_case_frame_bits(kRpdo1Bytes));
+}
+
+// Percent of the bus occupied, as float: 100 * bits/cycle * cycles/s / bit/s.
+constexpr float bus_load_percent(uint32_t drives, uint32_t rate_hz, uint32_t bitrate_bps) {
+  return 100.0f * static_cast<float>(cycle_bits(drives)) * static_cast<float>(rate_hz) /
+         static_cast<float>(bitrate_bps);
+}
+
+// 55 + 2 * (135 + 95) = 515 bit per cycle: 51.5 % at 1 kHz, 1 Mbit/s.
+static_assert(cycle_bits(2) == 515, "per-cycle worst case of the documented frame set");
+static_assert(bus_load_percent(2, 1000, 1000000) < 70.0f, "bus load budget: 70 % at 1 kHz");
+
+}  // namespace ftsmc::canopen

@@ -1,0 +1,52 @@
+// ftsmc's fixed PDO mapping (host_sim/drive_sim/ftsmc-drive.eds) and the
+// conversions between wire integers and SI floats on the controller side.
+//
+//   TPDO1 0x180 + node, 8 bytes, synchronous (transmission type 1):
+//     [0x6064 position actual value int32 counts, 0x606C velocity actual int32 1e-4 rad/s]
+//   RPDO1 0x200 + node, 4 bytes, synchronous (transmission type 1):
+//     [0x6071 target torque int16 per mille of 0x6076, 0x6040 controlword uint16]
+//   SYNC  0x080, 0 bytes.
+//
+// Synchronous semantics: at SYNC k the drive samples its feedback (sent in
+// TPDO1) and applies the target torque received since SYNC k-1.
+#pragma once
+
+#include <cstdint>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/math.hpp"
+#include "ftsmc/quantize.hpp"
+#include "ftsmc/wire_units.hpp"
+
+namespace ftsmc::canopen {
+
+struct FeedbackPdo {
+  int32_t position_counts = 0;
+  int32_t velocity_raw = 0;  // WireUnits::velocity_lsb_radps per LSB
+};
+
+struct CommandPdo {
+  int16_t torque_raw = 0;    // WireUnits::torque_lsb_Nm per LSB
+  uint16_t controlword = 0;
+};
+
+CanFrame encode_tpdo1(uint8_t node, const FeedbackPdo& p);
+DecodeStatus decode_tpdo1(const CanFrame& f, uint8_t node, FeedbackPdo& p);
+CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p);
+DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p);
+
+// Wire -> SI (controller side). Always finite: an int32 times a finite lsb.
+// ftsmc-sim decodes with these same two functions (bit-identical inputs).
+inline float position_rad(int32_t counts, const WireUnits& w) {
+  return from_fixed(counts, counts_lsb_rad(w.encoder_cpr));
+}
+inline float velocity_radps(int32_t raw, const WireUnits& w) {
+  return from_fixed(raw, w.velocity_lsb_radps);
+}
+
+// SI -> wire: to_fixed() rounding, saturated to int16. A non-finite torque
+// becomes 0 (the safe output) and the function returns false.
+bool torque_to_raw(float torque_Nm, const WireUnits& w, int16_t& raw);
+
+}  // namespace ftsmc::canopen
+

@@ -1,0 +1,45 @@
+#!/usr/bin/env bash
+# ftsmc-sim rejects each invalid parameter: exit status 2, a one-line error
+# naming the flag and the violated condition, and no output files.
+set -u
+sim=$1
+d=$(mktemp -d); trap 'rm -rf "$d"' EXIT
+fail=0
+expect_reject() {  # expected-flag-in-message, args...
+  local want=$1; shift
+  rm -f "$d"/*
+  "$sim" "$@" --csv "$d/out.csv" --summary-json "$d/out.json" --duration 0.01 2>"$d/err" >/dev/null
+  local rc=$?
+  local msg; msg=$(cat "$d/err")
+  local lines; lines=$(wc -l < "$d/err")
+  if [ $rc -ne 2 ]; then echo "FAIL [$*]: exit $rc, want 2" >&2; fail=1; fi
+  if ! grep -qF -- "$want" "$d/err"; then echo "FAIL [$*]: message '$msg' does not name $want" >&2; fail=1; fi
+  if [ "$lines" -ne 1 ]; then echo "FAIL [$*]: $lines lines of error, want 1" >&2; fail=1; fi
+  if ls "$d"/out.* >/dev/null 2>&1 || ls "$d"/*.tmp >/dev/null 2>&1; then echo "FAIL [$*]: wrote output" >&2; fail=1; fi
+  [ $fail -eq 0 ] && echo "ok: [$*] -> $msg"
+}
+expect_reject --n --n 1
+expect_reject --n --n 2
+expect_reject --n --n nan
+expect_reject --T --T 0
+expect_reject --T --T 6
+expect_reject --beta-p1 --beta-p1 4
+expect_reject --beta-p2 --beta-p2 2
+expect_reject --beta-p1/--beta-p2 --beta-p1 7
+expect_reject --K --K 0
+expect_reject --eps --eps -1
+expect_reject --v --v 0
+expect_reject --v --v abc
+expect_reject --tau-min --tau-min 0
+expect_reject --nominal-m1 --nominal-m1 0
+expect_reject --layer-dt --layer-dt -1
+expect_reject --ntsmc-layer --ntsmc-layer weird
+expect_reject --duration --duration 0
+expect_reject --rate-hz --rate-hz 1
+expect_reject --delay-samples --delay-samples -1
+expect_reject --bogus --bogus 1
+expect_reject --v --v
+# A valid run does write both files.
+"$sim" --duration 0.01 --csv "$d/ok.csv" --summary-json "$d/ok.json" || { echo "FAIL: valid run exit $?" >&2; fail=1; }
+[ -s "$d/ok.csv" ] && [ -s "$d/ok.json" ] || { echo "FAIL: valid run wrote no files" >&2; fail=1; }
+exit $fail

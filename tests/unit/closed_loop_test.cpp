@@ -1,0 +1,170 @@
+// The law in closed loop with the true plant (host_sim/sim), at the
+// paper's scenario. Tolerances are derived in the comments; the figures
+// they guard are in docs/paper-reproduction.md.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "closed_loop.hpp"
+
+namespace ftsmc::sim {
+namespace {
+
+double max_abs2(const double (&a)[2]) { return std::max(std::fabs(a[0]), std::fabs(a[1])); }
+
+Config ideal_config() {
+  Config c;
+  c.law.nominal = kPaperTrueModel;  // nominal = true masses
+  c.plant.disturbance = false;
+  return c;
+}
+
+// The configuration this project recommends at 1 kHz without bus delay:
+// a v that meets Theorem 2's bound with margin, the bumpless NTSMC layer
+// and the sampling-aware TVSMC layer (law.hpp).
+Config recommended_config(float n = 3.0f) {
+  Config c;
+  c.law.n = n;
+  c.law.v = 20.0f;
+  c.law.layer_dt_s = 1e-3f;
+  c.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+  return c;
+}
+
+TEST(ClosedLoopTest, IdealModelReachesZeroErrorAtTf) {
+  const Summary s = run(ideal_config(), {});
+  ASSERT_EQ(s.first_fault, law::Fault::kNone);
+  // With d = 0 the only error sources are the zero-order hold and float
+  // rounding of q (|q| ~ 2 rad: 2.4e-7 rad per ulp). 1e-5 rad is ~40 ulp;
+  // measured 3.4e-7 rad and 3.0e-6 rad/s.
+  EXPECT_LT(max_abs2(s.e_tf), 1e-5);
+  EXPECT_LT(max_abs2(s.de_tf), 1e-4);
+  EXPECT_LT(s.max_abs_e_after_tf, 1e-4);
+  EXPECT_TRUE(s.sliding_bound_ok);
+}
+
+// Theorem 1 in closed loop: once alpha has vanished (t > T) the error
+// follows q~ = ln(1 + b (tf - t)^n) with b fixed by the error at t1.
+TEST(ClosedLoopTest, ErrorFollowsTheoremOneAfterT) {
+  Config c = ideal_config();
+  c.rate_hz = 10000.0;
+  const double t1 = 1.5, n = static_cast<double>(c.law.n), tf = static_cast<double>(c.law.tf_s);
+  std::vector<Sample> samples;
+  run(c, [&](const Sample& s) {
+    if (s.t_s >= t1 - 1e-9 && s.t_s <= 4.5) samples.push_back(s);
+  });
+  ASSERT_FALSE(samples.empty());
+  for (int i = 0; i < 2; ++i) {
+    const double e1 = samples.front().q_rad[i] - static_cast<double>(samples.front().qd_rad[i]);
+    const double b = (std::exp(e1) - 1.0) / std::pow(tf - t1, n);
+    double worst = 0.0;
+    for (const Sample& s : samples) {
+      const double e = s.q_rad[i] - static_cast<double>(s.qd_rad[i]);
+      worst = std::max(worst, std::fabs(e - std::log(1.0 + b * std::pow(tf - s.t_s, n))));
+    }
+    // |e1| ~ 0.17 rad; float rounding of the measurement (2.4e-7) drives a
+    // small residual sigma that shifts b: 1e-5 rad is 6e-5 relative.
+    EXPECT_LT(worst, 1e-5) << "joint " << i << ", e(t1) = " << e1;
+  }
+}
+
+TEST(ClosedLoopTest, PrintedGainFiveLosesTheSlidingSurface) {
+  Config c;  // the paper's parameters as printed, v = 5
+  const Summary s = run(c, {});
+  EXPECT_FALSE(s.sliding_bound_ok);
+  // The bound v > ||M0^-1 d|| fails by a factor ~3 on joint 2.
+  EXPECT_GT(s.max_minv_d[1], 2.0 * static_cast<double>(c.law.v));
+  // And the error does not converge: it runs away until the plausibility
+  // limit (10 rad) faults the controller before tf.
+  EXPECT_EQ(s.first_fault, law::Fault::kErrorOutOfRange);
+  EXPECT_LT(s.first_fault_sample, 5000u);
+}
+
+TEST(ClosedLoopTest, SufficientGainConvergesUnderThePapersUncertainty) {
+  Config c;
+  c.law.v = 20.0f;  // > 1.2 x max ||M0^-1 d|| = 16.2 measured along the run
+  const Summary s = run(c, {});
+  ASSERT_EQ(s.first_fault, law::Fault::kNone);
+  EXPECT_TRUE(s.sliding_bound_ok);
+  // Inside the layer v sat(S1) balances M0^-1 d, so |sat(S1)| < 1 and
+  // |S1| < eps; at tf, S1 = n (1 - e^{-q~}) ~ n q~: |q~(tf)| < eps / n.
+  const double eps = static_cast<double>(c.law.eps);
+  EXPECT_LT(max_abs2(s.e_tf), eps / 3.0);
+  // After tf, |S2| ~ |q~| < eps in steady state; the switch from S1 to S2
+  // adds a transient (3.4e-3 measured): 5 eps.
+  EXPECT_LT(s.max_abs_e_after_tf, 5.0 * eps);
+}
+
+TEST(ClosedLoopTest, RecommendedConfigurationTracksWithinTheLayerAfterTf) {
+  const Config c = recommended_config();
+  const Summary s = run(c, {});
+  ASSERT_EQ(s.first_fault, law::Fault::kNone);
+  EXPECT_TRUE(s.sliding_bound_ok);
+  const double eps = static_cast<double>(c.law.eps);
+  EXPECT_LT(max_abs2(s.e_tf), eps / 3.0);
+  // Bumpless transfer removes the switching transient: 2 eps (1.2e-3 measured).
+  EXPECT_LT(s.max_abs_e_after_tf, 2.0 * eps);
+  // No chattering at 1 kHz: the largest per-sample torque change outside
+  // the first 0.1 s stays below 1 N m (0.29 measured; 100 N m with the
+  // paper's fixed layer, see the next test).
+  EXPECT_LT(s.max_du_elsewhere, 1.0);
+}
+
+TEST(ClosedLoopTest, FixedThinLayerChattersAtOneKilohertz) {
+  Config c;
+  c.law.v = 20.0f;
+  const Summary s = run(c, {});
+  // dt (tf - t) v / eps = 1e-3 * 5 * 20 / 1e-3 = 100 > 1: the sampled layer
+  // overshoots every sample. This is why layer_dt_s exists.
+  EXPECT_GT(s.max_du_elsewhere, 10.0);
+}
+
+// Theorem 7: the torque is continuous at tf for n > 2. The bound: the step
+// at tf is at most 0.05 N m, ten times the per-millisecond change of the
+// smooth feed-forward M0 qdd_d + G0 (~5 N m/s here) and 0.25 % of max |u|;
+// max |u| over the run at most 25 N m (21.8 N m for the 50 kHz ideal loop).
+TEST(ClosedLoopTest, TorqueStaysBoundedAndContinuousAcrossTf) {
+  for (float n : {3.0f, 4.0f, 5.0f}) {
+    const Summary s = run(recommended_config(n), {});
+    ASSERT_EQ(s.first_fault, law::Fault::kNone) << "n = " << n;
+    EXPECT_LT(s.u_jump_at_tf, 0.05) << "n = " << n;
+    EXPECT_LT(s.max_abs_u, 25.0) << "n = " << n;
+  }
+}
+
+// With the paper's equal layers S1 ~ n q~ and S2 ~ q~ at tf: sat() and so
+// the torque step by a fraction of v ||M0||, several N m.
+TEST(ClosedLoopTest, PapersEqualLayersStepTheTorqueAtTf) {
+  Config c = recommended_config();
+  c.law.ntsmc_layer = law::NtsmcLayer::kSameAsTvsmc;
+  const Summary s = run(c, {});
+  EXPECT_GT(s.u_jump_at_tf, 1.0);
+}
+
+// The bus case: one sample of delay and the wire's integer units. A layer
+// sized for the delay (eps = 0.01, layer_dt = 4 dt) keeps the loop quiet;
+// the price is a larger error, still within eps / n at tf.
+TEST(ClosedLoopTest, OneSampleDelayAndWireQuantizationStayWithinTheLayer) {
+  Config c = recommended_config();
+  c.delay_samples = 1;
+  c.wire = true;
+  c.law.eps = 0.01f;
+  c.law.layer_dt_s = 4e-3f;
+  const Summary s = run(c, {});
+  ASSERT_EQ(s.first_fault, law::Fault::kNone);
+  EXPECT_LT(max_abs2(s.e_tf), 0.01 / 3.0);
+  EXPECT_LT(s.max_abs_e_after_tf, 2.0 * 0.01);
+  EXPECT_LT(s.max_du_elsewhere, 2.0);
+}
+
+TEST(ClosedLoopTest, RunIsDeterministic) {
+  const Config c = recommended_config();
+  std::vector<double> a, b;
+  run(c, [&](const Sample& s) { a.push_back(static_cast<double>(s.u_cmd_Nm[0])); });
+  run(c, [&](const Sample& s) { b.push_back(static_cast<double>(s.u_cmd_Nm[0])); });
+  EXPECT_EQ(a, b);
+}
+
+}  // namespace
+}  // namespace ftsmc::sim

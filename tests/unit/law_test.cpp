@@ -1,0 +1,283 @@
+// The control law against the paper's statements, one property per test.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "ftsmc/law.hpp"
+
+namespace ftsmc::law {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr float kInf = std::numeric_limits<float>::infinity();
+constexpr float kDeg = 3.14159265f / 180.0f;
+
+// The paper's initial state.
+Measurement paper_initial() {
+  return {{70.0f * kDeg, 50.0f * kDeg}, {20.0f * kDeg, -20.0f * kDeg}};
+}
+
+// A measurement at reference + error.
+Measurement at(const RefSample& r, const Vec2& e, const Vec2& de) {
+  return {r.q_rad + e, r.dq_radps + de};
+}
+
+State armed(const Params& p, const Measurement& m = paper_initial()) {
+  State s;
+  EXPECT_EQ(arm(p, s, m, PaperReference().sample(0.0f)), Fault::kNone);
+  return s;
+}
+
+void expect_zero_torque(const Command& c) {
+  EXPECT_EQ(c.torque_Nm[0], 0.0f);
+  EXPECT_EQ(c.torque_Nm[1], 0.0f);
+}
+
+TEST(LawTest, SlidingVariableIsExactlyZeroAtArming) {
+  for (float n : {3.0f, 4.0f, 5.0f}) {
+    Params p;
+    p.n = n;
+    const State s = armed(p);
+    const Command c = step(p, s, 0.0f, paper_initial(), PaperReference().sample(0.0f));
+    ASSERT_EQ(c.fault, Fault::kNone);
+    EXPECT_EQ(c.phase, Phase::kTvsmcReaching);
+    EXPECT_EQ(c.s[0], 0.0f) << "n = " << n;
+    EXPECT_EQ(c.s[1], 0.0f) << "n = " << n;
+  }
+}
+
+TEST(LawTest, AlphaStartsAtMinusSigmaZeroAndVanishesWithItsRateAtT) {
+  for (float T : {1.0f, 0.7f, 2.5f}) {
+    Params p;
+    p.T_s = T;
+    const State s = armed(p);
+    const Vec2 a0 = alpha(p, s, 0.0f);
+    EXPECT_EQ(a0[0], s.D[0]);
+    EXPECT_EQ(a0[1], s.D[1]);
+    const Vec2 aT = alpha(p, s, T);
+    const Vec2 daT = alpha_dot(p, s, T);
+    // A T^2 + B T + D cancels to zero up to float rounding of terms of size
+    // |D| (~6 here): 4 ulp of |D|.
+    const float tol = 4.0f * 6e-7f * max_abs(s.D);
+    EXPECT_NEAR(aT[0], 0.0f, tol) << "T = " << T;
+    EXPECT_NEAR(aT[1], 0.0f, tol);
+    EXPECT_NEAR(daT[0], 0.0f, tol / T);
+    EXPECT_NEAR(daT[1], 0.0f, tol / T);
+    // Truncated after T (13).
+    const Vec2 after = alpha(p, s, T * 1.0001f);
+    EXPECT_EQ(after[0], 0.0f);
+    EXPECT_EQ(alpha_dot(p, s, T * 1.0001f)[1], 0.0f);
+  }
+}
+
+TEST(LawTest, AlphaIsExactlyZeroAtTWhenTIsOne) {
+  const Params p;  // T = 1: A = D, B = -2D, all exact in float
+  const State s = armed(p);
+  EXPECT_EQ(alpha(p, s, 1.0f)[0], 0.0f);
+  EXPECT_EQ(alpha(p, s, 1.0f)[1], 0.0f);
+  EXPECT_EQ(alpha_dot(p, s, 1.0f)[0], 0.0f);
+}
+
+// Theorem 1: on sigma = 0 the error is q~ = ln(1 + b (tf - t)^n) (9) with
+// dq~ from (10). The law's S (= sigma after T) must vanish along it.
+TEST(LawTest, AnalyticSolutionOfTheoremOneLiesOnTheSurface) {
+  for (float n : {3.0f, 4.0f, 5.0f}) {
+    Params p;
+    p.n = n;
+    const State s = armed(p);
+    const PaperReference ref;
+    const double t1 = 1.5, tf = 5.0;
+    for (double q1 : {0.3, -0.2, 1.2}) {
+      const double b = (std::exp(q1) - 1.0) / std::pow(tf - t1, n);
+      for (double t = t1; t < tf - 0.05; t += 0.1) {
+        const double tau = tf - t;
+        const double e = std::log(1.0 + b * std::pow(tau, n));
+        const double de = -b * n * std::pow(tau, n - 1) / (1.0 + b * std::pow(tau, n));
+        const float tt = static_cast<float>(t);
+        const RefSample r = ref.sample(tt);
+        // Build the measurement in double so the float error is only one rounding.
+        Measurement m;
+        for (int i = 0; i < 2; ++i) {
+          m.q_rad[i] = static_cast<float>(static_cast<double>(r.q_rad[i]) + e);
+          m.dq_radps[i] = static_cast<float>(static_cast<double>(r.dq_radps[i]) + de);
+        }
+        const Command c = step(p, s, tt, m, r);
+        ASSERT_EQ(c.fault, Fault::kNone);
+        // sigma's terms are O(n) ~ 3..5 and the float rounding of q (|q| ~ 2)
+        // is 1.2e-7 rad, amplified by n e^{-q~} <= 5 * 1.4: 2e-6 covers it.
+        EXPECT_NEAR(c.s[0], 0.0f, 2e-6f) << "n=" << n << " q1=" << q1 << " t=" << t;
+        EXPECT_NEAR(c.s[1], 0.0f, 2e-6f);
+      }
+    }
+  }
+}
+
+// And (9) is the solution of sigma = 0, i.e. of dq~ = -n (1 - e^{-q~})/(tf - t) (7):
+// integrate (7) independently and compare.
+TEST(LawTest, TheoremOneOdeIntegratesToTheClosedForm) {
+  const double n = 3.0, t1 = 1.0, tf = 5.0, q1 = 0.8;
+  const double b = (std::exp(q1) - 1.0) / std::pow(tf - t1, n);
+  auto f = [&](double t, double q) { return -n * (1.0 - std::exp(-q)) / (tf - t); };
+  double q = q1, t = t1;
+  const double h = 1e-4;
+  while (t < 4.5 - 1e-12) {
+    const double k1 = f(t, q), k2 = f(t + h / 2, q + h / 2 * k1), k3 = f(t + h / 2, q + h / 2 * k2),
+                 k4 = f(t + h, q + h * k3);
+    q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    t += h;
+  }
+  EXPECT_NEAR(q, std::log(1.0 + b * std::pow(tf - t, n)), 1e-10);
+}
+
+TEST(LawTest, NtsmcTorqueIsFiniteAndExactAtZeroVelocityError) {
+  const Params p;
+  const State s = armed(p);
+  const PaperReference ref;
+  const float t = 7.0f;
+  const RefSample r = ref.sample(t);
+  const Command c = step(p, s, t, at(r, {}, {}), r);
+  ASSERT_EQ(c.fault, Fault::kNone);
+  EXPECT_EQ(c.phase, Phase::kNtsmc);
+  // On the target: S2 = 0, F = qdd_d, so u = M0 qdd_d + C0 dq + G0 (29).
+  const DynamicsTerms nom = terms(p.nominal, r.q_rad, r.dq_radps);
+  const Vec2 u = nom.M * r.ddq_radps2 + nom.Cdq + nom.G;
+  EXPECT_FLOAT_EQ(c.torque_Nm[0], u[0]);
+  EXPECT_FLOAT_EQ(c.torque_Nm[1], u[1]);
+  // And finite for the smallest non-zero errors (|dq~|^(2-beta) with denormals).
+  for (float de : {std::numeric_limits<float>::denorm_min(), -1e-30f, 1e-12f}) {
+    const Command d = step(p, s, t, at(r, {0.0f, 0.0f}, {de, -de}), r);
+    ASSERT_EQ(d.fault, Fault::kNone);
+    EXPECT_TRUE(is_finite(d.torque_Nm));
+    EXPECT_NEAR(d.torque_Nm[0], u[0], 1e-3f);
+  }
+}
+
+// paper-notes 8: with dq~ off the surface, the plain 1/(tf - t) gain would
+// give |u| ~ M0 |dq~| (n - 1)/(tf - t) -> 2e4 N m one microsecond before tf.
+// The guard caps the divisor at tau_min.
+TEST(LawTest, TauGuardBoundsTheTorqueJustBeforeTf) {
+  const Params p;
+  const State s = armed(p);
+  const PaperReference ref;
+  const Vec2 de{0.01f, -0.01f};
+  for (float dt_before : {1e-2f, 1e-3f, 1e-6f, 0.0f}) {
+    const float t = p.tf_s - dt_before;
+    const RefSample r = ref.sample(t);
+    const Command c = step(p, s, t, at(r, {}, de), r);
+    ASSERT_EQ(c.fault, Fault::kNone);
+    EXPECT_GE(c.tau_s, p.tau_min_s);
+    // Bound: ||M0|| (|qdd_d| + |dq~| (n - 1)/tau_min + v) + |C0 dq| + |G0|,
+    // with ||M0||_inf <= 2.2 kg m^2, |qdd_d| <= 0.92, 0.01 * 2/0.01 = 2, v = 5,
+    // |G0| <= 9.81 * (0.8 + 0.4) = 11.8: 2.2 * 7.92 + 11.8 + 1 < 31 N m.
+    EXPECT_LT(max_abs(c.torque_Nm), 31.0f) << "t = tf - " << dt_before;
+  }
+}
+
+TEST(LawTest, ExponentialTermCannotOverflowFloat) {
+  Params p;
+  p.max_abs_error_rad = kMaxErrorLimit_rad;
+  const State s = armed(p);
+  const PaperReference ref;
+  const RefSample r = ref.sample(2.0f);
+  // q~ = -100 rad would make e^{-q~} = Inf.
+  for (float e : {-100.0f, 100.0f, -20.5f, 3e38f}) {
+    const Command c = step(p, s, 2.0f, at(r, {e, 0.0f}, {}), r);
+    EXPECT_EQ(c.fault, Fault::kErrorOutOfRange) << e;
+    expect_zero_torque(c);
+  }
+  // At the limit the torque is huge but finite.
+  const Command c = step(p, s, 2.0f, at(r, {-19.9f, 0.0f}, {}), r);
+  EXPECT_EQ(c.fault, Fault::kNone);
+  EXPECT_TRUE(is_finite(c.torque_Nm));
+}
+
+TEST(LawTest, EveryBadInputGivesItsOwnFaultAndZeroTorque) {
+  const Params p;
+  const State s = armed(p);
+  const PaperReference ref;
+  const RefSample r = ref.sample(1.0f);
+  const Measurement good = at(r, {0.1f, 0.1f}, {});
+  RefSample bad_ref = r;
+  bad_ref.ddq_radps2[1] = kNaN;
+  struct Case {
+    const char* what;
+    Command c;
+    Fault want;
+  };
+  Params bad_p = p;
+  bad_p.n = 2.0f;
+  const Case cases[] = {
+      {"NaN q", step(p, s, 1.0f, {{kNaN, 0.0f}, {}}, r), Fault::kNonFiniteMeasurement},
+      {"Inf dq", step(p, s, 1.0f, {r.q_rad, {0.0f, -kInf}}, r), Fault::kNonFiniteMeasurement},
+      {"NaN reference", step(p, s, 1.0f, good, bad_ref), Fault::kNonFiniteReference},
+      {"NaN time", step(p, s, kNaN, good, r), Fault::kNonFiniteTime},
+      {"Inf time", step(p, s, kInf, good, r), Fault::kNonFiniteTime},
+      {"negative time", step(p, s, -1e-3f, good, r), Fault::kTimeBeforeArming},
+      {"not armed", step(p, State{}, 1.0f, good, r), Fault::kNotArmed},
+      {"invalid params", step(bad_p, s, 1.0f, good, r), Fault::kInvalidParams},
+      {"too fast", step(p, s, 1.0f, {r.q_rad, {150.0f, 0.0f}}, r), Fault::kVelocityOutOfRange},
+  };
+  for (const Case& k : cases) {
+    EXPECT_EQ(k.c.fault, k.want) << k.what;
+    expect_zero_torque(k.c);
+  }
+}
+
+TEST(LawTest, ArmRefusesBadInputsAndStaysDisarmed) {
+  const Params p;
+  State s;
+  EXPECT_EQ(arm(p, s, {{kNaN, 0.0f}, {}}, PaperReference().sample(0.0f)),
+            Fault::kNonFiniteMeasurement);
+  EXPECT_FALSE(s.armed);
+  Params bad = p;
+  bad.eps = 0.0f;
+  EXPECT_EQ(arm(bad, s, paper_initial(), PaperReference().sample(0.0f)), Fault::kInvalidParams);
+  EXPECT_FALSE(s.armed);
+}
+
+TEST(LawTest, PhasesSwitchAtTAndTf) {
+  const Params p;
+  EXPECT_EQ(phase_at(p, 0.0f), Phase::kTvsmcReaching);
+  EXPECT_EQ(phase_at(p, 1.0f), Phase::kTvsmcReaching);
+  EXPECT_EQ(phase_at(p, 1.001f), Phase::kTvsmc);
+  EXPECT_EQ(phase_at(p, 5.0f), Phase::kTvsmc);
+  EXPECT_EQ(phase_at(p, 5.001f), Phase::kNtsmc);
+}
+
+TEST(LawTest, BumplessLayerMatchesSaturationAcrossTf) {
+  // At tf with q~ small and dq~ = 0: S1 = n (1 - e^{-q~}) ~ n q~, S2 = q~.
+  Params p;
+  p.ntsmc_layer = NtsmcLayer::kScaledByOneOverN;
+  const State s = armed(p);
+  const PaperReference ref;
+  const Vec2 e{2e-4f, -1e-4f};
+  const RefSample r0 = ref.sample(p.tf_s);
+  const Command before = step(p, s, p.tf_s, at(r0, e, {}), r0);
+  const float t1 = p.tf_s + 1e-6f;
+  const RefSample r1 = ref.sample(t1);
+  const Command after = step(p, s, t1, at(r1, e, {}), r1);
+  ASSERT_EQ(after.phase, Phase::kNtsmc);
+  EXPECT_NEAR(before.sat_s[0], after.sat_s[0], 1e-3f);
+  EXPECT_NEAR(before.sat_s[1], after.sat_s[1], 1e-3f);
+  // The paper's equal layers differ by a factor ~n there.
+  p.ntsmc_layer = NtsmcLayer::kSameAsTvsmc;
+  const Command paper_after = step(p, s, t1, at(r1, e, {}), r1);
+  EXPECT_GT(std::fabs(before.sat_s[0] - paper_after.sat_s[0]), 0.2f);
+}
+
+TEST(LawTest, SampledLayerShrinksToEpsAtTf) {
+  Params p;
+  p.layer_dt_s = 1e-3f;
+  p.v = 20.0f;
+  const State s = armed(p);
+  const PaperReference ref;
+  const RefSample r = ref.sample(0.5f);
+  // max(1e-3, 1e-3 * 4.5 * 20) = 0.09 at t = 0.5; eps at tf.
+  EXPECT_FLOAT_EQ(step(p, s, 0.5f, at(r, {}, {}), r).eps, 0.09f);
+  const RefSample rf = ref.sample(p.tf_s);
+  EXPECT_FLOAT_EQ(step(p, s, p.tf_s, at(rf, {}, {}), rf).eps, p.eps);
+}
+
+}  // namespace
+}  // namespace ftsmc::law
