@@ -166,6 +166,26 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   return sum;
 }
 
+VPick pick_v(const Config& c, double margin, int max_iter) {
+  VPick r;
+  Config k = c;
+  for (r.runs = 1; r.runs <= max_iter; ++r.runs) {
+    const Summary s = run(k, {});
+    r.v = k.law.v;
+    r.max_minv_d = std::max(s.max_minv_d[0], s.max_minv_d[1]);
+    if (s.first_fault == law::Fault::kNone &&
+        static_cast<double>(k.law.v) >= margin * r.max_minv_d) {
+      r.ok = true;
+      return r;
+    }
+    // Round up to 0.5 so that the result is a number a person would write.
+    const double next = std::ceil(2.0 * margin * r.max_minv_d) / 2.0;
+    k.law.v = static_cast<float>(std::max(next, static_cast<double>(k.law.v) + 0.5));
+  }
+  r.runs = max_iter;
+  return r;
+}
+
 std::string summary_json(const Config& c, const Summary& s) {
   char buf[4096];
   const auto& p = c.law;

@@ -68,6 +68,20 @@ struct Summary {
 // Runs the loop; `on_sample` (may be empty) sees every sample.
 Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample);
 
+// Picks v from the uncertainty seen along the trajectory (paper-notes 7):
+// Theorem 2 needs v > ||M0^-1 d||max, and d itself depends on v through the
+// accelerations the law commands. Iterates v <- margin * max|M0^-1 d| from
+// the configured v until the run meets v >= margin * max|M0^-1 d|
+// (at most `max_iter` runs). Returns the v found (or the last tried) and
+// the number of runs; `ok` tells whether the margin was met.
+struct VPick {
+  float v = 0.0f;
+  int runs = 0;
+  bool ok = false;
+  double max_minv_d = 0.0;
+};
+VPick pick_v(const Config& c, double margin, int max_iter = 12);
+
 std::string summary_json(const Config& c, const Summary& s);
 
 }  // namespace ftsmc::sim

@@ -27,6 +27,7 @@ const char* kUsage =
     "  --true-m1 X       true plant m1 [kg]                                [0.5]\n"
     "  --true-m2 X       true plant m2 [kg]                                [0.8]\n"
     "  --no-disturbance  no external disturbance u_d\n"
+    "  --pick-v MARGIN   choose v >= MARGIN x max|M0^-1 d| along the run, then run with it\n"
     "Output:\n"
     "  --csv FILE            trajectory, one row per sample\n"
     "  --summary-json FILE   summary (- for stdout)\n";
@@ -57,6 +58,7 @@ int main(int argc, char** argv) {
   using namespace ftsmc;
   sim::Config cfg;
   std::string csv_path, json_path;
+  double pick_margin = 0.0;
 
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -98,6 +100,10 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0))
         return fail(flag + ": must be a mass > 0 kg");
       (flag == "--true-m1" ? cfg.plant.m1_kg : cfg.plant.m2_kg) = d;
+    } else if (flag == "--pick-v") {
+      if (!cli::parse_double(value, d) || !(d >= 1.0) || d > 10.0)
+        return fail("--pick-v: margin must be a number in [1, 10]");
+      pick_margin = d;
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {
@@ -111,6 +117,14 @@ int main(int argc, char** argv) {
     return fail(std::string(cli::flag_for(st)) + ": " + law::to_string(st));
   }
 
+  if (pick_margin > 0.0) {
+    const sim::VPick pk = sim::pick_v(cfg, pick_margin);
+    std::fprintf(stderr, "ftsmc-sim: picked v = %.9g after %d runs (max |M0^-1 d| = %.4g, margin %.3g)%s\n",
+                 static_cast<double>(pk.v), pk.runs, pk.max_minv_d, pick_margin,
+                 pk.ok ? "" : " -- margin NOT met");
+    cfg.law.v = pk.v;
+    if (!pk.ok) return fail("--pick-v: no v met the margin within the iteration limit");
+  }
   std::string csv;
   if (!csv_path.empty()) {
     csv.reserve(static_cast<size_t>(cfg.duration_s * cfg.rate_hz + 2) * 200);
