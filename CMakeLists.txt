@@ -10,7 +10,8 @@ option(FTSMC_BUILD_TESTS "Build the host tests (GoogleTest) and benchmarks" ON)
 option(FTSMC_SANITIZE "Build host code with AddressSanitizer and UBSan" OFF)
 
 if(FTSMC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  # vptr checking needs RTTI, which the firmware is built without (-fno-rtti).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=vptr -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

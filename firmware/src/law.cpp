@@ -89,13 +89,6 @@ Vec2 sat(const Vec2& s, float eps) {
   return {s[0] / (abs_f(s[0]) + eps), s[1] / (abs_f(s[1]) + eps)};
 }
 
-Command fault_command(Fault f, Phase ph) {
-  Command c;
-  c.phase = ph;
-  c.fault = f;
-  return c;
-}
-
 }  // namespace
 
 Vec2 alpha(const Params& p, const State& s, float t_s) {
@@ -132,36 +125,57 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
 
 Command step(const Params& p, const State& s, float t_s, const Measurement& m,
              const RefSample& ref) {
-  if (validate(p) != ParamStatus::kOk) return fault_command(Fault::kInvalidParams, Phase::kDisarmed);
-  if (!s.armed) return fault_command(Fault::kNotArmed, Phase::kDisarmed);
-  if (!is_finite(t_s)) return fault_command(Fault::kNonFiniteTime, Phase::kDisarmed);
-  if (t_s < 0.0f) return fault_command(Fault::kTimeBeforeArming, Phase::kDisarmed);
-
+  // One Command, returned from every path: the compiler builds it in the
+  // caller's slot (NRVO), which keeps this frame small (the stack budget in
+  // toolchain/budgets.txt is 256 B for the whole step).
   Command c;
+  if (validate(p) != ParamStatus::kOk) {
+    c.fault = Fault::kInvalidParams;
+    return c;
+  }
+  if (!s.armed) {
+    c.fault = Fault::kNotArmed;
+    return c;
+  }
+  if (!is_finite(t_s)) {
+    c.fault = Fault::kNonFiniteTime;
+    return c;
+  }
+  if (t_s < 0.0f) {
+    c.fault = Fault::kTimeBeforeArming;
+    return c;
+  }
   c.phase = phase_at(p, t_s);
-  const Fault f = check_inputs(p, m, ref, c.error_rad, c.derror_radps);
-  if (f != Fault::kNone) return fault_command(f, c.phase);
+  c.fault = check_inputs(p, m, ref, c.error_rad, c.derror_radps);
+  if (c.fault != Fault::kNone) {
+    c.error_rad = {};
+    c.derror_radps = {};
+    return c;
+  }
   const Vec2& e = c.error_rad;
   const Vec2& de = c.derror_radps;
 
-  const DynamicsTerms nom = terms(p.nominal, m.q_rad, m.dq_radps);
   Vec2 accel;  // the bracket multiplied by M0, before the switching term
   if (c.phase != Phase::kNtsmc) {
     // (31) S1 = (tf - t) dq~ + n (1 - e^{-q~}) + alpha(t).
-    const float tf_minus_t = p.tf_s - t_s;
-    c.s = de * tf_minus_t + exp_term(p.n, e) + alpha(p, s, t_s);
     // (32) M0/(tf - t) E, E = dq~ + (tf - t) qdd_d - n dq~ e^{-q~} - alpha',
     // written as M0 [qdd_d + (dq~ (1 - n e^{-q~}) - alpha') / tau] so that the
     // guard tau = max(tf - t, tau_min) touches only the singular part (the
     // reference acceleration is not scaled by it). paper-notes 3: the
     // printed qdd~_d is the reference acceleration qdd_d.
+    const float tf_minus_t = p.tf_s - t_s;
     c.tau_s = tf_minus_t > p.tau_min_s ? tf_minus_t : p.tau_min_s;
-    const Vec2 ad = alpha_dot(p, s, t_s);
     const float inv_tau = 1.0f / c.tau_s;
+    const Vec2 a = alpha(p, s, t_s);
+    const Vec2 ad = alpha_dot(p, s, t_s);
     for (int i = 0; i < 2; ++i) {
-      const float singular = de[i] * (1.0f - p.n * std::exp(-e[i])) - ad[i];
-      accel[i] = ref.ddq_radps2[i] + singular * inv_tau;
+      // |q~| <= max_abs_error_rad <= 20, so e^{-q~} <= 4.9e8: finite.
+      const float exp_neg = std::exp(-e[i]);
+      c.s[i] = de[i] * tf_minus_t + p.n * (1.0f - exp_neg) + a[i];
+      accel[i] = ref.ddq_radps2[i] + (de[i] * (1.0f - p.n * exp_neg) - ad[i]) * inv_tau;
     }
+    const float sampled = p.layer_dt_s * tf_minus_t * p.v;
+    c.eps = sampled > p.eps ? sampled : p.eps;
   } else {
     // (22) S2 = q~ + K |dq~|^beta sgn(dq~); (24) F = qdd_d - dq~/(K beta |dq~|^(beta-1)),
     // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
@@ -174,20 +188,18 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
       c.s[i] = e[i] + p.K * std::pow(a, beta) * sg;
       accel[i] = ref.ddq_radps2[i] - sg * std::pow(a, 2.0f - beta) * inv_k_beta;
     }
-  }
-  if (c.phase == Phase::kNtsmc) {
     c.eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
-  } else {
-    const float sampled = p.layer_dt_s * (p.tf_s - t_s) * p.v;
-    c.eps = sampled > p.eps ? sampled : p.eps;
   }
   c.sat_s = sat(c.s, c.eps);
-  c.torque_Nm = nom.M * (accel - c.sat_s * p.v) + nom.Cdq + nom.G;
+  // M0 (accel - v sat(S)) + C0 dq + G0, the terms one at a time rather than
+  // through terms(): one DynamicsTerms less on the deepest stack path.
+  c.torque_Nm = inertia(p.nominal, m.q_rad) * (accel - c.sat_s * p.v) +
+                coriolis(p.nominal, m.q_rad, m.dq_radps) * m.dq_radps + gravity(p.nominal, m.q_rad);
   if (!is_finite(c.torque_Nm) || !is_finite(c.s)) {
-    Command bad = fault_command(Fault::kNonFiniteTorque, c.phase);
-    bad.error_rad = c.error_rad;
-    bad.derror_radps = c.derror_radps;
-    return bad;
+    c.fault = Fault::kNonFiniteTorque;
+    c.torque_Nm = {};
+    c.s = {};
+    c.sat_s = {};
   }
   return c;
 }

@@ -1,11 +1,9 @@
 #include "ftsmc/model.hpp"
 
-#include <cmath>
-
 namespace ftsmc {
 
 Mat2 inertia(const TwoLinkParams& p, const Vec2& q_rad) {
-  const float c2 = std::cos(q_rad[1]);
+  const float c2 = sin_cos(q_rad[1]).cos;
   const float m2l2l2 = p.m2_kg * p.l2_m * p.l2_m;
   const float m2l1l2 = p.m2_kg * p.l1_m * p.l2_m;
   const float m11 = (p.m1_kg + p.m2_kg) * p.l1_m * p.l1_m + m2l2l2 + 2.0f * m2l1l2 * c2;
@@ -14,13 +12,13 @@ Mat2 inertia(const TwoLinkParams& p, const Vec2& q_rad) {
 }
 
 Mat2 coriolis(const TwoLinkParams& p, const Vec2& q_rad, const Vec2& dq_radps) {
-  const float h = p.m2_kg * p.l1_m * p.l2_m * std::sin(q_rad[1]);
+  const float h = p.m2_kg * p.l1_m * p.l2_m * sin_cos(q_rad[1]).sin;
   return {-h * dq_radps[1], -h * (dq_radps[0] + dq_radps[1]), h * dq_radps[0], 0.0f};
 }
 
 Vec2 gravity(const TwoLinkParams& p, const Vec2& q_rad) {
-  const float c1 = std::cos(q_rad[0]);
-  const float c12 = std::cos(q_rad[0] + q_rad[1]);
+  const float c1 = sin_cos(q_rad[0]).cos;
+  const float c12 = sin_cos(q_rad[0] + q_rad[1]).cos;
   const float g2 = p.m2_kg * p.l2_m * c12 * p.g_mps2;
   return {(p.m1_kg + p.m2_kg) * p.l1_m * c1 * p.g_mps2 + g2, g2};
 }
@@ -30,8 +28,8 @@ DynamicsTerms terms(const TwoLinkParams& p, const Vec2& q_rad, const Vec2& dq_ra
 }
 
 float potential_energy_J(const TwoLinkParams& p, const Vec2& q_rad) {
-  return p.g_mps2 * ((p.m1_kg + p.m2_kg) * p.l1_m * std::sin(q_rad[0]) +
-                     p.m2_kg * p.l2_m * std::sin(q_rad[0] + q_rad[1]));
+  return p.g_mps2 * ((p.m1_kg + p.m2_kg) * p.l1_m * sin_cos(q_rad[0]).sin +
+                     p.m2_kg * p.l2_m * sin_cos(q_rad[0] + q_rad[1]).sin);
 }
 
 float kinetic_energy_J(const TwoLinkParams& p, const Vec2& q_rad, const Vec2& dq_radps) {

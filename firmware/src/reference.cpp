@@ -1,7 +1,5 @@
 #include "ftsmc/reference.hpp"
 
-#include <cmath>
-
 namespace ftsmc {
 
 namespace {
@@ -12,8 +10,9 @@ constexpr float kPhase_rad = 1.26f;
 
 RefSample PaperReference::sample(float t_s) const {
   const float arg = kPhase_rad - t_s;
-  const float c = std::cos(arg);
-  const float s = std::sin(arg);
+  const SinCos sc = sin_cos(arg);
+  const float c = sc.cos;
+  const float s = sc.sin;
   const float q = -kHalfPi + kAmplitude_rad * (1.0f - c);
   const float dq = -kAmplitude_rad * s;  // d/dt cos(1.26 - t) = sin(1.26 - t)
   const float ddq = kAmplitude_rad * c;

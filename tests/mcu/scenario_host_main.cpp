@@ -17,6 +17,6 @@ int main() {
   const Summary paper = run_scenario(paper_case());
   write_summary("paper", paper, put_line, nullptr);
   const Summary bounded = run_scenario(bounded_v_case());
-  write_summary("v20", bounded, put_line, nullptr);
+  write_summary("recommended", bounded, put_line, nullptr);
   return exit_status(bounded);
 }

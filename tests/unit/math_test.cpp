@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "ftsmc/math.hpp"
@@ -56,6 +58,39 @@ TEST(MathTest, Inverse2TimesMatrixIsIdentity) {
   Mat2 untouched{9.0f, 9.0f, 9.0f, 9.0f};
   EXPECT_FALSE(inverse2(Mat2{1.0f, 1.0f, 1.0f, 1.0f}, untouched));
   EXPECT_EQ(untouched.a00, 9.0f);
+}
+
+TEST(MathTest, SinCosIsWithinThreeTenthsOfAMicroradianOfDoubleOverAThousandRadians) {
+  double worst_s = 0.0, worst_c = 0.0;
+  for (int i = -2000000; i <= 2000000; ++i) {
+    const float x = static_cast<float>(i) * 5e-4f;  // [-1000, 1000] rad
+    const SinCos sc = sin_cos(x);
+    worst_s = std::max(worst_s, std::fabs(sc.sin - std::sin(static_cast<double>(x))));
+    worst_c = std::max(worst_c, std::fabs(sc.cos - std::cos(static_cast<double>(x))));
+  }
+  // Truncation 6e-8 + reduction and Horner rounding; libm's float sin is
+  // within ~6e-8, so this costs at most 2.4e-7 of accuracy.
+  EXPECT_LT(worst_s, 3e-7);
+  EXPECT_LT(worst_c, 3e-7);
+}
+
+TEST(MathTest, SinCosIsExactAtZeroAndOddEven) {
+  EXPECT_EQ(sin_cos(0.0f).sin, 0.0f);
+  EXPECT_EQ(sin_cos(0.0f).cos, 1.0f);
+  for (float x : {0.1f, 1.0f, 2.0f, 3.0f, 3.2f, 10.0f, 123.4f}) {
+    EXPECT_EQ(sin_cos(-x).sin, -sin_cos(x).sin) << x;
+    EXPECT_EQ(sin_cos(-x).cos, sin_cos(x).cos) << x;
+  }
+}
+
+TEST(MathTest, SinCosGivesNaNOutsideItsRangeInsteadOfGarbage) {
+  for (float x : {kNaN, kInf, -kInf, 4.1e5f, -1e30f}) {
+    const SinCos sc = sin_cos(x);
+    EXPECT_FALSE(is_finite(sc.sin)) << x;
+    EXPECT_FALSE(is_finite(sc.cos)) << x;
+  }
+  EXPECT_TRUE(is_finite(sin_cos(kMaxTrigArg_rad).sin));
+  EXPECT_NEAR(sin_cos(kMaxTrigArg_rad).sin, std::sin(static_cast<double>(kMaxTrigArg_rad)), 1e-3);
 }
 
 }  // namespace

@@ -19,6 +19,29 @@ constexpr bool is_finite(float x) {
 
 constexpr float abs_f(float x) { return x < 0.0f ? -x : x; }
 
+// sin and cos of one angle, in float, without libm.
+//
+// Why not std::sin/std::cos: newlib's cosf/sinf reach a large-argument
+// reduction (__kernel_rem_pio2f) with a 416 B stack frame, which alone
+// exceeds the control step's stack budget (256 B), and glibc and newlib
+// round differently, so the host and the MCU would disagree in the last
+// bit. This version is the same code on every ISA.
+//
+// Method: x is reduced to r in [-pi, pi] by r = x - k 2pi with a two-part
+// (Cody-Waite) 2pi, exact for |k| <= 2^16; r is folded into [-pi/2, pi/2],
+// where Taylor series (sin to x^11, cos to x^12) are within 6e-8. Measured error
+// against double sin/cos over [-1e3, 1e3]: below 3e-7 (tests/unit/math_test).
+// Accepts |x| <= kMaxTrigArg_rad; beyond it (where a float angle has lost
+// its sub-milliradian resolution) and for NaN/Inf both results are NaN, so
+// a caller's non-finite check turns it into a fault rather than a silently
+// wrong torque.
+struct SinCos {
+  float sin;
+  float cos;
+};
+constexpr float kMaxTrigArg_rad = 4.0e5f;  // |k| <= 2^16 keeps k * 6.28125f exact
+SinCos sin_cos(float x_rad);
+
 // sgn with sgn(0) = 0, as the paper's sgn().
 constexpr float sign_f(float x) { return x > 0.0f ? 1.0f : (x < 0.0f ? -1.0f : 0.0f); }
 

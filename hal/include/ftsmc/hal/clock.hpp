@@ -1,0 +1,62 @@
+// Monotonic time and a periodic tick.
+//
+// A Clock is any type with `uint64_t now_us() const`: microseconds since an
+// arbitrary origin, never going backwards. 64 bits of microseconds wrap after
+// 584 000 years; a 32-bit millisecond counter would wrap after 49.7 days,
+// shorter than a machine's uptime.
+#pragma once
+
+#include <cstdint>
+#include <type_traits>
+#include <utility>
+
+namespace ftsmc::hal {
+
+template <class C, class = void>
+struct is_clock : std::false_type {};
+template <class C>
+struct is_clock<C, std::void_t<decltype(std::declval<const C&>().now_us())>>
+    : std::is_same<decltype(std::declval<const C&>().now_us()), uint64_t> {};
+template <class C>
+inline constexpr bool is_clock_v = is_clock<C>::value;
+
+// A manually advanced clock for tests and for deterministic replays.
+class ManualClock {
+ public:
+  uint64_t now_us() const { return now_us_; }
+  void advance_us(uint64_t d_us) { now_us_ += d_us; }
+  void set_us(uint64_t t_us) { now_us_ = t_us > now_us_ ? t_us : now_us_; }
+
+ private:
+  uint64_t now_us_ = 0;
+};
+
+// Fixed-period tick on absolute deadlines: deadline_k = start + k * period,
+// so jitter does not accumulate. When the caller is late by more than one
+// period the missed ticks are counted and skipped (catching up with a burst
+// of cycles would put a burst of frames on the bus).
+class PeriodicTick {
+ public:
+  constexpr PeriodicTick() = default;
+  constexpr PeriodicTick(uint64_t start_us, uint64_t period_us)
+      : next_us_(start_us), period_us_(period_us == 0 ? 1 : period_us) {}
+
+  // True once per period when now has reached the current deadline.
+  bool due(uint64_t now_us) {
+    if (now_us < next_us_) return false;
+    const uint64_t late = (now_us - next_us_) / period_us_;
+    missed_ += late;
+    next_us_ += (late + 1) * period_us_;
+    return true;
+  }
+  uint64_t next_deadline_us() const { return next_us_; }
+  uint64_t period_us() const { return period_us_; }
+  uint64_t missed() const { return missed_; }
+
+ private:
+  uint64_t next_us_ = 0;
+  uint64_t period_us_ = 1000;
+  uint64_t missed_ = 0;
+};
+
+}  // namespace ftsmc::hal

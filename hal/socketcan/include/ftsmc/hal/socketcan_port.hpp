@@ -1,0 +1,78 @@
+// Linux SocketCAN backend: a raw CAN socket (PF_CAN, SOCK_RAW, CAN_RAW) on a
+// named interface, non-blocking, with kernel-side id filters and bus error
+// reporting. Satisfies the CanPort contract of hal/can.hpp (and implements
+// CanPortInterface for tools that pick the transport at run time).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <ctime>
+
+#include "ftsmc/hal/can.hpp"
+
+namespace ftsmc::hal {
+
+// Why open() failed. Numbered, never renumbered.
+enum class OpenStatus : uint8_t {
+  kOk = 0,
+  kNoCanSupport = 1,       // socket(PF_CAN) failed: the kernel has no CAN
+  kNoSuchInterface = 2,    // if_nametoindex failed
+  kInterfaceDown = 3,      // interface exists but is not IFF_UP
+  kNameTooLong = 4,        // longer than IFNAMSIZ - 1
+  kSocketError = 5,        // setsockopt/bind/fcntl failed
+  kTooManyFilters = 6,
+};
+
+class SocketCanPort final : public CanPortInterface {
+ public:
+  static constexpr size_t kMaxFilters = 32;
+
+  SocketCanPort() = default;
+  ~SocketCanPort();
+  SocketCanPort(const SocketCanPort&) = delete;
+  SocketCanPort& operator=(const SocketCanPort&) = delete;
+
+  // Receive only these 11-bit ids (exact match) before open(); none = all.
+  bool add_filter(uint32_t std_id);
+
+  // Opens `ifname`. On failure message() names the interface and the fix.
+  OpenStatus open(const char* ifname);
+  void close();
+  bool is_open() const { return fd_ >= 0; }
+  int fd() const { return fd_; }
+  const char* message() const { return msg_; }
+
+  CanStatus send(const CanFrame& f) override;
+  CanStatus receive(CanFrame& f) override;
+  BusState bus_state() const override { return bus_state_; }
+  // Kernel receive timestamp of the last frame (SO_TIMESTAMP is not used:
+  // the monotonic clock at receive() is what the control task wants).
+  uint64_t error_frames() const { return error_frames_; }
+  uint64_t would_block_tx() const { return would_block_tx_; }
+
+ private:
+  int fd_ = -1;
+  uint32_t filters_[kMaxFilters] = {};
+  size_t n_filters_ = 0;
+  BusState bus_state_ = BusState::kErrorActive;
+  uint64_t error_frames_ = 0;
+  uint64_t would_block_tx_ = 0;
+  char msg_[256] = {0};
+};
+
+// CLOCK_MONOTONIC in microseconds: satisfies the Clock contract of clock.hpp.
+class PosixMonotonicClock {
+ public:
+  uint64_t now_us() const {
+    timespec ts{};
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
+  }
+};
+
+// Waits until `fd` is readable or the monotonic clock reaches `deadline_us`
+// (ppoll: sub-millisecond timeout). Returns true when readable. EINTR
+// returns false (the caller re-checks its stop flag).
+bool wait_readable_until(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock);
+
+}  // namespace ftsmc::hal

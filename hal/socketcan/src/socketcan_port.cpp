@@ -1,0 +1,187 @@
+#include "ftsmc/hal/socketcan_port.hpp"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <linux/can.h>
+#include <linux/can/error.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+
+namespace ftsmc::hal {
+
+SocketCanPort::~SocketCanPort() { close(); }
+
+void SocketCanPort::close() {
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+}
+
+bool SocketCanPort::add_filter(uint32_t std_id) {
+  if (n_filters_ == kMaxFilters || std_id > kCanStdIdMask) return false;
+  filters_[n_filters_++] = std_id;
+  return true;
+}
+
+OpenStatus SocketCanPort::open(const char* ifname) {
+  close();
+  if (std::strlen(ifname) >= IFNAMSIZ) {
+    std::snprintf(msg_, sizeof msg_, "CAN interface name '%s' is longer than %d characters",
+                  ifname, IFNAMSIZ - 1);
+    return OpenStatus::kNameTooLong;
+  }
+  const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) {
+    std::snprintf(msg_, sizeof msg_,
+                  "socket(PF_CAN, SOCK_RAW, CAN_RAW) failed: %s. This kernel has no CAN "
+                  "support (modprobe can can-raw vcan) - on this machine run under "
+                  "host_sim/scripts/vcan-run -- CMD",
+                  std::strerror(errno));
+    return OpenStatus::kNoCanSupport;
+  }
+  const unsigned idx = if_nametoindex(ifname);
+  if (idx == 0) {
+    std::snprintf(msg_, sizeof msg_,
+                  "CAN interface '%s' does not exist: create it with 'sudo modprobe vcan && sudo ip "
+                  "link add dev %s type vcan && sudo ip link set up %s' (or run under "
+                  "host_sim/scripts/vcan-run, which exports FTSMC_CAN_IFACE)",
+                  ifname, ifname, ifname);
+    ::close(fd);
+    return OpenStatus::kNoSuchInterface;
+  }
+  ifreq ifr{};
+  std::memcpy(ifr.ifr_name, ifname, std::strlen(ifname) + 1);
+  if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && (ifr.ifr_flags & IFF_UP) == 0) {
+    std::snprintf(msg_, sizeof msg_,
+                  "CAN interface '%s' is down: bring it up with 'sudo ip link set up %s'", ifname,
+                  ifname);
+    ::close(fd);
+    return OpenStatus::kInterfaceDown;
+  }
+  // Exact-match filters on the 11-bit ids we need: the kernel drops the
+  // rest, so a busy bus does not wake us for other nodes' traffic.
+  if (n_filters_ > 0) {
+    can_filter flt[kMaxFilters];
+    for (size_t i = 0; i < n_filters_; ++i) {
+      flt[i].can_id = filters_[i];
+      flt[i].can_mask = CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG;
+    }
+    if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, flt,
+                   static_cast<socklen_t>(n_filters_ * sizeof(can_filter))) != 0) {
+      std::snprintf(msg_, sizeof msg_, "CAN_RAW_FILTER on '%s': %s", ifname, std::strerror(errno));
+      ::close(fd);
+      return OpenStatus::kSocketError;
+    }
+  }
+  // Bus errors come as error frames: controller problems (warning/passive),
+  // bus-off, restarts, lost arbitration is not an error.
+  const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT |
+                                  CAN_ERR_TRX | CAN_ERR_ACK | CAN_ERR_BUSOFF |
+                                  CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
+  if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
+    std::snprintf(msg_, sizeof msg_, "CAN_RAW_ERR_FILTER on '%s': %s", ifname,
+                  std::strerror(errno));
+    ::close(fd);
+    return OpenStatus::kSocketError;
+  }
+  sockaddr_can addr{};
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = static_cast<int>(idx);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    std::snprintf(msg_, sizeof msg_, "bind to CAN interface '%s': %s", ifname,
+                  std::strerror(errno));
+    ::close(fd);
+    return OpenStatus::kSocketError;
+  }
+  const int fl = fcntl(fd, F_GETFL, 0);
+  if (fl < 0 || fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) {
+    std::snprintf(msg_, sizeof msg_, "O_NONBLOCK on '%s': %s", ifname, std::strerror(errno));
+    ::close(fd);
+    return OpenStatus::kSocketError;
+  }
+  fd_ = fd;
+  std::snprintf(msg_, sizeof msg_, "opened CAN interface '%s'", ifname);
+  return OpenStatus::kOk;
+}
+
+CanStatus SocketCanPort::send(const CanFrame& f) {
+  if (fd_ < 0) return CanStatus::kNotOpen;
+  if (!frame_is_valid(f) || f.error()) return CanStatus::kInvalidFrame;
+  if (bus_state_ == BusState::kBusOff) return CanStatus::kBusOff;
+  can_frame cf{};
+  cf.can_id = f.id;
+  if (f.extended()) cf.can_id |= CAN_EFF_FLAG;
+  if (f.rtr()) cf.can_id |= CAN_RTR_FLAG;
+  cf.can_dlc = f.dlc;
+  std::memcpy(cf.data, f.data, sizeof cf.data);
+  const ssize_t n = ::write(fd_, &cf, sizeof cf);
+  if (n == static_cast<ssize_t>(sizeof cf)) return CanStatus::kOk;
+  if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS || errno == EINTR)) {
+    ++would_block_tx_;
+    return CanStatus::kWouldBlock;  // TX queue full: retry, not an error
+  }
+  return CanStatus::kError;
+}
+
+CanStatus SocketCanPort::receive(CanFrame& f) {
+  if (fd_ < 0) return CanStatus::kNotOpen;
+  can_frame cf{};
+  const ssize_t n = ::read(fd_, &cf, sizeof cf);
+  if (n < 0) {
+    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return CanStatus::kWouldBlock;
+    return CanStatus::kError;
+  }
+  if (n != static_cast<ssize_t>(sizeof cf)) return CanStatus::kError;
+  CanFrame out;
+  out.dlc = cf.can_dlc > kCanMaxDlc ? kCanMaxDlc : cf.can_dlc;
+  std::memcpy(out.data, cf.data, sizeof out.data);
+  if (cf.can_id & CAN_ERR_FLAG) {
+    out.flags = kCanFlagError;
+    out.id = cf.can_id & CAN_ERR_MASK;
+    ++error_frames_;
+    if (out.id & CAN_ERR_BUSOFF) {
+      bus_state_ = BusState::kBusOff;
+    } else if (out.id & CAN_ERR_RESTARTED) {
+      bus_state_ = BusState::kErrorActive;
+    } else if (out.id & CAN_ERR_CRTL) {
+      const uint8_t c = cf.data[1];
+      if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
+        bus_state_ = BusState::kErrorPassive;
+      } else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
+        bus_state_ = BusState::kErrorWarning;
+      } else if (c & CAN_ERR_CRTL_ACTIVE) {
+        bus_state_ = BusState::kErrorActive;
+      }
+    }
+  } else if (cf.can_id & CAN_EFF_FLAG) {
+    out.flags = kCanFlagExtended;
+    out.id = cf.can_id & CAN_EFF_MASK;
+  } else {
+    out.id = cf.can_id & CAN_SFF_MASK;
+  }
+  if (cf.can_id & CAN_RTR_FLAG) out.flags = static_cast<uint8_t>(out.flags | kCanFlagRtr);
+  f = out;
+  return CanStatus::kOk;
+}
+
+bool wait_readable_until(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock) {
+  const uint64_t now = clock.now_us();
+  const uint64_t wait_us = deadline_us > now ? deadline_us - now : 0;
+  timespec ts{};
+  ts.tv_sec = static_cast<time_t>(wait_us / 1000000u);
+  ts.tv_nsec = static_cast<long>((wait_us % 1000000u) * 1000u);
+  pollfd p{};
+  p.fd = fd;
+  p.events = POLLIN;
+  const int r = ppoll(&p, 1, &ts, nullptr);
+  return r > 0 && (p.revents & POLLIN) != 0;
+}
+
+}  // namespace ftsmc::hal

@@ -1,0 +1,289 @@
+// ftsmc-controller: ftsmc::ControlTask over SocketCAN. Flags as ftsmc-sim's
+// (law, rate, duration, CSV, summary JSON) plus the bus. See docs/hil.md.
+#include <signal.h>
+
+#include <algorithm>
+#include <cstdarg>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "cli.hpp"
+#include "ftsmc/control_task.hpp"
+#include "ftsmc/hal/socketcan_port.hpp"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+const char* kUsage =
+    "usage: ftsmc-controller [options]\n"
+    "  --iface NAME            CAN interface [$FTSMC_CAN_IFACE or vcan0]\n"
+    "  --nodes A,B             drive node ids of joint 1 and 2 [1,2]\n"
+    "  --rate-hz R             control rate (integer Hz, 1..10000) [1000]\n"
+    "  --duration S            run time; cycles = round(S * R) + 1 like ftsmc-sim [10]\n"
+    "  --lockstep              SYNC k+1 right after cycle k's RPDOs (deterministic)\n"
+    "  --torque-limit NM       output clamp before the wire [300]\n"
+    "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [3000]\n"
+    "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
+    "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
+    "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
+    "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
+    "  --summary-json FILE     fault, cycles, boot time, latency percentiles, deadline misses\n"
+    "law:\n%s"
+    "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
+    "             3 fault latched (code on stderr and in the summary)\n";
+
+double now_s(uint64_t t0_us, uint64_t now_us) { return static_cast<double>(now_us - t0_us) * 1e-6; }
+
+struct Logger {
+  const ftsmc::hal::PosixMonotonicClock* clock = nullptr;
+  uint64_t t0_us = 0;
+  double dt_s = 1e-3;
+  bool want_csv = false;
+  std::string csv;
+  std::vector<uint32_t> latency_us;
+  uint64_t running_since_us = 0;
+  uint64_t boot_ms = 0;
+
+  void log(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
+    std::fprintf(stderr, "[controller %10.6f] ", now_s(t0_us, clock->now_us()));
+    va_list ap;
+    va_start(ap, fmt);
+    std::vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    std::fputc('\n', stderr);
+  }
+  void on_cycle(const ftsmc::CycleRecord& r) {
+    latency_us.push_back(static_cast<uint32_t>(std::min<uint64_t>(r.command_us - r.sync_us, 0xFFFFFFFFu)));
+    if (!want_csv) return;
+    char row[512];
+    // Same format as ftsmc-sim: t as double k * dt, %.9g round-trips floats.
+    std::snprintf(row, sizeof row,
+                  "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n",
+                  static_cast<double>(r.k) * dt_s, static_cast<double>(r.m.q_rad[0]),
+                  static_cast<double>(r.m.q_rad[1]), static_cast<double>(r.m.dq_radps[0]),
+                  static_cast<double>(r.m.dq_radps[1]), static_cast<double>(r.ref.q_rad[0]),
+                  static_cast<double>(r.ref.q_rad[1]), static_cast<double>(r.ref.dq_radps[0]),
+                  static_cast<double>(r.ref.dq_radps[1]), static_cast<double>(r.torque_Nm[0]),
+                  static_cast<double>(r.torque_Nm[1]), static_cast<double>(r.cmd.s[0]),
+                  static_cast<double>(r.cmd.s[1]), static_cast<int>(r.cmd.phase));
+    csv += row;
+  }
+  void on_state(ftsmc::TaskState s) {
+    log("state %s", ftsmc::to_string(s));
+    if (s == ftsmc::TaskState::kRunning) {
+      running_since_us = clock->now_us();
+      boot_ms = (running_since_us - t0_us) / 1000u;
+      log("both drives operation enabled after %llu ms; cyclic exchange starts",
+          static_cast<unsigned long long>(boot_ms));
+    }
+  }
+  void on_fault(const ftsmc::FaultReport& f) {
+    log("FAULT %u (%s) node %u detail 0x%X at cycle %u in state %s: zero torque, quick stop",
+        static_cast<unsigned>(f.fault), ftsmc::to_string(f.fault), f.node, f.detail, f.cycle,
+        ftsmc::to_string(f.state));
+  }
+  void on_note(const char* what, uint8_t node, uint32_t value) {
+    log("node %u: %s (0x%X)", node, what, value);
+  }
+};
+
+bool write_file(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  FILE* f = std::fopen(tmp.c_str(), "wb");
+  if (!f) return false;
+  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return false;
+  }
+  return true;
+}
+
+uint32_t percentile(std::vector<uint32_t> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const size_t i = static_cast<size_t>(std::ceil(p / 100.0 * static_cast<double>(v.size()))) ;
+  return v[std::min(v.size() - 1, i == 0 ? 0 : i - 1)];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ftsmc;
+  ControlConfig cfg;
+  const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
+  std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
+  std::string csv_path, json_path;
+  double duration_s = 10.0;
+  auto fail = [](const std::string& m) {
+    std::fprintf(stderr, "ftsmc-controller: %s\n", m.c_str());
+    return 2;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "-h" || flag == "--help") {
+      std::printf(kUsage, cli::law_flags_help());
+      return 0;
+    }
+    if (flag == "--lockstep") {
+      cfg.lockstep = true;
+      continue;
+    }
+    if (i + 1 >= argc) return fail(flag + ": missing value (see --help)");
+    const char* value = argv[++i];
+    std::string err;
+    const int r = cli::parse_law_flag(flag, value, cfg.law, err);
+    if (r < 0) return fail(err);
+    if (r > 0) continue;
+    double d = 0;
+    float fl = 0;
+    int64_t n = 0;
+    if (flag == "--iface") {
+      iface = value;
+    } else if (flag == "--nodes") {
+      unsigned a = 0, b = 0;
+      char tail = 0;
+      if (std::sscanf(value, "%u,%u%c", &a, &b, &tail) != 2 || a < 1 || a > 127 || b < 1 ||
+          b > 127 || a == b)
+        return fail("--nodes: two distinct node ids 1..127, e.g. 1,2");
+      cfg.node_id[0] = static_cast<uint8_t>(a);
+      cfg.node_id[1] = static_cast<uint8_t>(b);
+    } else if (flag == "--rate-hz") {
+      if (!cli::parse_int(value, n) || n < 10 || n > 10000)
+        return fail("--rate-hz: must be an integer in [10, 10000] Hz");
+      cfg.rate_hz = static_cast<uint32_t>(n);
+    } else if (flag == "--duration") {
+      if (!cli::parse_double(value, d) || !(d > 0.0) || d > 3600.0)
+        return fail("--duration: must be a number in (0, 3600] s");
+      duration_s = d;
+    } else if (flag == "--torque-limit") {
+      if (!cli::parse_float(value, fl) || !(fl > 0.0f) || fl > 327.0f)
+        return fail("--torque-limit: must be in (0, 327] N m (int16 wire range)");
+      cfg.torque_limit_Nm = fl;
+    } else if (flag == "--boot-timeout-ms" || flag == "--hb-timeout-ms" ||
+               flag == "--feedback-timeout-ms" || flag == "--miss-limit") {
+      if (!cli::parse_int(value, n) || n < 1 || n > 600000) return fail(flag + ": must be in [1, 600000]");
+      const uint32_t u = static_cast<uint32_t>(n);
+      if (flag == "--boot-timeout-ms") cfg.boot_timeout_ms = cfg.enable_timeout_ms = u;
+      if (flag == "--hb-timeout-ms") cfg.heartbeat_timeout_ms = u;
+      if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
+      if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
+    } else if (flag == "--csv") {
+      csv_path = value;
+    } else if (flag == "--summary-json") {
+      json_path = value;
+    } else {
+      return fail("unknown flag '" + flag + "' (see --help)");
+    }
+  }
+  const law::ParamStatus ps = law::validate(cfg.law);
+  if (ps != law::ParamStatus::kOk) return fail(std::string(cli::flag_for(ps)) + ": " + law::to_string(ps));
+  cfg.cycles = static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;
+  const ConfigStatus cs = validate(cfg);
+  if (cs != ConfigStatus::kOk) return fail(std::string("configuration: ") + to_string(cs));
+
+  hal::SocketCanPort port;
+  for (uint8_t node : cfg.node_id) {
+    port.add_filter(canopen::cob_id(canopen::kCobTpdo1, node));
+    port.add_filter(canopen::cob_id(canopen::kCobSdoTx, node));
+    port.add_filter(canopen::cob_id(canopen::kCobHeartbeat, node));
+    port.add_filter(canopen::cob_id(canopen::kCobEmcy, node));
+  }
+  if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
+    std::fprintf(stderr, "ftsmc-controller: %s\n", port.message());
+    return 1;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  const hal::PosixMonotonicClock clock;
+  Logger obs;
+  obs.clock = &clock;
+  obs.t0_us = clock.now_us();
+  obs.dt_s = 1.0 / static_cast<double>(cfg.rate_hz);
+  obs.want_csv = !csv_path.empty();
+  if (obs.want_csv) {
+    obs.csv.reserve(static_cast<size_t>(cfg.cycles) * 200 + 64);
+    obs.csv += "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n";
+  }
+  obs.latency_us.reserve(cfg.cycles);
+  const PaperReference ref;
+  ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);
+  obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],
+          cfg.node_id[1], cfg.rate_hz, cfg.cycles, cfg.lockstep ? "lockstep" : "real time");
+  task.start();
+  bool by_signal = false;
+  while (!task.done()) {
+    if (g_stop) {
+      by_signal = true;
+      obs.log("signal: stopping the drives (zero torque, quick stop)");
+      task.stop();
+      break;
+    }
+    task.poll();
+    if (task.done()) break;
+    hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock);
+  }
+  // Let the quick-stop frames leave the socket before it closes.
+  for (int n = 0; n < 5; ++n) task.poll();
+  const uint64_t end_us = clock.now_us();
+
+  const FaultReport& f = task.fault();
+  const uint32_t p50 = percentile(obs.latency_us, 50), p90 = percentile(obs.latency_us, 90),
+                 p99 = percentile(obs.latency_us, 99), p999 = percentile(obs.latency_us, 99.9),
+                 pmax = percentile(obs.latency_us, 100);
+  const uint64_t deadline_misses = task.late_cycles() + task.tick_misses();
+  obs.log("%u cycles; latency SYNC->TPDOs->RPDO us p50 %u p90 %u p99 %u p99.9 %u max %u; "
+          "deadline misses %llu (late cycles %u, missed ticks %llu)",
+          task.cycles_done(), p50, p90, p99, p999, pmax,
+          static_cast<unsigned long long>(deadline_misses), task.late_cycles(),
+          static_cast<unsigned long long>(task.tick_misses()));
+  int rc = 0;
+  if (f.fault != TaskFault::kNone) rc = 3;
+  if (!csv_path.empty() && !write_file(csv_path, obs.csv)) {
+    std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
+    if (rc == 0) rc = 1;
+  }
+  if (!json_path.empty()) {
+    char j[2048];
+    const double run_s = obs.running_since_us ? now_s(obs.running_since_us, end_us) : 0.0;
+    std::snprintf(
+        j, sizeof j,
+        "{\n  \"tool\": \"ftsmc-controller\", \"iface\": \"%s\", \"rate_hz\": %u, \"lockstep\": %s,\n"
+        "  \"cycles_planned\": %u, \"cycles_done\": %u, \"state\": \"%s\", \"stopped_by_signal\": %s,\n"
+        "  \"boot_ms\": %llu, \"run_s\": %.6f,\n"
+        "  \"fault\": {\"code\": %u, \"name\": \"%s\", \"node\": %u, \"detail\": %u, \"cycle\": %u, "
+        "\"state\": \"%s\"},\n"
+        "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
+        "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
+        "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"missed_ticks\": %llu,\n"
+        "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g\n}\n",
+        iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
+        to_string(task.state()), by_signal ? "true" : "false",
+        static_cast<unsigned long long>(obs.boot_ms), run_s, static_cast<unsigned>(f.fault),
+        to_string(f.fault), f.node, f.detail, f.cycle, to_string(f.state), obs.latency_us.size(),
+        p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
+        static_cast<unsigned long long>(deadline_misses), task.late_cycles(),
+        static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
+        static_cast<double>(cfg.torque_limit_Nm));
+    if (!write_file(json_path, j)) {
+      std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
+      if (rc == 0) rc = 1;
+    }
+  }
+  if (f.fault != TaskFault::kNone) {
+    std::fprintf(stderr, "ftsmc-controller: fault %u (%s) node %u detail 0x%X\n",
+                 static_cast<unsigned>(f.fault), to_string(f.fault), f.node, f.detail);
+  }
+  return rc;
+}

@@ -1,0 +1,14 @@
+# ftsmc-drive-sim: two CiA 402 joint drives + the true plant on one CAN
+# interface. The drive logic (drive_core) is a library so that the protocol
+# unit tests can run it over an in-memory bus.
+add_library(ftsmc_drive_core STATIC drive_core.cpp)
+add_library(ftsmc::drive_core ALIAS ftsmc_drive_core)
+target_include_directories(ftsmc_drive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(ftsmc_drive_core PUBLIC ftsmc::firmware ftsmc::plant)
+target_compile_options(ftsmc_drive_core PRIVATE -Wall -Wextra -Werror)
+
+if(TARGET ftsmc::socketcan)
+  add_executable(ftsmc-drive-sim main.cpp)
+  target_link_libraries(ftsmc-drive-sim PRIVATE ftsmc::drive_core ftsmc::socketcan)
+  target_compile_options(ftsmc-drive-sim PRIVATE -Wall -Wextra -Werror)
+endif()

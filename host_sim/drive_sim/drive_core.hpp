@@ -1,0 +1,120 @@
+// Two simulated CiA 402 joint drives (one node id each) sharing one true
+// plant (the coupled two-link arm), behind one CAN port. Host code: double
+// allowed. Used by ftsmc-drive-sim (SocketCAN) and by the protocol unit
+// tests (in-memory bus).
+//
+// Synchronous PDO semantics, matching ftsmc-sim's delay-1 convention:
+// at SYNC k the drives
+//   1. advance the plant over [t_{k-1}, t_k] with the torque applied since
+//      SYNC k-1 (lockstep: exactly one control period; real time: the
+//      monotonic time since the last SYNC),
+//   2. sample position/velocity (drive_io.hpp) and send TPDO1,
+//   3. apply the RPDO1 received since SYNC k-1 (controlword, then target
+//      torque) for [t_k, t_{k+1}].
+// The plant starts (t = 0) at the first SYNC with both drives operation
+// enabled; while either drive is not enabled the arm is held by its brakes
+// (the plant does not move).
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/canopen/cia402.hpp"
+#include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/hal/can.hpp"
+#include "ftsmc/wire_units.hpp"
+#include "two_link_plant.hpp"
+
+namespace ftsmc::drive {
+
+struct DriveConfig {
+  uint8_t node_id[2] = {1, 2};
+  uint8_t controller_node_id = 0x7F;  // heartbeat consumed by the watchdog
+  double rate_hz = 1000.0;            // control period of lockstep mode
+  bool lockstep = true;
+  uint32_t heartbeat_period_ms = 100;  // 0x1017
+  // 0x1016: controller heartbeat timeout; 0 disables. Armed by the first
+  // controller heartbeat.
+  uint32_t controller_heartbeat_timeout_ms = 1000;
+  // Command watchdog: this many SYNCs in a row without an RPDO1 -> quick stop + EMCY.
+  uint32_t watchdog_syncs = 10;
+  // ... or this long without an RPDO1 while enabled (catches a dead SYNC
+  // producer, which the SYNC count cannot); 0 disables.
+  uint32_t watchdog_ms = 500;
+  double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
+  double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
+  double velocity_limit_radps = 50.0;  // |dq| beyond -> fault + EMCY
+  WireUnits wire = kDefaultWireUnits;
+  plant::TwoLinkPlant::Params plant = plant::TwoLinkPlant::Params::from(kPaperTrueModel);
+  plant::TwoLinkPlant::State x0 = plant::TwoLinkPlant::paper_initial_state();
+};
+
+class DriveSim {
+ public:
+  using Log = std::function<void(const std::string&)>;
+
+  DriveSim(hal::CanPortInterface& port, const DriveConfig& cfg, Log log = {});
+
+  // Power-on: boot-up frames, NMT pre-operational.
+  void power_on(uint64_t now_us);
+  // Drains the port and runs heartbeats and watchdogs.
+  void poll(uint64_t now_us);
+  void on_frame(const hal::CanFrame& f, uint64_t now_us);
+  void service(uint64_t now_us);
+
+  canopen::DriveState state(int i) const { return d_[i].cia402.state(); }
+  canopen::NmtState nmt(int i) const { return d_[i].nmt; }
+  const plant::TwoLinkPlant& plant() const { return plant_; }
+  uint64_t syncs() const { return syncs_; }
+  uint64_t steps() const { return steps_; }
+  uint32_t emcy_sent() const { return emcy_sent_; }
+  // Applied torque over the current period.
+  double applied_Nm(int i) const { return d_[i].applied_Nm; }
+
+ private:
+  struct Drive {
+    uint8_t node = 1;
+    canopen::NmtState nmt = canopen::NmtState::kBootUp;
+    canopen::Cia402Slave cia402;
+    int8_t mode = 0;
+    bool rpdo_pending = false;
+    canopen::CommandPdo latched;
+    int16_t target_raw = 0;
+    double applied_Nm = 0.0;
+    uint32_t syncs_without_rpdo = 0;
+    uint64_t last_rpdo_us = 0;
+    uint16_t max_torque_permille = 30000;
+    uint8_t error_register = 0;
+    bool fault_reported = false;
+  };
+
+  void send(const hal::CanFrame& f);
+  void log(const std::string& s);
+  void on_sync(uint64_t now_us);
+  void on_nmt(canopen::NmtCommand c, uint8_t target, uint64_t now_us);
+  void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);
+  void emcy(int i, uint16_t code, uint8_t reason);
+  void quick_stop(int i, uint16_t code, uint8_t reason, const char* why);
+  void fault(int i, uint16_t code, uint8_t reason, const char* why);
+  void boot_up(int i);
+  void reset_application(uint64_t now_us);
+  int index_of(uint8_t node) const;
+
+  hal::CanPortInterface& port_;
+  DriveConfig cfg_;
+  Log log_;
+  Drive d_[2];
+  plant::TwoLinkPlant plant_;
+  bool started_ = false;
+  uint64_t last_sync_us_ = 0;
+  uint64_t next_heartbeat_us_ = 0;
+  uint64_t last_ctrl_hb_us_ = 0;
+  bool ctrl_hb_seen_ = false;
+  uint64_t syncs_ = 0;
+  uint64_t steps_ = 0;
+  uint32_t emcy_sent_ = 0;
+};
+
+}  // namespace ftsmc::drive

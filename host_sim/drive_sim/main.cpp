@@ -1,0 +1,201 @@
+// ftsmc-drive-sim: two simulated CiA 402 joint drives (CST mode) and the true
+// coupled two-link plant on one SocketCAN interface. See docs/hil.md.
+#include <signal.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "drive_core.hpp"
+#include "ftsmc/hal/socketcan_port.hpp"
+
+namespace {
+
+volatile sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+const char* kUsage =
+    "usage: ftsmc-drive-sim [options]\n"
+    "  --iface NAME              CAN interface [$FTSMC_CAN_IFACE or vcan0]\n"
+    "  --nodes A,B               node ids of joint 1 and 2 [1,2]\n"
+    "  --controller-node N       controller heartbeat id watched [127]\n"
+    "  --lockstep                advance the plant exactly 1/rate per SYNC (deterministic)\n"
+    "  --rate-hz R               control rate of lockstep mode [1000]\n"
+    "  --heartbeat-ms N          heartbeat producer period [100]\n"
+    "  --hb-timeout-ms N         controller heartbeat timeout, 0 = off [1000]\n"
+    "  --watchdog-syncs N        SYNCs without RPDO before quick stop [10]\n"
+    "  --watchdog-ms N           time without RPDO before quick stop, 0 = off [500]\n"
+    "  --torque-limit NM         drive torque limit [300]\n"
+    "  --position-limit RAD      |q| limit -> fault + EMCY [6]\n"
+    "  --velocity-limit RADPS    |dq| limit -> fault + EMCY [50]\n"
+    "  --no-disturbance          plant without the paper's u_d(t)\n"
+    "  --max-runtime S           exit after S seconds (safety net for tests) [0 = never]\n"
+    "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n";
+
+bool parse_u32(const char* s, uint32_t& out) {
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long v = std::strtoul(s, &end, 10);
+  if (errno != 0 || end == s || *end != '\0' || v > 0xFFFFFFFFul) return false;
+  out = static_cast<uint32_t>(v);
+  return true;
+}
+bool parse_pos_double(const char* s, double& out) {
+  char* end = nullptr;
+  const double v = std::strtod(s, &end);
+  if (end == s || *end != '\0' || !(v > 0.0) || !(v < 1e9)) return false;
+  out = v;
+  return true;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ftsmc;
+  drive::DriveConfig cfg;
+  cfg.lockstep = false;
+  const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
+  std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
+  double max_runtime_s = 0.0;
+  bool exit_on_stop = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string f = argv[i];
+    auto need = [&](const char* what) -> const char* {
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "ftsmc-drive-sim: %s needs %s\n", f.c_str(), what);
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    auto bad = [&](const char* v) {
+      std::fprintf(stderr, "ftsmc-drive-sim: bad value '%s' for %s\n", v, f.c_str());
+      std::exit(2);
+    };
+    uint32_t u = 0;
+    double d = 0.0;
+    if (f == "-h" || f == "--help") {
+      std::fputs(kUsage, stdout);
+      return 0;
+    } else if (f == "--iface") {
+      iface = need("a name");
+    } else if (f == "--nodes") {
+      const char* v = need("A,B");
+      unsigned a = 0, b = 0;
+      char tail = 0;
+      if (std::sscanf(v, "%u,%u%c", &a, &b, &tail) != 2 || a < 1 || a > 127 || b < 1 || b > 127 || a == b)
+        bad(v);
+      cfg.node_id[0] = static_cast<uint8_t>(a);
+      cfg.node_id[1] = static_cast<uint8_t>(b);
+    } else if (f == "--controller-node") {
+      const char* v = need("an id");
+      if (!parse_u32(v, u) || u < 1 || u > 127) bad(v);
+      cfg.controller_node_id = static_cast<uint8_t>(u);
+    } else if (f == "--lockstep") {
+      cfg.lockstep = true;
+    } else if (f == "--rate-hz") {
+      const char* v = need("Hz");
+      if (!parse_pos_double(v, d) || d < 10.0 || d > 10000.0) bad(v);
+      cfg.rate_hz = d;
+    } else if (f == "--heartbeat-ms") {
+      const char* v = need("ms");
+      if (!parse_u32(v, u) || u > 65535) bad(v);
+      cfg.heartbeat_period_ms = u;
+    } else if (f == "--hb-timeout-ms") {
+      const char* v = need("ms");
+      if (!parse_u32(v, u) || u > 65535) bad(v);
+      cfg.controller_heartbeat_timeout_ms = u;
+    } else if (f == "--watchdog-syncs") {
+      const char* v = need("a count");
+      if (!parse_u32(v, u) || u < 1) bad(v);
+      cfg.watchdog_syncs = u;
+    } else if (f == "--watchdog-ms") {
+      const char* v = need("ms");
+      if (!parse_u32(v, u)) bad(v);
+      cfg.watchdog_ms = u;
+    } else if (f == "--torque-limit") {
+      const char* v = need("N m");
+      if (!parse_pos_double(v, d) || d > 327.67) bad(v);
+      cfg.torque_limit_Nm = d;
+    } else if (f == "--position-limit") {
+      const char* v = need("rad");
+      if (!parse_pos_double(v, d)) bad(v);
+      cfg.position_limit_rad = d;
+    } else if (f == "--velocity-limit") {
+      const char* v = need("rad/s");
+      if (!parse_pos_double(v, d)) bad(v);
+      cfg.velocity_limit_radps = d;
+    } else if (f == "--no-disturbance") {
+      cfg.plant.disturbance = false;
+    } else if (f == "--max-runtime") {
+      const char* v = need("s");
+      if (!parse_pos_double(v, d)) bad(v);
+      max_runtime_s = d;
+    } else if (f == "--exit-on-stop") {
+      exit_on_stop = true;
+    } else {
+      std::fprintf(stderr, "ftsmc-drive-sim: unknown flag '%s' (see --help)\n", f.c_str());
+      return 2;
+    }
+  }
+
+  hal::SocketCanPort port;
+  // NMT, SYNC, the controller's heartbeat, and per node RPDO1 + SDO request.
+  port.add_filter(canopen::kCobNmt);
+  port.add_filter(canopen::kCobSync);
+  port.add_filter(canopen::cob_id(canopen::kCobHeartbeat, cfg.controller_node_id));
+  for (uint8_t n : cfg.node_id) {
+    port.add_filter(canopen::cob_id(canopen::kCobRpdo1, n));
+    port.add_filter(canopen::cob_id(canopen::kCobSdoRx, n));
+  }
+  if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
+    std::fprintf(stderr, "ftsmc-drive-sim: %s\n", port.message());
+    return 1;
+  }
+  struct sigaction sa {};
+  sa.sa_handler = on_signal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+
+  const hal::PosixMonotonicClock clock;
+  const uint64_t t0 = clock.now_us();
+  auto log = [&](const std::string& s) {
+    std::printf("[drive-sim %10.6f] %s\n", static_cast<double>(clock.now_us() - t0) * 1e-6, s.c_str());
+    std::fflush(stdout);
+  };
+  drive::DriveSim sim(port, cfg, log);
+  log(std::string("on ") + iface + (cfg.lockstep ? ", lockstep" : ", real time"));
+  sim.power_on(clock.now_us());
+  bool was_running = false;
+  int rc = 0;
+  while (!g_stop) {
+    const uint64_t now = clock.now_us();
+    if (max_runtime_s > 0.0 && static_cast<double>(now - t0) * 1e-6 > max_runtime_s) {
+      log("max runtime reached");
+      break;
+    }
+    sim.poll(now);
+    const bool running = sim.state(0) == canopen::DriveState::kOperationEnabled &&
+                         sim.state(1) == canopen::DriveState::kOperationEnabled && sim.steps() > 0;
+    if (running) was_running = true;
+    if (exit_on_stop && was_running && sim.state(0) != canopen::DriveState::kOperationEnabled &&
+        sim.state(1) != canopen::DriveState::kOperationEnabled) {
+      log("both drives stopped after running: exiting (--exit-on-stop)");
+      rc = 3;
+      break;
+    }
+    hal::wait_readable_until(port.fd(), clock.now_us() + 1000, clock);
+  }
+  char b[256];
+  const auto& x = sim.plant().state();
+  std::snprintf(b, sizeof b,
+                "exit: syncs=%llu steps=%llu emcy=%u node%u=%s node%u=%s t=%.6f q=[%.6f, %.6f]",
+                static_cast<unsigned long long>(sim.syncs()),
+                static_cast<unsigned long long>(sim.steps()), sim.emcy_sent(), cfg.node_id[0],
+                canopen::to_string(sim.state(0)), cfg.node_id[1], canopen::to_string(sim.state(1)),
+                x.t_s, x.q_rad[0], x.q_rad[1]);
+  log(b);
+  return rc;
+}

@@ -1,0 +1,120 @@
+"""Helpers shared by the HIL tests (python3 stdlib only).
+
+Every test runs where $FTSMC_CAN_IFACE is a real (v)CAN interface: under
+host_sim/scripts/vcan-run, or on a workstation with vcan. Processes are
+started with their output in files under OUT (the build tree), so that a
+failing test leaves its logs and candump captures behind.
+"""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+
+class Fail(Exception):
+    pass
+
+
+def check(cond, msg):
+    if not cond:
+        raise Fail(msg)
+
+
+def iface():
+    name = os.environ.get("FTSMC_CAN_IFACE", "")
+    if not name:
+        print("FTSMC_CAN_IFACE is not set: run under host_sim/scripts/vcan-run", file=sys.stderr)
+        sys.exit(77)  # ctest SKIP_RETURN_CODE
+    return name
+
+
+class Proc:
+    """A background process with stdout+stderr in a log file."""
+
+    def __init__(self, name, argv, out_dir):
+        self.name = name
+        self.log_path = os.path.join(out_dir, name + ".log")
+        self.log = open(self.log_path, "wb")
+        self.p = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT)
+
+    def text(self):
+        self.log.flush()
+        with open(self.log_path, "rb") as f:
+            return f.read().decode(errors="replace")
+
+    def wait_for(self, needle, timeout_s):
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if needle in self.text():
+                return True
+            if self.p.poll() is not None:
+                return needle in self.text()
+            time.sleep(0.05)
+        return False
+
+    def wait(self, timeout_s):
+        try:
+            return self.p.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            return None
+
+    def signal(self, sig):
+        if self.p.poll() is None:
+            self.p.send_signal(sig)
+
+    def stop(self, timeout_s=10):
+        """SIGTERM, then SIGKILL; returns the exit status."""
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGTERM)
+            if self.wait(timeout_s) is None:
+                self.p.kill()
+                self.p.wait()
+        self.log.close()
+        return self.p.returncode
+
+
+def candump(name, out_dir, ifname, extra=()):
+    """candump -L on ifname into OUT/name.log; returns (Proc, path)."""
+    p = Proc(name, ["candump", "-L", *extra, ifname], out_dir)
+    wait_can_socket_ready()
+    return p
+
+
+def wait_can_socket_ready(n_before=None):
+    # candump's raw socket appears in /proc/net/can/raw once bound; without
+    # procfs support fall back to a fixed 1 s (the guest is ~10x slower).
+    path = "/proc/net/can/raw"
+    if not os.access(path, os.R_OK):
+        time.sleep(1.0)
+        return
+    time.sleep(0.3)
+
+
+def read_json(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def parse_candump(path):
+    """[(t, iface, id, data_hex)] from a candump -L log."""
+    frames = []
+    with open(path) as f:
+        for line in f:
+            parts = line.split()
+            if len(parts) != 3 or "#" not in parts[2]:
+                continue
+            cid, data = parts[2].split("#", 1)
+            frames.append((float(parts[0].strip("()")), parts[1], int(cid, 16), data))
+    return frames
+
+
+def run_main(fn):
+    try:
+        fn()
+    except Fail as e:
+        print("FAIL:", e, file=sys.stderr)
+        sys.exit(1)
+    print("PASS")
+    sys.exit(0)

@@ -1,0 +1,69 @@
+#!/usr/bin/python3
+"""Lockstep equivalence: ftsmc-controller --lockstep + ftsmc-drive-sim
+--lockstep over vcan produce the trajectory of ftsmc-sim --delay-samples 1
+--wire on the paper's scenario, bit for bit (tolerance 0: both print every
+float with %.9g, which round-trips; the same law, codec and plant code run
+on the same machine, so any difference is a protocol/timing bug).
+
+The paper's parameters diverge under a one-sample delay (ftsmc-sim reports
+error_out_of_range near t = 2.54 s): the controller then latches law_fault
+at that very cycle and stops, so its CSV is compared as a prefix and its
+fault cycle must equal ftsmc-sim's first_fault_sample.
+usage: hil_lockstep.py BIN_DIR OUT_DIR
+"""
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import hil_common as h
+
+LAW_FAULT_CODES = {"error_out_of_range": 7, "velocity_out_of_range": 8, "non_finite_torque": 9}
+
+
+def main():
+    bin_dir, out = sys.argv[1], sys.argv[2]
+    os.makedirs(out, exist_ok=True)
+    ifname = h.iface()
+    dump = h.candump("lockstep-candump", out, ifname)
+    # Drive-side limits wide open: the comparison is about the loop, and
+    # ftsmc-sim has no drive limits.
+    drive = h.Proc("lockstep-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
+                                      "--lockstep", "--position-limit", "1000", "--velocity-limit",
+                                      "1000", "--max-runtime", "400"], out)
+    try:
+        h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
+        bus_csv, bus_json = f"{out}/lockstep-bus.csv", f"{out}/lockstep-bus.json"
+        ctrl = h.Proc("lockstep-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface",
+                                               ifname, "--lockstep", "--duration", "10", "--csv",
+                                               bus_csv, "--summary-json", bus_json], out)
+        rc = ctrl.wait(300)
+        h.check(rc is not None, "controller did not finish in 300 s")
+    finally:
+        drive.stop()
+        dump.stop()
+    sim_csv, sim_json = f"{out}/lockstep-sim.csv", f"{out}/lockstep-sim.json"
+    r = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 10 --csv {sim_csv} "
+                  f"--summary-json {sim_json} > {out}/lockstep-sim.log 2>&1")
+    sim = h.read_json(sim_json)
+    bus = h.read_json(bus_json)
+    print(f"controller: exit {rc}, cycles {bus['cycles_done']}, fault {bus['fault']}")
+    print(f"ftsmc-sim: exit {r >> 8}, samples {sim['samples']}, first fault {sim['fault']} "
+          f"at sample {sim['first_fault_sample']}")
+    if sim["fault"] == "none":
+        h.check(rc == 0 and bus["fault"]["name"] == "none", "controller faulted, ftsmc-sim did not")
+        prefix = []
+    else:
+        h.check(rc == 3, f"controller exit {rc}, expected 3 (law fault latched)")
+        h.check(bus["fault"]["name"] == "law_fault", f"controller fault {bus['fault']}")
+        h.check(bus["fault"]["detail"] == LAW_FAULT_CODES.get(sim["fault"]),
+                f"law fault {bus['fault']['detail']} vs ftsmc-sim {sim['fault']}")
+        h.check(bus["fault"]["cycle"] == sim["first_fault_sample"],
+                f"fault at cycle {bus['fault']['cycle']}, ftsmc-sim at {sim['first_fault_sample']}")
+        h.check(bus["cycles_done"] == sim["first_fault_sample"], "row count != fault sample")
+        prefix = ["--prefix"]
+    cmp = os.system(" ".join([sys.executable, os.path.join(os.path.dirname(__file__), "compare_csv.py"),
+                              bus_csv, sim_csv, *prefix]))
+    h.check(cmp == 0, "trajectories differ (see above)")
+
+
+h.run_main(main)

@@ -1,0 +1,59 @@
+# MCU checks (label mcu), part of the HOST build. They read the cross build
+# (cmake --workflow --preset cortex-m4f) from FTSMC_MCU_BUILD_DIR and are
+# skipped (exit 77, with a message) when it or qemu-system-arm is absent.
+set(FTSMC_MCU_BUILD_DIR ${CMAKE_SOURCE_DIR}/build/cortex-m4f CACHE PATH
+    "Cortex-M4F cross build that the mcu tests check")
+set(FTSMC_MCU_M7_BUILD_DIR ${CMAKE_SOURCE_DIR}/build/cortex-m7 CACHE PATH
+    "Cortex-M7 cross build (library symbol check)")
+find_program(FTSMC_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT FTSMC_PYTHON3)
+  find_program(FTSMC_PYTHON3 python3 REQUIRED)
+endif()
+find_program(FTSMC_QEMU_ARM qemu-system-arm)
+if(NOT FTSMC_QEMU_ARM)
+  set(FTSMC_QEMU_ARM qemu-system-arm)  # the tests skip with a message
+endif()
+
+set(_target ${CMAKE_SOURCE_DIR}/toolchain/target)
+
+# The scenario on the host: the same source as the image, -ffp-contract=off
+# as the MCU presets (x86-64 without -march has no FMA to contract into).
+add_executable(ftsmc-mcu-scenario-host scenario_host_main.cpp ${_target}/scenario.cpp)
+target_include_directories(ftsmc-mcu-scenario-host PRIVATE ${_target})
+target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
+
+# The yardstick for the tolerance: every libm result moved by +-1 ulp
+# (FTSMC_ULP_SEED=1..8; 0 = unperturbed). docs/mcu.md, "Host vs target".
+add_executable(ftsmc-mcu-scenario-host-ulp scenario_host_main.cpp ulp_perturb.cpp
+  ${_target}/scenario.cpp)
+target_include_directories(ftsmc-mcu-scenario-host-ulp PRIVATE ${_target})
+target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_compile_options(ftsmc-mcu-scenario-host-ulp PRIVATE -ffp-contract=off)
+target_link_options(ftsmc-mcu-scenario-host-ulp PRIVATE
+  -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf)
+
+set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
+  --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
+set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
+set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
+set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
+
+add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
+  --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host>)
+add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
+  --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
+add_test(NAME mcu.symbols COMMAND ${_checks} symbols
+  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf --lib ${_lib} --optional-lib ${_fwlib})
+add_test(NAME mcu.budgets COMMAND ${_checks} budgets
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
+  --lib ${_lib} --lib ${_fwlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+add_test(NAME mcu.step_trace COMMAND ${_checks} trace
+  --image ${_tc}/ftsmc-mcu-bench-trace.elf)
+add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
+  ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
+  --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
+  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
+set_tests_properties(mcu.scenario_host_vs_target mcu.exit_status_propagates mcu.symbols
+  mcu.budgets mcu.step_trace mcu.m7_library_symbols
+  PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

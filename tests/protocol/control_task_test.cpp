@@ -1,0 +1,444 @@
+// The control task against the simulated drives (host_sim/drive_sim's
+// DriveSim) over an in-memory bus with a manual clock: boot, arming, the
+// cyclic exchange, bit-identity with ftsmc-sim's delay-1 wire loop, and every
+// fault path ending in zero torque with a quick-stop controlword.
+#include <gtest/gtest.h>
+
+#include <functional>
+#include <memory>
+#include <vector>
+
+#include "closed_loop.hpp"
+#include "drive_core.hpp"
+#include "ftsmc/control_task.hpp"
+#include "ftsmc/hal/loopback_can.hpp"
+
+using namespace ftsmc;
+using namespace ftsmc::canopen;
+
+namespace {
+
+using Bus = hal::LoopbackBus<3, 256>;  // 0 controller, 1 drives, 2 test tap
+
+struct Adapter final : hal::CanPortInterface {
+  explicit Adapter(Bus::Port& p) : port(p) {}
+  hal::CanStatus send(const hal::CanFrame& f) override { return port.send(f); }
+  hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
+  hal::BusState bus_state() const override { return port.bus_state(); }
+  Bus::Port& port;
+};
+
+struct Recorder {
+  std::vector<CycleRecord> cycles;
+  std::vector<FaultReport> faults;
+  std::vector<TaskState> states;
+  void on_cycle(const CycleRecord& r) { cycles.push_back(r); }
+  void on_state(TaskState s) { states.push_back(s); }
+  void on_fault(const FaultReport& f) { faults.push_back(f); }
+  void on_note(const char*, uint8_t, uint32_t) {}
+};
+
+using Task = ControlTask<Bus::Port, hal::ManualClock, Recorder>;
+
+struct Rig {
+  explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true) : cfg(c) {
+    d.lockstep = c.lockstep;
+    d.rate_hz = c.rate_hz;
+    task = std::make_unique<Task>(bus.port(0), clock, cfg, ref, obs);
+    if (with_drive) {
+      drive_port = std::make_unique<Adapter>(bus.port(1));
+      drives = std::make_unique<drive::DriveSim>(*drive_port, d);
+      drives->power_on(clock.now_us());
+    }
+    task->start();
+  }
+  // One scheduling round: controller, tap, drives; then 10 us pass.
+  void step(uint64_t us = 10) {
+    task->poll();
+    hal::CanFrame f;
+    while (bus.port(2).receive(f) == hal::CanStatus::kOk) {
+      tapped.push_back(f);
+      if (on_tap) on_tap(f);
+    }
+    if (drives && drives_alive) drives->poll(clock.now_us());
+    clock.advance_us(us);
+  }
+  bool run_until(const std::function<bool()>& pred, uint64_t max_us) {
+    const uint64_t end = clock.now_us() + max_us;
+    while (clock.now_us() < end) {
+      if (pred()) return true;
+      step();
+    }
+    return pred();
+  }
+  void inject(const hal::CanFrame& f) { bus.port(2).send(f); }
+  // The last RPDO1 sent to `node`.
+  bool last_rpdo(uint8_t node, CommandPdo& p) const {
+    for (auto it = tapped.rbegin(); it != tapped.rend(); ++it) {
+      if (decode_rpdo1(*it, node, p) == DecodeStatus::kOk) return true;
+    }
+    return false;
+  }
+  void expect_zero_torque_quick_stop() const {
+    for (uint8_t node : cfg.node_id) {
+      CommandPdo p;
+      ASSERT_TRUE(last_rpdo(node, p)) << "node " << int(node);
+      EXPECT_EQ(p.torque_raw, 0) << "node " << int(node);
+      EXPECT_EQ(p.controlword, kCwQuickStop) << "node " << int(node);
+    }
+  }
+
+  ControlConfig cfg;
+  Bus bus;
+  hal::ManualClock clock;
+  PaperReference ref;
+  Recorder obs;
+  std::unique_ptr<Task> task;
+  std::unique_ptr<Adapter> drive_port;
+  std::unique_ptr<drive::DriveSim> drives;
+  bool drives_alive = true;
+  std::vector<hal::CanFrame> tapped;
+  std::function<void(const hal::CanFrame&)> on_tap;
+};
+
+ControlConfig lockstep_config(uint32_t cycles) {
+  ControlConfig c;
+  c.lockstep = true;
+  c.cycles = cycles;
+  return c;
+}
+
+ControlConfig realtime_config(uint32_t cycles) {
+  ControlConfig c;
+  c.lockstep = false;
+  c.cycles = cycles;
+  return c;
+}
+
+
+}  // namespace
+
+TEST(ControlTask, BootsBothDrivesToOperationEnabledAndArmsOnCycleZero) {
+  Rig r(lockstep_config(10));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  ASSERT_EQ(r.obs.cycles.size(), 10u);
+  EXPECT_EQ(r.obs.cycles[0].t_s, 0.0f);
+  EXPECT_EQ(r.obs.cycles[0].cmd.phase, law::Phase::kTvsmcReaching);
+  EXPECT_EQ(r.obs.cycles[9].t_s, 9.0f * (1.0f / 1000.0f));
+  // The drives saw 0x6060 = 10 and were walked through the 402 machine.
+  EXPECT_EQ(r.drives->syncs(), 11u);  // 10 cycles + the stopping SYNC
+  // A normal end quick-stops the drives.
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+  EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, LockstepOverTheBusIsBitIdenticalToFtsmcSimWithDelayOneAndWire) {
+  // 1 s at 1 kHz: the TVSMC reaching phase (0..T = 1 s) and its end.
+  const double duration_s = 1.0;
+  Rig r(lockstep_config(1001));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 60'000'000));
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  sim::Config sc;
+  sc.rate_hz = 1000.0;
+  sc.delay_samples = 1;
+  sc.wire = true;
+  sc.duration_s = duration_s;
+  std::vector<sim::Sample> ref;
+  sim::run(sc, [&](const sim::Sample& s) { ref.push_back(s); });
+  ASSERT_EQ(ref.size(), r.obs.cycles.size());
+  for (size_t k = 0; k < ref.size(); ++k) {
+    const CycleRecord& c = r.obs.cycles[k];
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_EQ(c.m.q_rad[i], ref[k].y.q_rad[i]) << "k=" << k << " joint " << i;
+      ASSERT_EQ(c.m.dq_radps[i], ref[k].y.dq_radps[i]) << "k=" << k << " joint " << i;
+      ASSERT_EQ(c.torque_Nm[i], ref[k].u_cmd_Nm[i]) << "k=" << k << " joint " << i;
+      ASSERT_EQ(c.cmd.s[i], ref[k].s[i]) << "k=" << k << " joint " << i;
+    }
+    ASSERT_EQ(c.cmd.phase, ref[k].phase) << "k=" << k;
+  }
+}
+
+TEST(ControlTask, RealTimeModeRunsOneCyclePerPeriodTick) {
+  Rig r(realtime_config(200));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.obs.cycles.size(), 200u);
+  // 10 us per scheduling round: each cycle completes well inside 1 ms.
+  EXPECT_EQ(r.task->late_cycles(), 0u);
+  EXPECT_EQ(r.task->tick_misses(), 0u);
+  const uint64_t span = r.obs.cycles.back().sync_us - r.obs.cycles.front().sync_us;
+  EXPECT_NEAR(static_cast<double>(span), 199.0 * 1000.0, 20.0);
+}
+
+TEST(ControlTask, MissingDriveGivesABootTimeoutNamingTheNode) {
+  drive::DriveConfig d;
+  d.node_id[1] = 3;  // node 2 never answers
+  ControlConfig c = lockstep_config(10);
+  c.boot_timeout_ms = 500;
+  Rig r(c, d);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kBootTimeout);
+  EXPECT_EQ(r.task->fault().node, 2);
+  EXPECT_GE(r.clock.now_us(), 500'000u);
+  EXPECT_LT(r.clock.now_us(), 520'000u);
+}
+
+TEST(ControlTask, SdoAbortDuringConfigurationIsLatchedWithTheAbortCode) {
+  ControlConfig c = lockstep_config(10);
+  Rig r(c, {}, false);
+  r.on_tap = [&](const hal::CanFrame& f) {
+    NmtCommand cmd{};
+    uint8_t node = 0;
+    if (decode_nmt(f, cmd, node) == DecodeStatus::kOk && cmd == NmtCommand::kResetCommunication) {
+      r.inject(encode_heartbeat(1, NmtState::kBootUp));
+      r.inject(encode_heartbeat(2, NmtState::kBootUp));
+    }
+    SdoMessage m;
+    if (decode_sdo_request(f, 1, m) == DecodeStatus::kOk) {
+      r.inject(encode_sdo_abort(1, kCobSdoTx, m.index, m.subindex, kSdoAbortRange));
+    }
+  };
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kSdoAbort);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(r.task->fault().detail, kSdoAbortRange);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, SilentSdoServerGivesAnSdoTimeoutNamingTheObject) {
+  ControlConfig c = lockstep_config(10);
+  c.sdo_timeout_ms = 100;
+  Rig r(c, {}, false);
+  r.on_tap = [&](const hal::CanFrame& f) {
+    NmtCommand cmd{};
+    uint8_t node = 0;
+    if (decode_nmt(f, cmd, node) == DecodeStatus::kOk && cmd == NmtCommand::kResetCommunication) {
+      r.inject(encode_heartbeat(1, NmtState::kBootUp));
+      r.inject(encode_heartbeat(2, NmtState::kBootUp));
+    }
+  };
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kSdoTimeout);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(r.task->fault().detail, kObjModesOfOperation);
+}
+
+TEST(ControlTask, DriveThatStopsAnsweringFaultsAfterTheMissLimitWithZeroTorque) {
+  ControlConfig c = realtime_config(0);
+  c.feedback_miss_limit = 20;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 100; }, 2'000'000));
+  r.drives_alive = false;
+  const uint64_t t_kill = r.clock.now_us();
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing);
+  EXPECT_EQ(r.task->fault().node, 1);
+  // 20 periods of 1 ms, plus at most one.
+  EXPECT_LE(r.clock.now_us() - t_kill, 21'100u);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, LockstepDriveThatStopsAnsweringFaultsAfterTheFeedbackTimeout) {
+  ControlConfig c = lockstep_config(0);
+  c.lockstep_feedback_timeout_ms = 200;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 100; }, 5'000'000));
+  r.drives_alive = false;
+  const uint64_t t_kill = r.clock.now_us();
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing);
+  EXPECT_LE(r.clock.now_us() - t_kill, 201'000u);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, LostDriveHeartbeatIsAFault) {
+  drive::DriveConfig d;
+  d.heartbeat_period_ms = 0;  // the drives send boot-up only, never a heartbeat
+  ControlConfig c = realtime_config(0);
+  c.heartbeat_timeout_ms = 300;
+  Rig r(c, d);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kHeartbeatLost);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_GT(r.obs.cycles.size(), 100u);  // it ran until the timeout
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, EmcyWhileRunningIsLatchedWithItsErrorCode) {
+  Rig r(lockstep_config(0));
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 5'000'000));
+  Emcy e;
+  e.error_code = kEmcyPositionLimit;
+  r.inject(encode_emcy(2, e));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kEmcyReceived);
+  EXPECT_EQ(r.task->fault().node, 2);
+  EXPECT_EQ(r.task->fault().detail, kEmcyPositionLimit);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, ShortFeedbackPdoIsAMalformedFeedbackFault) {
+  Rig r(lockstep_config(0));
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 5'000'000));
+  hal::CanFrame f = encode_tpdo1(1, {0, 0});
+  f.dlc = 4;
+  r.inject(f);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kMalformedFeedback);
+  EXPECT_EQ(r.task->fault().detail, static_cast<uint32_t>(DecodeStatus::kWrongDlc));
+  r.expect_zero_torque_quick_stop();
+}
+
+namespace {
+// Injects a forged TPDO1 of node 1 right after the controller's SYNC, before
+// the drive answers, so that it is the one the cycle uses.
+void forge_after_sync(Rig& r, FeedbackPdo forged, size_t after_cycles) {
+  r.on_tap = [&r, forged, after_cycles](const hal::CanFrame& f) {
+    if (decode_sync(f) == DecodeStatus::kOk && r.obs.cycles.size() >= after_cycles) {
+      r.inject(encode_tpdo1(1, forged));
+    }
+  };
+}
+}  // namespace
+
+TEST(ControlTask, PositionJumpBetweenCyclesIsImplausibleFeedback) {
+  Rig r(lockstep_config(0));
+  forge_after_sync(r, {1 << 20, 0}, 20);  // 16 revolutions in 1 ms
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kImplausibleFeedback);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(r.task->fault().detail, 1u);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, ExtremeVelocityIsImplausibleFeedback) {
+  Rig r(lockstep_config(0));
+  forge_after_sync(r, {0, INT32_MAX}, 5);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kImplausibleFeedback);
+  EXPECT_EQ(r.task->fault().detail, 2u);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, DriveLeavingOperationalIsAFault) {
+  Rig r(lockstep_config(0));
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 5'000'000));
+  r.inject(encode_heartbeat(2, NmtState::kPreOperational));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kDriveNotOperational);
+  EXPECT_EQ(r.task->fault().node, 2);
+  r.expect_zero_torque_quick_stop();
+}
+
+TEST(ControlTask, ErrorTooLargeAtArmingIsALawFaultWithoutTorque) {
+  ControlConfig c = lockstep_config(10);
+  c.law.max_abs_error_rad = 0.5f;  // the paper's start is 2.15 rad off
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kLawFault);
+  EXPECT_EQ(r.task->fault().detail, static_cast<uint32_t>(law::Fault::kErrorOutOfRange));
+  EXPECT_EQ(r.task->fault().cycle, 0u);
+  EXPECT_TRUE(r.obs.cycles.empty());
+  r.expect_zero_torque_quick_stop();
+  EXPECT_EQ(r.drives->applied_Nm(0), 0.0);
+}
+
+TEST(ControlTask, InvalidConfigurationIsRefusedBeforeAnyFrame) {
+  ControlConfig c = lockstep_config(10);
+  c.rate_hz = 0;
+  Rig r(c, {}, false);
+  EXPECT_EQ(r.task->state(), TaskState::kFaulted);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kInvalidConfig);
+  EXPECT_EQ(r.task->fault().detail, static_cast<uint32_t>(ConfigStatus::kRateOutOfRange));
+  r.step();
+  EXPECT_TRUE(r.tapped.empty());
+}
+
+TEST(ControlTask, NonFiniteTorqueLimitIsAnInvalidConfiguration) {
+  ControlConfig c = lockstep_config(10);
+  c.torque_limit_Nm = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(validate(c), ConfigStatus::kTorqueLimitInvalid);
+  c = lockstep_config(10);
+  c.node_id[1] = c.node_id[0];
+  EXPECT_EQ(validate(c), ConfigStatus::kNodeIdInvalid);
+}
+
+TEST(ControlTask, TorqueIsClampedToTheLimitBeforeTheWire) {
+  ControlConfig c = lockstep_config(50);
+  c.torque_limit_Nm = 1.0f;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
+  for (const CycleRecord& k : r.obs.cycles) {
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_LE(std::fabs(k.torque_Nm[i]), 1.0f);
+      EXPECT_LE(std::abs(k.torque_raw[i]), 100);
+    }
+  }
+}
+
+TEST(ControlTask, StopRequestQuickStopsTheDrives) {
+  Rig r(realtime_config(0));
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 10; }, 2'000'000));
+  r.task->stop();
+  for (int n = 0; n < 5; ++n) r.step();
+  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+  r.expect_zero_torque_quick_stop();
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+  EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+}
+
+TEST(DriveSim, ControllerThatGoesSilentMakesTheDrivesQuickStopWithEmcy) {
+  drive::DriveConfig d;
+  d.watchdog_ms = 50;
+  Rig r(realtime_config(0), d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 2'000'000));
+  // The controller dies: no more SYNC, RPDO or heartbeat.
+  r.task.reset();
+  Rig* rp = &r;
+  const uint64_t t_kill = r.clock.now_us();
+  auto quick_stopped = [&] {
+    return rp->drives->state(0) != DriveState::kOperationEnabled &&
+           rp->drives->state(1) != DriveState::kOperationEnabled;
+  };
+  const uint64_t end = t_kill + 1'000'000;
+  while (!quick_stopped() && r.clock.now_us() < end) {
+    hal::CanFrame f;
+    while (r.bus.port(2).receive(f) == hal::CanStatus::kOk) r.tapped.push_back(f);
+    r.drives->poll(r.clock.now_us());
+    r.clock.advance_us(10);
+  }
+  ASSERT_TRUE(quick_stopped());
+  EXPECT_LE(r.clock.now_us() - t_kill, 51'000u);
+  hal::CanFrame f;
+  while (r.bus.port(2).receive(f) == hal::CanStatus::kOk) r.tapped.push_back(f);
+  int emcys = 0;
+  for (const hal::CanFrame& t : r.tapped) {
+    uint8_t node = 0;
+    Emcy e;
+    if (decode_emcy(t, node, e) == DecodeStatus::kOk && e.error_code == kEmcyRpdoTimeout) ++emcys;
+  }
+  EXPECT_EQ(emcys, 2);
+  EXPECT_EQ(r.drives->applied_Nm(0), 0.0);
+  EXPECT_EQ(r.drives->applied_Nm(1), 0.0);
+}
+
+TEST(DriveSim, CommandWatchdogCountsSyncsWithoutRpdo) {
+  drive::DriveConfig d;
+  d.watchdog_syncs = 5;
+  d.watchdog_ms = 0;
+  Rig r(lockstep_config(0), d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 5'000'000));
+  // From now on only SYNCs reach the drives: RPDOs are swallowed by a
+  // controller that we replace with bare SYNCs from the tap.
+  r.task.reset();
+  for (int k = 0; k < 6; ++k) {
+    r.inject(encode_sync());
+    r.drives->poll(r.clock.now_us());
+    r.clock.advance_us(1000);
+  }
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+  EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+}

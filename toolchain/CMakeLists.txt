@@ -1,0 +1,58 @@
+# MCU-only part of the build (added by the top-level CMakeLists.txt when
+# CMAKE_CROSSCOMPILING). The board-neutral library is ftsmc::law /
+# ftsmc::firmware from firmware/ (CPU flags from cpu/<FTSMC_MCU_CPU>.cmake);
+# everything here is the QEMU mps2-an386 (Cortex-M4F) / mps2-an500
+# (Cortex-M7) test image: startup, semihosting, the paper's scenario.
+set(FTSMC_MCU_CPU "" CACHE STRING "CPU flag file under toolchain/cpu (cortex-m4f, cortex-m7)")
+option(FTSMC_MCU_IMAGES "Build the QEMU test images (startup + semihosting)" ON)
+
+# Installable board-neutral library: headers + libftsmc_law.a, no startup,
+# no semihosting (docs/mcu.md, "Linking the library into your project").
+include(GNUInstallDirs)
+install(TARGETS ftsmc_law ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/firmware/include/ftsmc
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# ftsmc::firmware (law + CANopen + control task) once it is a static library;
+# its headers include the hal/ interfaces, installed alongside.
+get_target_property(_fw_type ftsmc_firmware TYPE)
+if(_fw_type STREQUAL "STATIC_LIBRARY")
+  install(TARGETS ftsmc_firmware ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/hal/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endif()
+
+if(NOT FTSMC_MCU_IMAGES)
+  return()
+endif()
+
+set(_target_dir ${CMAKE_CURRENT_SOURCE_DIR}/target)
+set(_ld ${_target_dir}/mps2_an386.ld)
+
+# Startup and semihosting: only in the images, never in the library.
+add_library(ftsmc_mcu_runtime STATIC ${_target_dir}/startup.cpp ${_target_dir}/semihost.cpp)
+target_include_directories(ftsmc_mcu_runtime PUBLIC ${_target_dir})
+target_link_libraries(ftsmc_mcu_runtime PRIVATE ftsmc::firmware_flags)
+
+add_library(ftsmc_mcu_scenario STATIC ${_target_dir}/scenario.cpp)
+target_include_directories(ftsmc_mcu_scenario PUBLIC ${_target_dir})
+target_link_libraries(ftsmc_mcu_scenario PUBLIC ftsmc::law PRIVATE ftsmc::firmware_flags)
+
+function(ftsmc_mcu_image name)
+  cmake_parse_arguments(A "" "" "SOURCES;LIBS;DEFINES" ${ARGN})
+  add_executable(${name} ${A_SOURCES})
+  set_target_properties(${name} PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${_ld})
+  target_compile_definitions(${name} PRIVATE ${A_DEFINES})
+  # -nostartfiles: our Reset_Handler, not crt0. nano.specs: newlib-nano's
+  # libc (memcpy, strlen); no nosys/rdimon: there is no syscall layer, so an
+  # accidental malloc or printf fails to link (_sbrk, _write undefined).
+  target_link_options(${name} PRIVATE -nostartfiles --specs=nano.specs -T${_ld}
+    -Wl,-Map=$<TARGET_FILE_DIR:${name}>/${name}.map -Wl,--print-memory-usage)
+  target_link_libraries(${name} PRIVATE ${A_LIBS} ftsmc_mcu_runtime ftsmc::firmware_flags m)
+endfunction()
+
+ftsmc_mcu_image(ftsmc-mcu-image SOURCES ${_target_dir}/main.cpp LIBS ftsmc_mcu_scenario)
+ftsmc_mcu_image(ftsmc-mcu-exit-probe SOURCES ${_target_dir}/exit_probe.cpp
+  DEFINES FTSMC_EXIT_PROBE_CODE=3)
+ftsmc_mcu_image(ftsmc-mcu-bench SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_scenario
+  DEFINES FTSMC_BENCH_FULL_RUN=1)
+ftsmc_mcu_image(ftsmc-mcu-bench-trace SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_scenario
+  DEFINES FTSMC_BENCH_FULL_RUN=0)

@@ -1,0 +1,19 @@
+#!/bin/sh
+# Instructions per control step on Cortex-M4F under QEMU (mps2-an386), per
+# phase. A figure, not a pass/fail test (docs/mcu.md, "Instructions per
+# step"). Usage: toolchain/bench-insns.sh [build/cortex-m4f]
+#  1. exact counts of one synthetic call per phase: QEMU exec trace with
+#     -singlestep, instructions between marker functions
+#  2. min/mean/max per phase over the full 10 s closed-loop run: SysTick
+#     under -icount (deterministic instruction clock), checked against 1.
+set -eu
+here=$(cd "$(dirname "$0")" && pwd)
+build=${1:-$here/../build/cortex-m4f}
+[ -f "$build/toolchain/ftsmc-mcu-bench.elf" ] || cmake --workflow --preset cortex-m4f >/dev/null
+py=/usr/bin/python3
+checks=$here/../tests/mcu/mcu_checks.py
+echo "== 1. exec trace, one call per phase =="
+$py "$checks" --mcu-build "$build" trace --image "$build/toolchain/ftsmc-mcu-bench-trace.elf"
+echo
+echo "== 2. closed loop, every step (SysTick + -icount) =="
+$py "$checks" --mcu-build "$build" bench --image "$build/toolchain/ftsmc-mcu-bench.elf"

@@ -1,0 +1,80 @@
+// Vector table and reset handler for the QEMU mps2-an386 target image
+// (Cortex-M4F). Not part of the board-neutral library.
+#include <cstdint>
+
+#include "semihost.hpp"
+
+extern "C" {
+extern uint32_t __data_start__, __data_end__, __data_load__;
+extern uint32_t __bss_start__, __bss_end__;
+extern uint32_t __stack_top__;
+using InitFn = void (*)();
+extern InitFn __preinit_array_start[], __preinit_array_end[];
+extern InitFn __init_array_start[], __init_array_end[];
+
+// main() itself may not be called in ISO C++; the same symbol under
+// another name may.
+int ftsmc_app_main() __asm("main");
+void Reset_Handler();
+void Fault_Handler();
+}
+
+namespace {
+constexpr int kVectors = 16 + 32;  // core exceptions + AN386's 32 IRQs
+}
+
+// Everything but reset ends the run with a distinct status: an unexpected
+// exception is a failure, not a hang.
+extern "C" void Fault_Handler() { ftsmc::mcu::semihost_exit(99); }
+
+using Vector = void (*)();
+extern "C" __attribute__((section(".isr_vector"), used))
+const Vector g_vector_table[kVectors] = {
+    reinterpret_cast<Vector>(&__stack_top__),
+    Reset_Handler,
+    Fault_Handler,  // NMI
+    Fault_Handler,  // HardFault
+    Fault_Handler,  // MemManage
+    Fault_Handler,  // BusFault
+    Fault_Handler,  // UsageFault
+    nullptr, nullptr, nullptr, nullptr,
+    Fault_Handler,  // SVCall
+    Fault_Handler,  // DebugMon
+    nullptr,
+    Fault_Handler,  // PendSV
+    Fault_Handler,  // SysTick
+    // External interrupts: none enabled.
+    Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
+    Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
+    Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
+    Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
+    Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
+    Fault_Handler, Fault_Handler,
+};
+
+// No float code may run before CPACR grants CP10/CP11 access: this function
+// touches only integer registers (checked in the disassembly: no v* insns
+// before the CPACR store), and every float user is called after it.
+extern "C" __attribute__((noreturn)) void Reset_Handler() {
+  volatile uint32_t* const cpacr = reinterpret_cast<volatile uint32_t*>(0xE000ED88u);
+  *cpacr = *cpacr | (0xFu << 20);  // CP10, CP11 full access
+  __asm volatile("dsb\n\tisb" ::: "memory");
+
+  // Copy .data, zero .bss: volatile pointers keep GCC from turning the
+  // loops into memcpy/memset calls before the runtime is set up.
+  volatile uint32_t* dst = &__data_start__;
+  const volatile uint32_t* src = &__data_load__;
+  while (dst < &__data_end__) *dst++ = *src++;
+  for (volatile uint32_t* b = &__bss_start__; b < &__bss_end__;) *b++ = 0u;
+
+  for (InitFn* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
+  for (InitFn* f = __init_array_start; f < __init_array_end; ++f) (*f)();
+
+  const int status = ftsmc_app_main();
+  ftsmc::mcu::semihost_exit(status);
+}
+
+// The Reference interface has a pure virtual function; its vtable names
+// __cxa_pure_virtual. Defined here so that libsupc++'s (which pulls in
+// std::terminate and the exception runtime) is never linked.
+extern "C" void __cxa_pure_virtual() { ftsmc::mcu::semihost_exit(98); }
