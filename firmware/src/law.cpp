@@ -25,6 +25,7 @@ const char* to_string(ParamStatus s) {
     case ParamStatus::kVelocityLimitInvalid: return "max_abs_velocity_radps must be > 0";
     case ParamStatus::kLayerDtInvalid: return "layer_dt must satisfy 0 <= layer_dt <= 1 s";
     case ParamStatus::kNtsmcLayerInvalid: return "ntsmc_layer must be 'paper' or 'bumpless'";
+    case ParamStatus::kTfTooLarge: return "tf must be <= 1000 s (float time resolution)";
   }
   return "unknown";
 }

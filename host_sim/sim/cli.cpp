@@ -99,6 +99,7 @@ const char* flag_for(law::ParamStatus s) {
     case S::kNNotAboveTwo: return "--n";
     case S::kTNotPositive:
     case S::kTNotBeforeTf: return "--T";
+    case S::kTfTooLarge: return "--tf";
     case S::kBetaP1NotPositiveOdd: return "--beta-p1";
     case S::kBetaP2NotPositiveOdd: return "--beta-p2";
     case S::kBetaNotBetweenOneAndTwo: return "--beta-p1/--beta-p2";

@@ -3,7 +3,8 @@ add_executable(ftsmc_unit_tests
   model_test.cpp
   law_test.cpp
   validate_test.cpp
-  closed_loop_test.cpp)
+  closed_loop_test.cpp
+  law_robustness_test.cpp)
 target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 

@@ -23,6 +23,7 @@ expect_reject --n --n 2
 expect_reject --n --n nan
 expect_reject --T --T 0
 expect_reject --T --T 6
+expect_reject --tf --tf 5000
 expect_reject --beta-p1 --beta-p1 4
 expect_reject --beta-p2 --beta-p2 2
 expect_reject --beta-p1/--beta-p2 --beta-p1 7

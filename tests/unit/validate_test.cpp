@@ -40,6 +40,8 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
       {"T < 0", [](Params& p) { p.T_s = -1.0f; }, ParamStatus::kTNotPositive},
       {"T = tf", [](Params& p) { p.T_s = p.tf_s; }, ParamStatus::kTNotBeforeTf},
       {"T > tf", [](Params& p) { p.T_s = 6.0f; }, ParamStatus::kTNotBeforeTf},
+      {"tf huge", [](Params& p) { p.tf_s = 3.4e38f; }, ParamStatus::kTfTooLarge},
+      {"tf 1001 s", [](Params& p) { p.tf_s = 1001.0f; }, ParamStatus::kTfTooLarge},
       {"p1 even", [](Params& p) { p.beta_p1 = 4; }, ParamStatus::kBetaP1NotPositiveOdd},
       {"p1 negative", [](Params& p) { p.beta_p1 = -5; }, ParamStatus::kBetaP1NotPositiveOdd},
       {"p2 even", [](Params& p) { p.beta_p2 = 2; }, ParamStatus::kBetaP2NotPositiveOdd},
@@ -72,12 +74,12 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
     seen.insert(validate(p));
   }
   // Every non-ok code is reachable from some spoiled parameter.
-  EXPECT_EQ(seen.size(), 17u);
+  EXPECT_EQ(seen.size(), 18u);
 }
 
 TEST(ValidateTest, ThePaperParametersAreValidAndEveryStatusHasAText) {
   EXPECT_EQ(validate(kPaperParams), ParamStatus::kOk);
-  for (int i = 0; i <= 17; ++i) {
+  for (int i = 0; i <= 18; ++i) {
     const char* t = to_string(static_cast<ParamStatus>(i));
     ASSERT_NE(t, nullptr);
     EXPECT_STRNE(t, "unknown") << i;

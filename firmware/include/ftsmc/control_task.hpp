@@ -220,6 +220,8 @@ class ControlTask {
   uint32_t cycles_done() const { return cycles_done_; }
   uint64_t tick_misses() const { return tick_.missed(); }
   uint32_t late_cycles() const { return late_cycles_; }
+  // Real time: period ticks without a SYNC because the previous cycle was open.
+  uint32_t skipped_syncs() const { return skipped_syncs_; }
   uint32_t error_frames() const { return error_frames_; }
   float dt_s() const { return dt_s_; }
   // When poll() should run next at the latest (for the caller's wait).
@@ -507,7 +509,8 @@ class ControlTask {
         latch(TaskFault::kImplausibleFeedback, node, 2);
         return;
       }
-      const float max_jump = 2.0f * cfg_.law.max_abs_velocity_radps * dt_s_ +
+      const float periods = static_cast<float>(cycle_ - last_cycle_);
+      const float max_jump = 2.0f * cfg_.law.max_abs_velocity_radps * dt_s_ * periods +
                              counts_lsb_rad(cfg_.wire.encoder_cpr);
       if (cycle_ > 0 && abs_f(r.m.q_rad[i] - last_q_[i]) > max_jump) {
         latch(TaskFault::kImplausibleFeedback, node, 1);
@@ -515,6 +518,7 @@ class ControlTask {
       }
     }
     last_q_ = r.m.q_rad;
+    last_cycle_ = cycle_;
     r.ref = ref_.sample(r.t_s);
     if (cycle_ == 0) {
       const law::Fault af = law::arm(cfg_.law, law_state_, r.m, r.ref);
@@ -542,7 +546,7 @@ class ControlTask {
     r.command_us = clock_.now_us();
     if (r.command_us - r.sync_us > period_us_) ++late_cycles_;
     ++cycles_done_;
-    ++cycle_;
+    if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
     if (state_ != TaskState::kRunning) return;  // the observer may have stopped us
     if (cfg_.cycles != 0 && cycles_done_ >= cfg_.cycles) {
@@ -588,16 +592,22 @@ class ControlTask {
             latch(TaskFault::kFeedbackMissing, cfg_.node_id[have_[0] ? 1 : 0], cycle_);
           }
         } else if (tick_.due(now)) {
-          if (cycle_open_) {  // the previous cycle never completed
+          if (cycle_open_) {
+            // The previous cycle is still waiting for feedback: skip this
+            // SYNC rather than pair a late TPDO with the wrong SYNC.
             for (int i = 0; i < kDrives; ++i) {
               if (!have_[i] && ++missed_[i] >= cfg_.feedback_miss_limit) {
                 latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], missed_[i]);
                 return;
               }
             }
-            ++late_cycles_;
+            ++skipped_syncs_;
+          } else {
+            // Law time follows the period grid (t = k dt with k the tick
+            // index), so skipped ticks do not slow the reference down.
+            cycle_ = static_cast<uint32_t>(tick_.count() - 1u);
+            send_sync(now);
           }
-          send_sync(now);
         }
         break;
       default:
@@ -659,6 +669,8 @@ class ControlTask {
   Vec2 last_q_;
   law::State law_state_;
   uint32_t late_cycles_ = 0;
+  uint32_t skipped_syncs_ = 0;
+  uint32_t last_cycle_ = 0;
   uint32_t error_frames_ = 0;
 };
 

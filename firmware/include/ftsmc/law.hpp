@@ -67,6 +67,10 @@ struct Params {
   float max_abs_velocity_radps = 100.0f;
 };
 
+// The law's time is a float: at 1000 s one ulp is 61 us (6 % of a 1 kHz
+// sample); at 1e4 s it would be a whole sample. tf beyond this is rejected.
+constexpr float kMaxTf_s = 1000.0f;
+
 // e^{20} = 4.9e8: products with it stay far from float overflow (3.4e38).
 constexpr float kMaxErrorLimit_rad = 20.0f;
 
@@ -93,6 +97,7 @@ enum class ParamStatus : uint8_t {
   kVelocityLimitInvalid = 15,  // max_abs_velocity_radps > 0
   kLayerDtInvalid = 16,        // 0 <= layer_dt_s <= 1
   kNtsmcLayerInvalid = 17,     // ntsmc_layer is not a known NtsmcLayer
+  kTfTooLarge = 18,            // tf <= kMaxTf_s (float time resolution)
 };
 
 const char* to_string(ParamStatus s);
@@ -110,6 +115,7 @@ constexpr ParamStatus validate(const Params& p) {
   if (!(p.n > 2.0f)) return ParamStatus::kNNotAboveTwo;
   if (!(p.T_s > 0.0f)) return ParamStatus::kTNotPositive;
   if (!(p.T_s < p.tf_s)) return ParamStatus::kTNotBeforeTf;
+  if (!(p.tf_s <= kMaxTf_s)) return ParamStatus::kTfTooLarge;
   if (!is_positive_odd(p.beta_p1)) return ParamStatus::kBetaP1NotPositiveOdd;
   if (!is_positive_odd(p.beta_p2)) return ParamStatus::kBetaP2NotPositiveOdd;
   // p2 < p1 < 2 p2, computed in 64 bits so that no int32 input overflows.
