@@ -68,13 +68,13 @@ def parse_summary(text):
 
 
 # Tolerances (docs/mcu.md, "Host vs target"). The same float code runs on
-# both ISAs with -ffp-contract=off; what differs is libm (glibc's sinf, cosf,
-# expf, powf against newlib's fdlibm ports, each within about one ulp). The
+# both ISAs with -ffp-contract=off; what differs is libm (glibc against
+# newlib's fdlibm ports, each within about one ulp): expf and powf in the law,
+# sinf in the scenario's plant (trig in the law is ftsmc::sin_cos). The
 # yardstick is the host run with every libm result moved by +-1 ulp
-# (ftsmc-mcu-scenario-host-ulp): its spread over seeds 1-8 is <= 1.4e-5 for
-# errors and states, 3.1 % for the peak torque (a single sample inside the
-# boundary layer) and 2.0 % for sum u^2 dt. The tolerances below are
-# about 3x that spread; the measured target differences are at most 1x.
+# (ftsmc-mcu-scenario-host-ulp). The tolerances below were set for an earlier
+# chattering case (v = 20, paper layers) and are much wider than the spread
+# of the current cases; measured figures in docs/mcu.md, "Host vs target".
 EXACT = ("steps", "fault", "fault_name", "fault_step", "plant_ok", "exit_status",
          "t_final_s", "v", "ftsmc_mcu_summary")
 TOL = [  # (key regex, absolute, relative)

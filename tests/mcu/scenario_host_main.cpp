@@ -1,6 +1,6 @@
 // Host build of the MCU image's scenario (toolchain/target/scenario.cpp):
 // the same float code on x86-64, printed in the same format, so that
-// compare_summary.py can set the target's summary against it.
+// mcu_checks.py scenario can set the target's summary against it.
 #include <cstdio>
 
 #include "scenario.hpp"

@@ -4,7 +4,7 @@
 // A libm that differs from glibc by up to one ulp, as newlib's does, moves
 // the closed-loop summary by about as much as this does: the spread over a
 // few seeds is the yardstick for the host-vs-target tolerance
-// (compare_summary.py, docs/mcu.md).
+// (mcu_checks.py scenario, docs/mcu.md).
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>

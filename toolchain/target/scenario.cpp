@@ -17,7 +17,8 @@ constexpr float kDegToRad = kPi / 180.0f;
 
 // The paper's disturbance u_d(t) = [0.3 sin(t + pi/6), 0.2 sin(t + pi/3)].
 Vec2 disturbance(float t_s) {
-  return {0.3f * std::sin(t_s + kPi / 6.0f), 0.2f * std::sin(t_s + kPi / 3.0f)};
+  // The project's sin_cos, not libm: the same bits on both ISAs.
+  return {0.3f * sin_cos(t_s + kPi / 6.0f).sin, 0.2f * sin_cos(t_s + kPi / 3.0f).sin};
 }
 
 // qdd = M(q)^-1 (u + u_d - C(q, dq) dq - G(q)) with the firmware's terms().

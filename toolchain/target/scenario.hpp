@@ -1,7 +1,7 @@
 // The paper's closed-loop scenario, portable: built into the MCU image
 // (toolchain/CMakeLists.txt) and into a host executable
 // (tests/mcu/ftsmc-mcu-scenario-host) so that the same float code runs on
-// two ISAs and the summaries can be compared (tests/mcu/compare_summary.py).
+// two ISAs and the summaries can be compared (tests/mcu/mcu_checks.py scenario).
 //
 // Firmware rules apply: no heap, no exceptions, float only.
 //
