@@ -212,6 +212,9 @@ void DriveSim::on_sync(uint64_t now_us) {
   }
   if (enabled && !started_) {
     started_ = true;
+    // The time watchdog runs from the first cyclic SYNC, not from the SDO
+    // enable (the controller may take a while between the two).
+    for (Drive& d : d_) d.last_rpdo_us = now_us;
     log("plant started at the first SYNC with both drives enabled");
   }
   last_sync_us_ = now_us;

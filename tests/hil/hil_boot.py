@@ -27,8 +27,10 @@ def main():
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
         js = f"{out}/boot.json"
+        # --miss-limit 500: the emulated guest stalls for tens of ms at times;
+        # this test is about the boot, not the cyclic deadline.
         ctrl = h.Proc("boot-controller", [ctrl_bin, "--iface", ifname, "--duration", "0.2",
-                                          "--summary-json", js], out)
+                                          "--miss-limit", "500", "--summary-json", js], out)
         rc = ctrl.wait(60)
         log = ctrl.text()
     finally:

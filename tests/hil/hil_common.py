@@ -77,7 +77,9 @@ class Proc:
 
 def candump(name, out_dir, ifname, extra=()):
     """candump -L on ifname into OUT/name.log; returns (Proc, path)."""
-    p = Proc(name, ["candump", "-L", *extra, ifname], out_dir)
+    # stdbuf -oL: candump's stdout to a file is block-buffered and the tail
+    # is lost when it is terminated.
+    p = Proc(name, ["stdbuf", "-oL", "candump", "-L", *extra, ifname], out_dir)
     wait_can_socket_ready()
     return p
 

@@ -24,28 +24,36 @@ def main():
     bin_dir, out = sys.argv[1], sys.argv[2]
     os.makedirs(out, exist_ok=True)
     ifname = h.iface()
-    dump = h.candump("lockstep-candump", out, ifname)
+    # The paper's parameters as printed (diverge under the delay: prefix +
+    # fault cycle), then v = 20 (meets Theorem 2's bound: all 10001 rows).
+    for tag, law in (("paper", []), ("v20", ["--v", "20"])):
+        scenario(bin_dir, out, ifname, tag, law)
+
+
+def scenario(bin_dir, out, ifname, tag, law):
+    dump = h.candump(f"lockstep-{tag}-candump", out, ifname)
     # Drive-side limits wide open: the comparison is about the loop, and
     # ftsmc-sim has no drive limits.
-    drive = h.Proc("lockstep-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
+    drive = h.Proc(f"lockstep-{tag}-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
                                       "--lockstep", "--position-limit", "1000", "--velocity-limit",
                                       "1000", "--max-runtime", "400"], out)
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
-        bus_csv, bus_json = f"{out}/lockstep-bus.csv", f"{out}/lockstep-bus.json"
-        ctrl = h.Proc("lockstep-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface",
+        bus_csv, bus_json = f"{out}/lockstep-{tag}-bus.csv", f"{out}/lockstep-{tag}-bus.json"
+        ctrl = h.Proc(f"lockstep-{tag}-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface",
                                                ifname, "--lockstep", "--duration", "10", "--csv",
-                                               bus_csv, "--summary-json", bus_json], out)
+                                               bus_csv, "--summary-json", bus_json, *law], out)
         rc = ctrl.wait(300)
         h.check(rc is not None, "controller did not finish in 300 s")
     finally:
         drive.stop()
         dump.stop()
-    sim_csv, sim_json = f"{out}/lockstep-sim.csv", f"{out}/lockstep-sim.json"
+    sim_csv, sim_json = f"{out}/lockstep-{tag}-sim.csv", f"{out}/lockstep-{tag}-sim.json"
     r = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 10 --csv {sim_csv} "
-                  f"--summary-json {sim_json} > {out}/lockstep-sim.log 2>&1")
+                  f"--summary-json {sim_json} {' '.join(law)} > {out}/lockstep-{tag}-sim.log 2>&1")
     sim = h.read_json(sim_json)
     bus = h.read_json(bus_json)
+    print(f"scenario {tag} {law}:")
     print(f"controller: exit {rc}, cycles {bus['cycles_done']}, fault {bus['fault']}")
     print(f"ftsmc-sim: exit {r >> 8}, samples {sim['samples']}, first fault {sim['fault']} "
           f"at sample {sim['first_fault_sample']}")

@@ -25,12 +25,14 @@ def main():
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
         ctrl = h.Proc("rt-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface", ifname,
                                         "--rate-hz", "1000", "--duration", "10", "--miss-limit", "200",
-                                        "--hb-timeout-ms", "2000", "--summary-json", js,
+                                        "--hb-timeout-ms", "2000", "--summary-json", js, "--v", "20",
                                         "--csv", f"{out}/realtime.csv"], out)
         rc = ctrl.wait(120)
     finally:
         drive.stop()
     print(ctrl.text()[-1500:])
+    # v = 20: stable under the bus delay, so the run lasts the full 10 s
+    # unless the emulated guest stalls beyond the miss limit.
     h.check(rc in (0, 3), f"controller exit {rc}")
     s = h.read_json(js)
     lat = s.get("latency_us", {})
@@ -40,7 +42,8 @@ def main():
     h.check(lat["n"] > 0, "no cycle completed")
     print(f"real time 1 kHz: {s['cycles_done']} cycles, fault {s['fault']['name']}, latency us "
           f"p50 {lat['p50']} p90 {lat['p90']} p99 {lat['p99']} p99.9 {lat['p999']} max {lat['max']}, "
-          f"deadline misses {s['deadline_misses']} (late cycles {s['late_cycles']}, missed ticks "
+          f"deadline misses {s['deadline_misses']} (late cycles {s['late_cycles']}, skipped SYNCs "
+          f"{s['skipped_syncs']}, missed ticks "
           f"{s['missed_ticks']})")
 
 

@@ -15,7 +15,7 @@ import hil_common as h
 
 kDriveWatchdogMs = 100     # --watchdog-ms of the drive sim
 kDriveHbTimeoutMs = 300    # controller heartbeat timeout of the drive sim
-kMissLimit = 50            # controller: 50 cycles = 50 ms at 1 kHz
+kMissLimit = 200           # controller: 200 cycles = 200 ms at 1 kHz (TCG stalls)
 # TCG slack: the guest runs ~10x slower and the scheduler adds tens of ms.
 kSlackMs = 1000
 
@@ -44,6 +44,7 @@ def main():
         ctrl.stop()
         rc = drive.wait(30)
         dlog = drive.text()
+        time.sleep(0.5)  # let candump write the EMCYs
     finally:
         drive.stop()
         dump.stop()
@@ -66,7 +67,9 @@ def main():
     # 2. Drive process dies.
     dump_path = f"{out}/wd-drive-candump.log"
     dump = h.candump("wd-drive-candump", out, ifname)
-    drive = h.Proc("wd-drive-drive", drive_args, out)
+    # The drives' own watchdog at its default (500 ms) here: under TCG a
+    # real-time controller can stall past 100 ms and we test the other side.
+    drive = h.Proc("wd-drive-drive", [a for a in drive_args if a not in ("--watchdog-ms", str(kDriveWatchdogMs))], out)
     js = f"{out}/wd-drive.json"
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
@@ -77,6 +80,7 @@ def main():
         drive.stop()
         rc = ctrl.wait(30)
         clog = ctrl.text()
+        time.sleep(0.5)
     finally:
         ctrl.stop()
         dump.stop()

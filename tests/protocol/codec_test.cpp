@@ -145,7 +145,7 @@ TEST(Codec, SegmentedAndShortSdoRequestsAreRefusedNotMisread) {
 
 TEST(Codec, FeedbackPdoRoundTripsExtremeValues) {
   for (int32_t v : {0, 1, -1, INT32_MAX, INT32_MIN, 123456789}) {
-    FeedbackPdo p{v, -v == INT32_MIN ? 0 : -v};
+    FeedbackPdo p{v, v == INT32_MIN ? INT32_MAX : -v};  // -INT32_MIN overflows (UB)
     const CanFrame f = encode_tpdo1(1, p);
     EXPECT_EQ(f.id, 0x181u);
     EXPECT_EQ(f.dlc, 8);

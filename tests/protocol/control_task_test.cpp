@@ -173,6 +173,22 @@ TEST(ControlTask, RealTimeModeRunsOneCyclePerPeriodTick) {
   EXPECT_NEAR(static_cast<double>(span), 199.0 * 1000.0, 20.0);
 }
 
+TEST(ControlTask, RealTimeModeOnASlowHostSkipsSyncsButKeepsTheTimeGrid) {
+  // Every scheduling round takes 1.5 periods: the first tick is already late
+  // and every other tick finds the previous cycle still open.
+  Rig r(realtime_config(0));
+  const uint64_t end = r.clock.now_us() + 2'000'000;
+  while (r.obs.cycles.size() < 20 && !r.task->done() && r.clock.now_us() < end) r.step(1500);
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  ASSERT_GE(r.obs.cycles.size(), 20u);
+  EXPECT_EQ(r.obs.cycles[0].k, 0u);
+  EXPECT_EQ(r.obs.cycles[0].t_s, 0.0f);
+  EXPECT_GT(r.task->skipped_syncs() + r.task->tick_misses(), 0u);
+  for (size_t i = 1; i < r.obs.cycles.size(); ++i) {
+    EXPECT_GT(r.obs.cycles[i].k, r.obs.cycles[i - 1].k);  // law time follows the tick grid
+  }
+}
+
 TEST(ControlTask, MissingDriveGivesABootTimeoutNamingTheNode) {
   drive::DriveConfig d;
   d.node_id[1] = 3;  // node 2 never answers

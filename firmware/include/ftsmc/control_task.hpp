@@ -461,6 +461,7 @@ class ControlTask {
       last_heartbeat_us_[i] = now;
     }
     tick_ = hal::PeriodicTick(now, period_us_);
+    first_sync_ = true;
     if (cfg_.lockstep) send_sync(now);
   }
 
@@ -549,7 +550,10 @@ class ControlTask {
     if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
     if (state_ != TaskState::kRunning) return;  // the observer may have stopped us
-    if (cfg_.cycles != 0 && cycles_done_ >= cfg_.cycles) {
+    // Lockstep: `cycles` completed cycles. Real time: `cycles` periods of
+    // wall time (cycles skipped on a slow host do not lengthen the run).
+    const uint32_t progress = cfg_.lockstep ? cycles_done_ : cycle_ + 1u;
+    if (cfg_.cycles != 0 && progress >= cfg_.cycles) {
       quick_stop_drives();
       enter(TaskState::kStopped, now);
       return;
@@ -605,7 +609,18 @@ class ControlTask {
           } else {
             // Law time follows the period grid (t = k dt with k the tick
             // index), so skipped ticks do not slow the reference down.
-            cycle_ = static_cast<uint32_t>(tick_.count() - 1u);
+            // The first SYNC is cycle 0 even when the first tick came late.
+            if (first_sync_) {
+              tick_base_ = tick_.count() - 1u;
+              first_sync_ = false;
+            }
+            const uint64_t k = tick_.count() - 1u - tick_base_;
+            if (cfg_.cycles != 0 && k >= cfg_.cycles) {
+              quick_stop_drives();
+              enter(TaskState::kStopped, now);
+              return;
+            }
+            cycle_ = static_cast<uint32_t>(k);
             send_sync(now);
           }
         }
@@ -671,6 +686,8 @@ class ControlTask {
   uint32_t late_cycles_ = 0;
   uint32_t skipped_syncs_ = 0;
   uint32_t last_cycle_ = 0;
+  bool first_sync_ = true;
+  uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
 };
 

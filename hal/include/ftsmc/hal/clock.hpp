@@ -46,17 +46,22 @@ class PeriodicTick {
     if (now_us < next_us_) return false;
     const uint64_t late = (now_us - next_us_) / period_us_;
     missed_ += late;
+    count_ += late + 1;
     next_us_ += (late + 1) * period_us_;
     return true;
   }
   uint64_t next_deadline_us() const { return next_us_; }
   uint64_t period_us() const { return period_us_; }
   uint64_t missed() const { return missed_; }
+  // Deadlines passed so far (due ones plus skipped ones): the index of the
+  // tick just reported by due() is count() - 1.
+  uint64_t count() const { return count_; }
 
  private:
   uint64_t next_us_ = 0;
   uint64_t period_us_ = 1000;
   uint64_t missed_ = 0;
+  uint64_t count_ = 0;
 };
 
 }  // namespace ftsmc::hal
