@@ -94,18 +94,6 @@ struct Logger {
   }
 };
 
-bool write_file(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return false;
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return false;
-  }
-  return true;
-}
-
 uint32_t percentile(std::vector<uint32_t> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -250,7 +238,7 @@ int main(int argc, char** argv) {
           static_cast<unsigned long long>(task.tick_misses()));
   int rc = 0;
   if (f.fault != TaskFault::kNone) rc = 3;
-  if (!csv_path.empty() && !write_file(csv_path, obs.csv)) {
+  if (!csv_path.empty() && !ftsmc::cli::write_file_atomic(csv_path, obs.csv)) {
     std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
     if (rc == 0) rc = 1;
   }
@@ -276,7 +264,7 @@ int main(int argc, char** argv) {
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
         static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm));
-    if (!write_file(json_path, j)) {
+    if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
       if (rc == 0) rc = 1;
     }

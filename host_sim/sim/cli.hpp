@@ -24,6 +24,12 @@ int parse_law_flag(const std::string& flag, const char* value, law::Params& p, s
 // The flag to blame for a validation status, e.g. "--n" for kNNotAboveOne.
 const char* flag_for(law::ParamStatus s);
 
+// Writes `text` to `path`: "-" is stdout; a regular or new file is
+// replaced atomically (temporary file + rename, so no partial file is ever
+// left); anything else (/dev/null, a FIFO) is written in place, never
+// renamed over (as root that would replace the device node).
+bool write_file_atomic(const std::string& path, const std::string& text);
+
 // Usage text for the law's flags.
 const char* law_flags_help();
 

@@ -37,21 +37,6 @@ int fail(const std::string& msg) {
   return 2;
 }
 
-// Writes `text` to `path` atomically (temporary file + rename), so that no
-// partial file is left behind.
-bool write_file_atomic(const std::string& path, const std::string& text) {
-  if (path == "-") return std::fwrite(text.data(), 1, text.size(), stdout) == text.size();
-  const std::string tmp = path + ".tmp";
-  FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) return false;
-  const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();
-  if (std::fclose(f) != 0 || !ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return false;
-  }
-  return true;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -147,12 +132,12 @@ int main(int argc, char** argv) {
                   static_cast<int>(s.phase));
     csv += row;
   });
-  if (!csv_path.empty() && !write_file_atomic(csv_path, csv)) {
+  if (!csv_path.empty() && !cli::write_file_atomic(csv_path, csv)) {
     std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
     return 1;
   }
   const std::string json = sim::summary_json(cfg, sum);
-  if (!json_path.empty() && !write_file_atomic(json_path, json)) {
+  if (!json_path.empty() && !cli::write_file_atomic(json_path, json)) {
     std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
     return 1;
   }

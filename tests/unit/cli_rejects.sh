@@ -43,4 +43,12 @@ expect_reject --v --v
 # A valid run does write both files.
 "$sim" --duration 0.01 --csv "$d/ok.csv" --summary-json "$d/ok.json" || { echo "FAIL: valid run exit $?" >&2; fail=1; }
 [ -s "$d/ok.csv" ] && [ -s "$d/ok.json" ] || { echo "FAIL: valid run wrote no files" >&2; fail=1; }
+# Output to a non-regular file (a FIFO here, as /dev/null would be) is
+# written in place: the atomic rename must never replace the node itself.
+mkfifo "$d/fifo"
+timeout 10 cat "$d/fifo" > "$d/fifo.out" &   # bounded: with a rename nobody ever writes it
+"$sim" --duration 0.01 --summary-json "$d/fifo" || { echo "FAIL: writing to a FIFO: exit $?" >&2; fail=1; }
+wait
+[ -p "$d/fifo" ] || { echo "FAIL: the FIFO was replaced by a regular file" >&2; fail=1; }
+grep -q '"e_tf"' "$d/fifo.out" || { echo "FAIL: nothing arrived through the FIFO" >&2; fail=1; }
 exit $fail
