@@ -12,7 +12,10 @@ fail() {
 }
 
 iface=${FTSMC_CAN_IFACE:-}
-[[ -n $iface ]] || fail "FTSMC_CAN_IFACE is not set (run me through host_sim/scripts/vcan-run)"
+if [[ -z $iface ]]; then
+  echo "vcan_smoke: SKIP: FTSMC_CAN_IFACE is not set (run me through host_sim/scripts/vcan-run)" >&2
+  exit 77
+fi
 for tool in ip candump cansend; do
   command -v "$tool" >/dev/null || fail "$tool not found (apt-get install iproute2 can-utils)"
 done
