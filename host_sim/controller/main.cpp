@@ -188,11 +188,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", port.message());
     return 1;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  ftsmc::cli::install_stop_handler(on_signal);
 
   const hal::PosixMonotonicClock clock;
   Logger obs;

@@ -9,6 +9,6 @@ target_compile_options(ftsmc_drive_core PRIVATE -Wall -Wextra -Werror)
 
 if(TARGET ftsmc::socketcan)
   add_executable(ftsmc-drive-sim main.cpp)
-  target_link_libraries(ftsmc-drive-sim PRIVATE ftsmc::drive_core ftsmc::socketcan)
+  target_link_libraries(ftsmc-drive-sim PRIVATE ftsmc::drive_core ftsmc::socketcan ftsmc::simcore)
   target_compile_options(ftsmc-drive-sim PRIVATE -Wall -Wextra -Werror)
 endif()

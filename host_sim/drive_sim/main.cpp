@@ -8,6 +8,7 @@
 #include <cstring>
 #include <string>
 
+#include "cli.hpp"
 #include "drive_core.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
 
@@ -35,17 +36,14 @@ const char* kUsage =
     "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n";
 
 bool parse_u32(const char* s, uint32_t& out) {
-  char* end = nullptr;
-  errno = 0;
-  const unsigned long v = std::strtoul(s, &end, 10);
-  if (errno != 0 || end == s || *end != '\0' || v > 0xFFFFFFFFul) return false;
+  int64_t v = 0;
+  if (!ftsmc::cli::parse_int(s, v) || v < 0 || v > 0xFFFFFFFFll) return false;
   out = static_cast<uint32_t>(v);
   return true;
 }
 bool parse_pos_double(const char* s, double& out) {
-  char* end = nullptr;
-  const double v = std::strtod(s, &end);
-  if (end == s || *end != '\0' || !(v > 0.0) || !(v < 1e9)) return false;
+  double v = 0.0;
+  if (!ftsmc::cli::parse_double(s, v) || !(v > 0.0) || !(v < 1e9)) return false;
   out = v;
   return true;
 }
@@ -153,11 +151,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ftsmc-drive-sim: %s\n", port.message());
     return 1;
   }
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  ftsmc::cli::install_stop_handler(on_signal);
 
   const hal::PosixMonotonicClock clock;
   const uint64_t t0 = clock.now_us();

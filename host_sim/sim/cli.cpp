@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include <signal.h>
 #include <sys/stat.h>
 
 namespace ftsmc::cli {
@@ -137,6 +138,14 @@ bool write_file_atomic(const std::string& path, const std::string& text) {
     return false;
   }
   return true;
+}
+
+void install_stop_handler(void (*handler)(int)) {
+  struct sigaction sa {};
+  sa.sa_handler = handler;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
 }
 
 const char* law_flags_help() {

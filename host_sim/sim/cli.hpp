@@ -30,6 +30,10 @@ const char* flag_for(law::ParamStatus s);
 // renamed over (as root that would replace the device node).
 bool write_file_atomic(const std::string& path, const std::string& text);
 
+// Routes SIGINT and SIGTERM to `handler` (which should only set a flag),
+// without SA_RESTART so that blocking calls return EINTR and loops see it.
+void install_stop_handler(void (*handler)(int));
+
 // Usage text for the law's flags.
 const char* law_flags_help();
 

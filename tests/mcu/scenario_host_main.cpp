@@ -12,11 +12,4 @@ void put_line(const char* line, void*) {
 }
 }  // namespace
 
-int main() {
-  using namespace ftsmc::mcu;
-  const Summary paper = run_scenario(paper_case());
-  write_summary("paper", paper, put_line, nullptr);
-  const Summary bounded = run_scenario(bounded_v_case());
-  write_summary("recommended", bounded, put_line, nullptr);
-  return exit_status(bounded);
-}
+int main() { return ftsmc::mcu::run_image_cases(put_line, nullptr); }

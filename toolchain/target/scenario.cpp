@@ -132,6 +132,14 @@ ScenarioConfig bounded_v_case() {
   return c;
 }
 
+int run_image_cases(LineSink put, void* ctx) {
+  const Summary paper = run_scenario(paper_case());
+  write_summary("paper", paper, put, ctx);
+  const Summary bounded = run_scenario(bounded_v_case());
+  write_summary("recommended", bounded, put, ctx);
+  return exit_status(bounded);
+}
+
 int exit_status(const Summary& s) {
   if (!s.plant_ok) return 20;
   if (s.fault != law::Fault::kNone) return 1 + static_cast<int>(s.fault);

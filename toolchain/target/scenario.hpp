@@ -85,6 +85,11 @@ using LineSink = void (*)(const char* line, void* ctx);
 // Every key is prefixed "<name>." .
 void write_summary(const char* name, const Summary& s, LineSink put, void* ctx);
 
+// Runs both cases and prints their summaries; returns the image's exit
+// status (the recommended case's). The target's main and the host build
+// call this, so both run exactly the same sequence.
+int run_image_cases(LineSink put, void* ctx);
+
 // Exit status of a run: 0 without fault, 1 + fault code otherwise, 20 when
 // the plant model failed.
 int exit_status(const Summary& s);
