@@ -1,0 +1,11 @@
+# libFuzzer over the firmware's CAN input (label fuzz). Built with clang
+# outside the GCC build because libFuzzer is clang's.
+find_program(FTSMC_CLANGXX clang++)
+if(FTSMC_CLANGXX)
+  add_test(NAME FuzzArbitraryCanTrafficNeverBreaksTheControlTask
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run-fuzz.sh ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR} 3000)
+  set_tests_properties(FuzzArbitraryCanTrafficNeverBreaksTheControlTask PROPERTIES
+    LABELS fuzz TIMEOUT 900 ENVIRONMENT "FTSMC_FUZZ_CXX=${FTSMC_CLANGXX}")
+else()
+  message(STATUS "clang++ not found: no fuzz test")
+endif()
