@@ -182,12 +182,23 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
     // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
     // (paper-notes 11).
     const float beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
+    // 2 - beta = (2 p2 - p1) / p2 in one rounding: 2.0f - 1.6666666f is
+    // 0.33333337, 4e-8 off 1/3, and an exponent error d costs d |ln a| of
+    // relative accuracy (9e-7 at a = 1e-10). |2 p2 - p1| < p2: no overflow.
+    const float two_minus_beta =
+        static_cast<float>(2 * p.beta_p2 - p.beta_p1) / static_cast<float>(p.beta_p2);
     const float inv_k_beta = 1.0f / (p.K * beta);
     for (int i = 0; i < 2; ++i) {
       const float a = abs_f(de[i]);
       const float sg = sign_f(de[i]);
-      c.s[i] = e[i] + p.K * std::pow(a, beta) * sg;
-      accel[i] = ref.ddq_radps2[i] - sg * std::pow(a, 2.0f - beta) * inv_k_beta;
+      // One powf for both powers: a^beta * a^(2-beta) = a^2, so
+      // a^beta = a^2 / a^(2-beta) for a > 0. powf is ~470 of the ~2100
+      // instructions of an NTSMC step on Cortex-M4F (toolchain/bench-insns.sh).
+      // a^2 underflows to 0 below 1e-19 rad/s, where K a^beta < 1e-30 anyway.
+      const float a_2mb = a > 0.0f ? std::pow(a, two_minus_beta) : 0.0f;
+      const float a_b = a > 0.0f ? (a * a) / a_2mb : 0.0f;
+      c.s[i] = e[i] + p.K * a_b * sg;
+      accel[i] = ref.ddq_radps2[i] - sg * a_2mb * inv_k_beta;
     }
     c.eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
   }

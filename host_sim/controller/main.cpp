@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
 
@@ -205,6 +206,13 @@ int main(int argc, char** argv) {
   ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);
   obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],
           cfg.node_id[1], cfg.rate_hz, cfg.cycles, cfg.lockstep ? "lockstep" : "real time");
+  // The per-cycle frame set's worst case (bit stuffing), for this rate on a
+  // 1 Mbit/s classic bus; above 70 % a real bus leaves too little room for
+  // heartbeats, EMCY and retransmissions after errors.
+  const float load = canopen::bus_load_percent(ftsmc::kDrives, cfg.rate_hz, 1000000);
+  obs.log("worst-case bus load: %u bit/cycle = %.1f %% of 1 Mbit/s at %u Hz%s",
+          canopen::cycle_bits(ftsmc::kDrives), static_cast<double>(load), cfg.rate_hz,
+          load > 70.0f ? " -- ABOVE the 70 % budget" : "");
   task.start();
   bool by_signal = false;
   while (!task.done()) {

@@ -106,7 +106,7 @@ TEST(ClosedLoopTest, RecommendedConfigurationTracksWithinTheLayerAfterTf) {
   // Bumpless transfer removes the switching transient: 2 eps (1.2e-3 measured).
   EXPECT_LT(s.max_abs_e_after_tf, 2.0 * eps);
   // No chattering at 1 kHz: the largest per-sample torque change outside
-  // the first 0.1 s stays below 1 N m (0.22 measured; 98 N m with the
+  // the first 0.1 s stays below 1 N m (0.19 measured; 98 N m with the
   // paper's fixed layer, see the next test).
   EXPECT_LT(s.max_du_elsewhere, 1.0);
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <utility>
 #include <limits>
 
 #include "ftsmc/law.hpp"
@@ -150,6 +151,45 @@ TEST(LawTest, NtsmcTorqueIsFiniteAndExactAtZeroVelocityError) {
     ASSERT_EQ(d.fault, Fault::kNone);
     EXPECT_TRUE(is_finite(d.torque_Nm));
     EXPECT_NEAR(d.torque_Nm[0], u[0], 1e-3f);
+  }
+}
+
+// S2 = q~ + K |dq~|^beta sgn(dq~) (22) and F's |dq~|^(2-beta), against
+// double pow, over twelve decades of dq~ and for beta = 5/3, 7/5, 9/7.
+TEST(LawTest, NtsmcPowersMatchDoublePrecisionOverTwelveDecades) {
+  for (auto pq : {std::pair<int, int>{5, 3}, {7, 5}, {9, 7}}) {
+    Params p;
+    p.beta_p1 = pq.first;
+    p.beta_p2 = pq.second;
+    const double beta = static_cast<double>(pq.first) / pq.second;
+    const State s = armed(p);
+    // A set point (dq_d = 0), so that dq = dq~ is exact in float.
+    const HoldReference ref(Vec2{0.3f, -0.4f});
+    const float t = 7.0f;
+    const RefSample r = ref.sample(t);
+    for (double de = 1e-10; de < 10.0; de *= 1.7) {
+      for (double sg : {1.0, -1.0}) {
+        const float def = static_cast<float>(sg * de);
+        Params hp = p;
+        hp.v = 1e-30f;  // take the switching term out: u = M0 F + C0 dq + G0
+        const Measurement m = at(r, {}, {def, 0.0f});
+        const Command c = step(hp, s, t, m, r);
+        ASSERT_EQ(c.fault, Fault::kNone);
+        const double a = std::fabs(static_cast<double>(def));
+        const double s2 = static_cast<double>(p.K) * std::pow(a, beta) * sg;
+        // Float exponent (rounded to 3e-8) costs 3e-8 |ln a| relative; the
+        // powf, a*a, division and K product about 4 ulp (2.4e-7) more.
+        const double rel = 3e-8 * std::fabs(std::log(a)) + 2.4e-7;
+        EXPECT_NEAR(c.s[0], s2, rel * std::fabs(s2)) << "dq~ = " << def;
+        // F_0 from the torque: (u - C0 dq - G0) = M0 F, joint 2's F is qdd_d.
+        const double f0 = static_cast<double>(r.ddq_radps2[0]) -
+                          sg * std::pow(a, 2.0 - beta) / (static_cast<double>(p.K) * beta);
+        const double f1 = static_cast<double>(r.ddq_radps2[1]);
+        const DynamicsTerms nm = terms(p.nominal, m.q_rad, m.dq_radps);
+        const double u0 = nm.M.a00 * f0 + nm.M.a01 * f1 + nm.Cdq[0] + nm.G[0];
+        EXPECT_NEAR(c.torque_Nm[0], u0, 2e-6 * (1.0 + std::fabs(u0))) << "dq~ = " << def;
+      }
+    }
   }
 }
 
