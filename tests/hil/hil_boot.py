@@ -16,11 +16,7 @@ kBootBudgetMs = 3000
 
 
 def main():
-    bin_dir, out = sys.argv[1], sys.argv[2]
-    os.makedirs(out, exist_ok=True)
-    ifname = h.iface()
-    ctrl_bin = f"{bin_dir}/controller/ftsmc-controller"
-    drive_bin = f"{bin_dir}/drive_sim/ftsmc-drive-sim"
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
 
     # 1. Normal boot.
     drive = h.Proc("boot-drive", [drive_bin, "--iface", ifname, "--max-runtime", "120"], out)

@@ -22,6 +22,16 @@ def check(cond, msg):
         raise Fail(msg)
 
 
+def setup():
+    """The command line every HIL script takes (BIN_DIR OUT_DIR): returns
+    (bin_dir, out, ifname, controller binary, drive-sim binary), with OUT
+    created and the CAN interface from the runner (exit 77 without one)."""
+    bin_dir, out = sys.argv[1], sys.argv[2]
+    os.makedirs(out, exist_ok=True)
+    return (bin_dir, out, iface(), f"{bin_dir}/controller/ftsmc-controller",
+            f"{bin_dir}/drive_sim/ftsmc-drive-sim")
+
+
 def iface():
     name = os.environ.get("FTSMC_CAN_IFACE", "")
     if not name:

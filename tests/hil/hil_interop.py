@@ -31,9 +31,7 @@ def to_pcap(frames, path):
 
 
 def main():
-    bin_dir, out = sys.argv[1], sys.argv[2]
-    os.makedirs(out, exist_ok=True)
-    ifname = h.iface()
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     cap = f"{out}/interop-candump.log"
     dump = h.candump("interop-candump", out, ifname)
     drive = h.Proc("interop-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,

@@ -21,9 +21,7 @@ LAW_FAULT_CODES = {"error_out_of_range": 7, "velocity_out_of_range": 8, "non_fin
 
 
 def main():
-    bin_dir, out = sys.argv[1], sys.argv[2]
-    os.makedirs(out, exist_ok=True)
-    ifname = h.iface()
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     # The paper's parameters as printed (diverge under the delay: prefix +
     # fault cycle), then v = 20 (meets Theorem 2's bound: all 10001 rows).
     for tag, law in (("paper", []), ("v20", ["--v", "20"])):

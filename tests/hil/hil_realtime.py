@@ -11,9 +11,7 @@ import hil_common as h
 
 
 def main():
-    bin_dir, out = sys.argv[1], sys.argv[2]
-    os.makedirs(out, exist_ok=True)
-    ifname = h.iface()
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     # Limits open and a generous miss limit (200 ms): the paper's law under
     # the bus's one-sample delay leaves the drives' default envelope, and the
     # emulated guest stalls for tens of ms at times.

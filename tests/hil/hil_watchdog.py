@@ -21,11 +21,7 @@ kSlackMs = 1000
 
 
 def main():
-    bin_dir, out = sys.argv[1], sys.argv[2]
-    os.makedirs(out, exist_ok=True)
-    ifname = h.iface()
-    ctrl_bin = f"{bin_dir}/controller/ftsmc-controller"
-    drive_bin = f"{bin_dir}/drive_sim/ftsmc-drive-sim"
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     drive_args = [drive_bin, "--iface", ifname, "--watchdog-ms", str(kDriveWatchdogMs),
                   "--hb-timeout-ms", str(kDriveHbTimeoutMs), "--position-limit", "1000",
                   "--velocity-limit", "1000", "--max-runtime", "120"]
