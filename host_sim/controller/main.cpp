@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "trajectory.hpp"
 #include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
@@ -35,7 +36,8 @@ const char* kUsage =
     "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
     "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
-    "  --summary-json FILE     fault, cycles, boot time, latency percentiles, deadline misses\n"
+    "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
+    "                          cycles, boot time, latency percentiles, deadline misses\n"
     "law:\n%s"
     "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
     "             3 fault latched (code on stderr and in the summary)\n";
@@ -49,6 +51,7 @@ struct Logger {
   bool want_csv = false;
   std::string csv;
   std::vector<uint32_t> latency_us;
+  ftsmc::sim::TrackingStats* tracking = nullptr;
   uint64_t running_since_us = 0;
   uint64_t boot_ms = 0;
 
@@ -62,19 +65,18 @@ struct Logger {
   }
   void on_cycle(const ftsmc::CycleRecord& r) {
     latency_us.push_back(static_cast<uint32_t>(std::min<uint64_t>(r.command_us - r.sync_us, 0xFFFFFFFFu)));
+    // Tracking figures from the measurements (the controller cannot see the
+    // true plant; ftsmc-sim's summary uses the true state).
+    double e[2], de[2];
+    for (int i = 0; i < 2; ++i) {
+      e[i] = static_cast<double>(r.m.q_rad[i]) - static_cast<double>(r.ref.q_rad[i]);
+      de[i] = static_cast<double>(r.m.dq_radps[i]) - static_cast<double>(r.ref.dq_radps[i]);
+    }
+    const double t = static_cast<double>(r.k) * dt_s;
+    tracking->add(r.k, t, e, de, r.torque_Nm, r.cmd.s, r.cmd.phase);
     if (!want_csv) return;
-    char row[512];
-    // Same format as ftsmc-sim: t as double k * dt, %.9g round-trips floats.
-    std::snprintf(row, sizeof row,
-                  "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n",
-                  static_cast<double>(r.k) * dt_s, static_cast<double>(r.m.q_rad[0]),
-                  static_cast<double>(r.m.q_rad[1]), static_cast<double>(r.m.dq_radps[0]),
-                  static_cast<double>(r.m.dq_radps[1]), static_cast<double>(r.ref.q_rad[0]),
-                  static_cast<double>(r.ref.q_rad[1]), static_cast<double>(r.ref.dq_radps[0]),
-                  static_cast<double>(r.ref.dq_radps[1]), static_cast<double>(r.torque_Nm[0]),
-                  static_cast<double>(r.torque_Nm[1]), static_cast<double>(r.cmd.s[0]),
-                  static_cast<double>(r.cmd.s[1]), static_cast<int>(r.cmd.phase));
-    csv += row;
+    // Same format as ftsmc-sim: t as double k * dt.
+    ftsmc::sim::append_csv_row(csv, t, r.m, r.ref, r.torque_Nm, r.cmd.s, r.cmd.phase);
   }
   void on_state(ftsmc::TaskState s) {
     log("state %s", ftsmc::to_string(s));
@@ -196,10 +198,12 @@ int main(int argc, char** argv) {
   obs.clock = &clock;
   obs.t0_us = clock.now_us();
   obs.dt_s = 1.0 / static_cast<double>(cfg.rate_hz);
+  ftsmc::sim::TrackingStats tracking(cfg.law, static_cast<double>(cfg.rate_hz));
+  obs.tracking = &tracking;
   obs.want_csv = !csv_path.empty();
   if (obs.want_csv) {
     obs.csv.reserve(static_cast<size_t>(cfg.cycles) * 200 + 64);
-    obs.csv += "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n";
+    obs.csv += ftsmc::sim::kCsvHeader;
   }
   obs.latency_us.reserve(cfg.cycles);
   const PaperReference ref;
@@ -247,13 +251,14 @@ int main(int argc, char** argv) {
     if (rc == 0) rc = 1;
   }
   if (!json_path.empty()) {
-    char j[2048];
+    char j[4096];
     const double run_s = obs.running_since_us ? now_s(obs.running_since_us, end_us) : 0.0;
     std::snprintf(
         j, sizeof j,
         "{\n  \"tool\": \"ftsmc-controller\", \"iface\": \"%s\", \"rate_hz\": %u, \"lockstep\": %s,\n"
         "  \"cycles_planned\": %u, \"cycles_done\": %u, \"state\": \"%s\", \"stopped_by_signal\": %s,\n"
         "  \"boot_ms\": %llu, \"run_s\": %.6f,\n"
+        "  \"tracking_from\": \"measurements\",\n%s"
         "  \"fault\": {\"code\": %u, \"name\": \"%s\", \"node\": %u, \"detail\": %u, \"cycle\": %u, "
         "\"state\": \"%s\"},\n"
         "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
@@ -262,7 +267,8 @@ int main(int argc, char** argv) {
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
-        static_cast<unsigned long long>(obs.boot_ms), run_s, static_cast<unsigned>(f.fault),
+        static_cast<unsigned long long>(obs.boot_ms), run_s,
+        ftsmc::sim::tracking_json(tracking.result()).c_str(), static_cast<unsigned>(f.fault),
         to_string(f.fault), f.node, f.detail, f.cycle, to_string(f.state), obs.latency_us.size(),
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),

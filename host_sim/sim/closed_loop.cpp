@@ -64,15 +64,9 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   const double dt = 1.0 / c.rate_hz;
   const float dt_f = 1.0f / static_cast<float>(c.rate_hz);
   const uint32_t n_samples = static_cast<uint32_t>(std::llround(c.duration_s * c.rate_hz)) + 1;
-  const double tf = static_cast<double>(c.law.tf_s);
   const double T = static_cast<double>(c.law.T_s);
   std::deque<Vec2> pending;  // commands not yet applied (the delay line)
-  Vec2 u_prev_applied;
-  bool have_prev = false;
-  law::Phase prev_phase = law::Phase::kDisarmed;
-  double sum_e2 = 0;
-  uint32_t n_after = 0, n_in_layer = 0;
-  const double layer = 10.0 * static_cast<double>(c.law.eps);
+  TrackingStats tracking(c.law, c.rate_hz);
 
   for (uint32_t k = 0; k < n_samples; ++k) {
     const plant::TwoLinkPlant::State x = plant.state();
@@ -118,49 +112,15 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     for (int i = 0; i < 2; ++i) {
       e[i] = x.q_rad[i] - static_cast<double>(r.q_rad[i]);
       de[i] = x.dq_radps[i] - static_cast<double>(r.dq_radps[i]);
-      sum.max_abs_u = std::max(sum.max_abs_u, std::fabs(static_cast<double>(cmd.torque_Nm[i])));
       sum.max_minv_d[i] = std::max(sum.max_minv_d[i], std::fabs(minv_d[i]));
       if (t > T) sum.max_minv_d_after_T[i] = std::max(sum.max_minv_d_after_T[i], std::fabs(minv_d[i]));
-      sum.max_abs_s[i] = std::max(sum.max_abs_s[i], std::fabs(static_cast<double>(cmd.s[i])));
     }
-    if (std::fabs(static_cast<double>(cmd.s[0])) <= layer &&
-        std::fabs(static_cast<double>(cmd.s[1])) <= layer) {
-      ++n_in_layer;
-    }
-    if (k == static_cast<uint32_t>(std::llround(tf * c.rate_hz))) {
-      for (int i = 0; i < 2; ++i) {
-        sum.e_tf[i] = e[i];
-        sum.de_tf[i] = de[i];
-      }
-    }
-    if (t > tf) {
-      const double me = std::max(std::fabs(e[0]), std::fabs(e[1]));
-      sum.max_abs_e_after_tf = std::max(sum.max_abs_e_after_tf, me);
-      sum.max_abs_de_after_tf =
-          std::max(sum.max_abs_de_after_tf, std::max(std::fabs(de[0]), std::fabs(de[1])));
-      sum_e2 += e[0] * e[0] + e[1] * e[1];
-      ++n_after;
-    }
-    // Torque continuity: compare consecutive commands.
-    if (have_prev) {
-      const double du = std::max(
-          std::fabs(static_cast<double>(cmd.torque_Nm[0] - u_prev_applied[0])),
-          std::fabs(static_cast<double>(cmd.torque_Nm[1] - u_prev_applied[1])));
-      if (prev_phase != law::Phase::kNtsmc && cmd.phase == law::Phase::kNtsmc) {
-        sum.u_jump_at_tf = du;
-      } else if (t > 0.1) {
-        sum.max_du_elsewhere = std::max(sum.max_du_elsewhere, du);
-      }
-    }
-    u_prev_applied = cmd.torque_Nm;
-    prev_phase = cmd.phase;
-    have_prev = true;
+    tracking.add(k, t, e, de, cmd.torque_Nm, cmd.s, cmd.phase);
 
     if (k + 1 < n_samples) plant.step(dt, u_plant);
   }
+  static_cast<Tracking&>(sum) = tracking.result();
   sum.samples = n_samples;
-  sum.rms_e_after_tf = n_after ? std::sqrt(sum_e2 / (2.0 * n_after)) : 0.0;
-  sum.frac_in_boundary_layer = static_cast<double>(n_in_layer) / n_samples;
   sum.sliding_bound_ok =
       static_cast<double>(c.law.v) > std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
   return sum;
@@ -193,34 +153,26 @@ std::string summary_json(const Config& c, const Summary& s) {
       buf, sizeof buf,
       "{\n"
       "  \"params\": {\"n\": %.9g, \"T\": %.9g, \"tf\": %.9g, \"beta_p1\": %d, \"beta_p2\": %d, "
-      "\"K\": %.9g, \"eps\": %.9g, \"v\": %.9g, \"tau_min\": %.9g},\n"
+      "\"K\": %.9g, \"eps\": %.9g, \"v\": %.9g, \"tau_min\": %.9g, \"layer_dt\": %.9g, "
+      "\"ntsmc_layer\": \"%s\"},\n"
       "  \"rate_hz\": %.9g, \"delay_samples\": %u, \"duration_s\": %.9g, \"wire\": %s, "
       "\"encoder_cpr\": %u,\n"
       "  \"samples\": %u,\n"
-      "  \"e_tf\": [%.9e, %.9e],\n"
-      "  \"de_tf\": [%.9e, %.9e],\n"
-      "  \"max_abs_e_after_tf\": %.9e,\n"
-      "  \"max_abs_de_after_tf\": %.9e,\n"
-      "  \"rms_e_after_tf\": %.9e,\n"
-      "  \"max_abs_u\": %.9e,\n"
-      "  \"u_jump_at_tf\": %.9e,\n"
-      "  \"max_du_elsewhere\": %.9e,\n"
+      "%s"
       "  \"max_minv_d\": [%.9e, %.9e],\n"
       "  \"max_minv_d_after_T\": [%.9e, %.9e],\n"
-      "  \"max_abs_s\": [%.9e, %.9e],\n"
-      "  \"frac_in_boundary_layer\": %.6f,\n"
       "  \"sliding_bound_ok\": %s,\n"
       "  \"fault\": \"%s\",\n"
       "  \"first_fault_sample\": %u\n"
       "}\n",
       static_cast<double>(p.n), static_cast<double>(p.T_s), static_cast<double>(p.tf_s),
       p.beta_p1, p.beta_p2, static_cast<double>(p.K), static_cast<double>(p.eps),
-      static_cast<double>(p.v), static_cast<double>(p.tau_min_s), c.rate_hz, c.delay_samples,
-      c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples, s.e_tf[0], s.e_tf[1],
-      s.de_tf[0], s.de_tf[1], s.max_abs_e_after_tf, s.max_abs_de_after_tf, s.rms_e_after_tf,
-      s.max_abs_u, s.u_jump_at_tf, s.max_du_elsewhere, s.max_minv_d[0], s.max_minv_d[1],
-      s.max_minv_d_after_T[0], s.max_minv_d_after_T[1], s.max_abs_s[0], s.max_abs_s[1],
-      s.frac_in_boundary_layer, s.sliding_bound_ok ? "true" : "false",
+      static_cast<double>(p.v), static_cast<double>(p.tau_min_s),
+      static_cast<double>(p.layer_dt_s),
+      p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", c.rate_hz, c.delay_samples,
+      c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples,
+      tracking_json(s).c_str(), s.max_minv_d[0], s.max_minv_d[1], s.max_minv_d_after_T[0],
+      s.max_minv_d_after_T[1], s.sliding_bound_ok ? "true" : "false",
       law::to_string(s.first_fault), s.first_fault_sample);
   return buf;
 }

@@ -17,6 +17,7 @@
 
 #include "ftsmc/law.hpp"
 #include "ftsmc/wire_units.hpp"
+#include "trajectory.hpp"
 #include "two_link_plant.hpp"
 
 namespace ftsmc::sim {
@@ -46,19 +47,11 @@ struct Sample {
   plant::Vec2d minv_d;             // M0^-1 d at t_k (true plant, applied torque)
 };
 
-struct Summary {
-  double e_tf[2] = {0, 0};         // q - q_d at the sample t = tf
-  double de_tf[2] = {0, 0};
-  double max_abs_e_after_tf = 0;
-  double max_abs_de_after_tf = 0;
-  double rms_e_after_tf = 0;
-  double max_abs_u = 0;
-  double u_jump_at_tf = 0;         // max-norm of u(first NTSMC sample) - u(last TVSMC sample)
-  double max_du_elsewhere = 0;     // largest per-sample change of u outside the first 0.1 s and the tf step
+// Tracking figures (trajectory.hpp, on the true plant state) plus what only
+// the simulator can know: the true M0^-1 d and so Theorem 2's bound.
+struct Summary : Tracking {
   double max_minv_d[2] = {0, 0};   // largest |M0^-1 d| per joint along the run
   double max_minv_d_after_T[2] = {0, 0};  // the same over t > T (after the reaching phase)
-  double max_abs_s[2] = {0, 0};    // largest |S| per joint (S1 up to tf, S2 after)
-  double frac_in_boundary_layer = 0;  // share of samples with |S| <= 10 eps on both joints
   bool sliding_bound_ok = false;   // v > max(max_minv_d)
   uint32_t samples = 0;
   uint32_t first_fault_sample = 0;

@@ -113,24 +113,13 @@ int main(int argc, char** argv) {
   std::string csv;
   if (!csv_path.empty()) {
     csv.reserve(static_cast<size_t>(cfg.duration_s * cfg.rate_hz + 2) * 200);
-    csv += "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n";
+    csv += sim::kCsvHeader;
   }
   const sim::Summary sum = sim::run(cfg, [&](const sim::Sample& s) {
     if (csv_path.empty()) return;
-    char row[512];
-    // The controller's view of the loop (what ftsmc-controller logs too):
-    // measured q, dq; reference; commanded u; sliding variable. %.9g
-    // round-trips a float exactly.
-    std::snprintf(row, sizeof row,
-                  "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", s.t_s,
-                  static_cast<double>(s.y.q_rad[0]), static_cast<double>(s.y.q_rad[1]),
-                  static_cast<double>(s.y.dq_radps[0]), static_cast<double>(s.y.dq_radps[1]),
-                  static_cast<double>(s.qd_rad[0]), static_cast<double>(s.qd_rad[1]),
-                  static_cast<double>(s.dqd_radps[0]), static_cast<double>(s.dqd_radps[1]),
-                  static_cast<double>(s.u_cmd_Nm[0]), static_cast<double>(s.u_cmd_Nm[1]),
-                  static_cast<double>(s.s[0]), static_cast<double>(s.s[1]),
-                  static_cast<int>(s.phase));
-    csv += row;
+    // The controller's view of the loop (what ftsmc-controller logs too).
+    sim::append_csv_row(csv, s.t_s, s.y, RefSample{s.qd_rad, s.dqd_radps, {}}, s.u_cmd_Nm, s.s,
+                        s.phase);
   });
   if (!csv_path.empty() && !cli::write_file_atomic(csv_path, csv)) {
     std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));

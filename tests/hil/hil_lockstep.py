@@ -17,14 +17,17 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
 
+BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 LAW_FAULT_CODES = {"error_out_of_range": 7, "velocity_out_of_range": 8, "non_finite_torque": 9}
 
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     # The paper's parameters as printed (diverge under the delay: prefix +
-    # fault cycle), then v = 20 (meets Theorem 2's bound: all 10001 rows).
-    for tag, law in (("paper", []), ("v20", ["--v", "20"])):
+    # fault cycle), v = 20 (meets Theorem 2's bound: all 10001 rows), and the
+    # tuning docs/paper-reproduction.md recommends for a bus with one sample
+    # of delay (all rows; no chattering).
+    for tag, law in (("paper", []), ("v20", ["--v", "20"]), ("bus", BUS_TUNING)):
         scenario(bin_dir, out, ifname, tag, law)
 
 
