@@ -6,7 +6,7 @@
 #include <deque>
 
 #include "drive_io.hpp"
-#include "ftsmc/quantize.hpp"
+#include "ftsmc/canopen/pdo_map.hpp"
 
 namespace ftsmc::sim {
 
@@ -17,14 +17,15 @@ law::Measurement sense(const Config& c, const plant::TwoLinkPlant::State& x) {
   law::Measurement m;
   for (int i = 0; i < 2; ++i) {
     if (c.wire) {
-      const int32_t counts = plant::encoder_counts(x.q_rad[i], c.wire_units);
-      const int32_t vel = plant::velocity_raw(x.dq_radps[i], c.wire_units);
-      m.q_rad[i] = from_fixed(counts, counts_lsb_rad(c.wire_units.encoder_cpr));
-      m.dq_radps[i] = from_fixed(vel, c.wire_units.velocity_lsb_radps);
+      // The drive's sampling (drive_io.hpp) and the controller's decoding
+      // (the firmware codec, pdo_map.hpp): the bus minus the frames.
+      m.q_rad[i] = canopen::position_rad(plant::encoder_counts(x.q_rad[i], c.wire_units), c.wire_units);
+      m.dq_radps[i] =
+          canopen::velocity_radps(plant::velocity_raw(x.dq_radps[i], c.wire_units), c.wire_units);
     } else if (c.encoder_cpr > 0) {
       WireUnits w;
       w.encoder_cpr = c.encoder_cpr;
-      m.q_rad[i] = from_fixed(plant::encoder_counts(x.q_rad[i], w), counts_lsb_rad(w.encoder_cpr));
+      m.q_rad[i] = canopen::position_rad(plant::encoder_counts(x.q_rad[i], w), w);
       m.dq_radps[i] = static_cast<float>(x.dq_radps[i]);
     } else {
       m.q_rad[i] = static_cast<float>(x.q_rad[i]);
@@ -34,16 +35,15 @@ law::Measurement sense(const Config& c, const plant::TwoLinkPlant::State& x) {
   return m;
 }
 
-// The torque the plant sees for a command: on the wire an int16 at the
-// torque LSB, saturated at the int16 range as the controller's codec does.
+// The torque the plant sees for a command: encoded by the controller's codec
+// (int16 at the torque LSB, saturated) and decoded as the drive does.
 plant::Vec2d actuate(const Config& c, const Vec2& u) {
   plant::Vec2d out{0.0, 0.0};
   for (int i = 0; i < 2; ++i) {
     if (c.wire) {
-      int32_t raw = 0;
-      if (!to_fixed(u[i], c.wire_units.torque_lsb_Nm, raw)) raw = 0;
-      raw = std::clamp<int32_t>(raw, INT16_MIN, INT16_MAX);
-      out[i] = plant::torque_from_raw(static_cast<int16_t>(raw), c.wire_units);
+      int16_t raw = 0;
+      canopen::torque_to_raw(u[i], c.wire_units, raw);  // non-finite -> 0, as on the bus
+      out[i] = plant::torque_from_raw(raw, c.wire_units);
     } else {
       out[i] = static_cast<double>(u[i]);
     }
