@@ -33,7 +33,8 @@ const char* kUsage =
     "  --velocity-limit RADPS    |dq| limit -> fault + EMCY [50]\n"
     "  --no-disturbance          plant without the paper's u_d(t)\n"
     "  --max-runtime S           exit after S seconds (safety net for tests) [0 = never]\n"
-    "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n";
+    "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n"
+    "  --no-batch                one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n";
 
 bool parse_u32(const char* s, uint32_t& out) {
   int64_t v = 0;
@@ -58,6 +59,7 @@ int main(int argc, char** argv) {
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   double max_runtime_s = 0.0;
   bool exit_on_stop = false;
+  bool batching = true;
   for (int i = 1; i < argc; ++i) {
     const std::string f = argv[i];
     auto need = [&](const char* what) -> const char* {
@@ -132,6 +134,8 @@ int main(int argc, char** argv) {
       max_runtime_s = d;
     } else if (f == "--exit-on-stop") {
       exit_on_stop = true;
+    } else if (f == "--no-batch") {
+      batching = false;
     } else {
       std::fprintf(stderr, "ftsmc-drive-sim: unknown flag '%s' (see --help)\n", f.c_str());
       return 2;
@@ -151,6 +155,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ftsmc-drive-sim: %s\n", port.message());
     return 1;
   }
+  // Both TPDO1 of a SYNC leave in one sendmmsg (flush below), so the
+  // controller wakes once per cycle (docs/benchmarks.md).
+  port.set_batching(batching);
   ftsmc::cli::install_stop_handler(on_signal);
 
   const hal::PosixMonotonicClock clock;
@@ -171,6 +178,7 @@ int main(int argc, char** argv) {
       break;
     }
     sim.poll(now);
+    port.flush();
     const bool running = sim.state(0) == canopen::DriveState::kOperationEnabled &&
                          sim.state(1) == canopen::DriveState::kOperationEnabled && sim.steps() > 0;
     if (running) was_running = true;
@@ -180,7 +188,7 @@ int main(int argc, char** argv) {
       rc = 3;
       break;
     }
-    hal::wait_readable_until(port.fd(), clock.now_us() + 1000, clock);
+    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), clock.now_us() + 1000, clock);
   }
   char b[256];
   const auto& x = sim.plant().state();
