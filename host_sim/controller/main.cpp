@@ -1,6 +1,8 @@
 // ftsmc-controller: ftsmc::ControlTask over SocketCAN. Flags as ftsmc-sim's
 // (law, rate, duration, CSV, summary JSON) plus the bus. See docs/hil.md.
+#include <sched.h>
 #include <signal.h>
+#include <sys/mman.h>
 
 #include <algorithm>
 #include <cstdarg>
@@ -35,6 +37,9 @@ const char* kUsage =
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
     "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
     "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
+    "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
+    "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
+    "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
@@ -113,6 +118,9 @@ int main(int argc, char** argv) {
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   std::string csv_path, json_path;
   double duration_s = 10.0;
+  int fifo_prio = 0;
+  bool want_mlockall = false;
+  bool batching = true;
   auto fail = [](const std::string& m) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", m.c_str());
     return 2;
@@ -125,6 +133,14 @@ int main(int argc, char** argv) {
     }
     if (flag == "--lockstep") {
       cfg.lockstep = true;
+      continue;
+    }
+    if (flag == "--mlockall") {
+      want_mlockall = true;
+      continue;
+    }
+    if (flag == "--no-batch") {
+      batching = false;
       continue;
     }
     if (i + 1 >= argc) return fail(flag + ": missing value (see --help)");
@@ -166,6 +182,9 @@ int main(int argc, char** argv) {
       if (flag == "--hb-timeout-ms") cfg.heartbeat_timeout_ms = u;
       if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
       if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
+    } else if (flag == "--sched-fifo") {
+      if (!cli::parse_int(value, n) || n < 1 || n > 99) return fail("--sched-fifo: priority in [1, 99]");
+      fifo_prio = static_cast<int>(n);
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {
@@ -191,6 +210,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", port.message());
     return 1;
   }
+  port.set_batching(batching);
   ftsmc::cli::install_stop_handler(on_signal);
 
   const hal::PosixMonotonicClock clock;
@@ -206,6 +226,19 @@ int main(int argc, char** argv) {
     obs.csv += ftsmc::sim::kCsvHeader;
   }
   obs.latency_us.reserve(cfg.cycles);
+  // Real-time knobs, after the buffers above are allocated (mlockall then
+  // pins them too). A refusal is logged and recorded, not fatal.
+  bool fifo_ok = false, mlock_ok = false;
+  if (fifo_prio > 0) {
+    sched_param sp{};
+    sp.sched_priority = fifo_prio;
+    fifo_ok = sched_setscheduler(0, SCHED_FIFO, &sp) == 0;
+    if (!fifo_ok) obs.log("SCHED_FIFO %d refused: %s", fifo_prio, std::strerror(errno));
+  }
+  if (want_mlockall) {
+    mlock_ok = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
+    if (!mlock_ok) obs.log("mlockall refused: %s", std::strerror(errno));
+  }
   const PaperReference ref;
   ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);
   obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],
@@ -227,11 +260,15 @@ int main(int argc, char** argv) {
       break;
     }
     task.poll();
+    port.flush();  // this cycle's frames in one sendmmsg: the drives wake once
     if (task.done()) break;
-    hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock);
+    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock);
   }
   // Let the quick-stop frames leave the socket before it closes.
-  for (int n = 0; n < 5; ++n) task.poll();
+  for (int n = 0; n < 5; ++n) {
+    task.poll();
+    port.flush();
+  }
   const uint64_t end_us = clock.now_us();
 
   const FaultReport& f = task.fault();
@@ -264,7 +301,8 @@ int main(int argc, char** argv) {
         "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
         "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"skipped_syncs\": %u, \"missed_ticks\": %llu,\n"
-        "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g\n}\n",
+        "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g,\n"
+        "  \"sched_fifo_prio\": %d, \"mlockall\": %s\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
         static_cast<unsigned long long>(obs.boot_ms), run_s,
@@ -273,7 +311,8 @@ int main(int argc, char** argv) {
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
         static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
-        static_cast<double>(cfg.torque_limit_Nm));
+        static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
+        mlock_ok ? "true" : "false");
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
       if (rc == 0) rc = 1;

@@ -20,8 +20,13 @@ namespace ftsmc::hal {
 SocketCanPort::~SocketCanPort() { close(); }
 
 void SocketCanPort::close() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    flush();
+    ::close(fd_);
+  }
   fd_ = -1;
+  rx_n_ = rx_pos_ = tx_n_ = 0;
+  rx_empty_ = tx_error_ = false;
 }
 
 bool SocketCanPort::add_filter(uint32_t std_id) {
@@ -111,16 +116,76 @@ OpenStatus SocketCanPort::open(const char* ifname) {
   return OpenStatus::kOk;
 }
 
-CanStatus SocketCanPort::send(const CanFrame& f) {
-  if (fd_ < 0) return CanStatus::kNotOpen;
-  if (!frame_is_valid(f) || f.error()) return CanStatus::kInvalidFrame;
-  if (bus_state_ == BusState::kBusOff) return CanStatus::kBusOff;
+namespace {
+can_frame to_kernel(const CanFrame& f) {
   can_frame cf{};
   cf.can_id = f.id;
   if (f.extended()) cf.can_id |= CAN_EFF_FLAG;
   if (f.rtr()) cf.can_id |= CAN_RTR_FLAG;
   cf.can_dlc = f.dlc;
   std::memcpy(cf.data, f.data, sizeof cf.data);
+  return cf;
+}
+static_assert(sizeof(can_frame) == 16, "classic CAN frame buffer size");
+}  // namespace
+
+CanStatus SocketCanPort::send(const CanFrame& f) {
+  if (fd_ < 0) return CanStatus::kNotOpen;
+  if (!frame_is_valid(f) || f.error()) return CanStatus::kInvalidFrame;
+  if (bus_state_ == BusState::kBusOff) return CanStatus::kBusOff;
+  if (!batching_) return write_one(f);
+  if (tx_error_) {
+    tx_error_ = false;
+    return CanStatus::kError;
+  }
+  if (tx_n_ == kBatch) {
+    const CanStatus s = flush();
+    if (s == CanStatus::kError) {
+      tx_error_ = false;
+      return s;
+    }
+    if (tx_n_ == kBatch) {
+      ++would_block_tx_;
+      return CanStatus::kWouldBlock;
+    }
+  }
+  tx_[tx_n_++] = f;
+  return CanStatus::kOk;
+}
+
+CanStatus SocketCanPort::flush() {
+  if (fd_ < 0) return tx_n_ ? CanStatus::kNotOpen : CanStatus::kOk;
+  while (tx_n_ > 0) {
+    can_frame cf[kBatch];
+    mmsghdr msgs[kBatch];
+    iovec iov[kBatch];
+    std::memset(msgs, 0, sizeof msgs);
+    for (size_t i = 0; i < tx_n_; ++i) {
+      cf[i] = to_kernel(tx_[i]);
+      iov[i].iov_base = &cf[i];
+      iov[i].iov_len = sizeof cf[i];
+      msgs[i].msg_hdr.msg_iov = &iov[i];
+      msgs[i].msg_hdr.msg_iovlen = 1;
+    }
+    const int n = ::sendmmsg(fd_, msgs, static_cast<unsigned>(tx_n_), MSG_DONTWAIT);
+    if (n > 0) {
+      std::memmove(tx_, tx_ + n, (tx_n_ - static_cast<size_t>(n)) * sizeof(CanFrame));
+      tx_n_ -= static_cast<size_t>(n);
+      continue;
+    }
+    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS || errno == EINTR)) {
+      ++would_block_tx_;
+      return CanStatus::kWouldBlock;  // kept queued: retry at the next flush
+    }
+    tx_n_ = 0;  // a hard error (interface gone): drop the queue, report it
+    tx_error_ = true;
+    return CanStatus::kError;
+  }
+  return CanStatus::kOk;
+}
+
+CanStatus SocketCanPort::write_one(const CanFrame& f) {
+  const can_frame cf = to_kernel(f);
   const ssize_t n = ::write(fd_, &cf, sizeof cf);
   if (n == static_cast<ssize_t>(sizeof cf)) return CanStatus::kOk;
   if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK || errno == ENOBUFS || errno == EINTR)) {
@@ -133,12 +198,42 @@ CanStatus SocketCanPort::send(const CanFrame& f) {
 CanStatus SocketCanPort::receive(CanFrame& f) {
   if (fd_ < 0) return CanStatus::kNotOpen;
   can_frame cf{};
-  const ssize_t n = ::read(fd_, &cf, sizeof cf);
-  if (n < 0) {
-    if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return CanStatus::kWouldBlock;
-    return CanStatus::kError;
+  if (batching_) {
+    if (rx_pos_ == rx_n_) {
+      if (rx_empty_) {  // drained at the last fetch: let the caller poll
+        rx_empty_ = false;
+        return CanStatus::kWouldBlock;
+      }
+      mmsghdr msgs[kBatch];
+      iovec iov[kBatch];
+      std::memset(msgs, 0, sizeof msgs);
+      for (size_t i = 0; i < kBatch; ++i) {
+        iov[i].iov_base = rx_raw_[i];
+        iov[i].iov_len = sizeof rx_raw_[i];
+        msgs[i].msg_hdr.msg_iov = &iov[i];
+        msgs[i].msg_hdr.msg_iovlen = 1;
+      }
+      const int n = ::recvmmsg(fd_, msgs, kBatch, MSG_DONTWAIT, nullptr);
+      rx_pos_ = rx_n_ = 0;
+      if (n <= 0) {
+        if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) return CanStatus::kError;
+        return CanStatus::kWouldBlock;
+      }
+      for (int i = 0; i < n; ++i) {
+        if (msgs[i].msg_len != sizeof(can_frame)) return CanStatus::kError;
+      }
+      rx_n_ = static_cast<size_t>(n);
+      rx_empty_ = rx_n_ < kBatch;
+    }
+    std::memcpy(&cf, rx_raw_[rx_pos_++], sizeof cf);
+  } else {
+    const ssize_t n = ::read(fd_, &cf, sizeof cf);
+    if (n < 0) {
+      if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return CanStatus::kWouldBlock;
+      return CanStatus::kError;
+    }
+    if (n != static_cast<ssize_t>(sizeof cf)) return CanStatus::kError;
   }
-  if (n != static_cast<ssize_t>(sizeof cf)) return CanStatus::kError;
   CanFrame out;
   out.dlc = cf.can_dlc > kCanMaxDlc ? kCanMaxDlc : cf.can_dlc;
   std::memcpy(out.data, cf.data, sizeof out.data);

@@ -44,6 +44,27 @@ class SocketCanPort final : public CanPortInterface {
 
   CanStatus send(const CanFrame& f) override;
   CanStatus receive(CanFrame& f) override;
+
+  // Batched I/O (off by default). Under emulation (the VM rig) every
+  // syscall and every wake-up of the other process costs tens of
+  // microseconds, more than the work of a cycle (docs/benchmarks.md):
+  //  - receive() fetches up to kBatch frames per recvmmsg() and hands them
+  //    out one by one; after a short batch the socket was empty, so the next
+  //    receive() with nothing buffered says kWouldBlock without a syscall
+  //    (the caller polls the fd next, which sees anything that came since).
+  //  - send() queues up to kBatch frames; flush() hands them to the kernel
+  //    in one sendmmsg(), in order. A full queue flushes by itself. The
+  //    caller flushes before it sleeps. A frame the kernel refuses with
+  //    EAGAIN/ENOBUFS stays queued (and send() returns kWouldBlock while the
+  //    queue is full); a hard error is returned by flush() and by the next
+  //    send() (once), so a caller that only sees send() still latches it.
+  // The peer then gets a cycle's frames together and wakes once for them.
+  static constexpr size_t kBatch = 16;
+  void set_batching(bool on) { batching_ = on; }
+  CanStatus flush();
+  size_t tx_pending() const { return tx_n_; }
+  // Frames fetched but not yet handed out: do not sleep on the fd then.
+  bool rx_pending() const { return rx_pos_ < rx_n_; }
   BusState bus_state() const override { return bus_state_; }
   // Kernel receive timestamp of the last frame (SO_TIMESTAMP is not used:
   // the monotonic clock at receive() is what the control task wants).
@@ -58,6 +79,18 @@ class SocketCanPort final : public CanPortInterface {
   uint64_t error_frames_ = 0;
   uint64_t would_block_tx_ = 0;
   char msg_[256] = {0};
+
+  CanStatus write_one(const CanFrame& f);
+  bool batching_ = false;
+  // RX: frames fetched by the last recvmmsg, rx_pos_ .. rx_n_ - 1 not yet
+  // handed out; rx_empty_ = the last fetch found the socket drained.
+  unsigned char rx_raw_[kBatch][16] = {};
+  size_t rx_n_ = 0, rx_pos_ = 0;
+  bool rx_empty_ = false;
+  // TX queue, in order.
+  CanFrame tx_[kBatch];
+  size_t tx_n_ = 0;
+  bool tx_error_ = false;
 };
 
 // CLOCK_MONOTONIC in microseconds: satisfies the Clock contract of clock.hpp.
