@@ -1,6 +1,7 @@
 #include "trajectory.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
@@ -8,16 +9,25 @@ namespace ftsmc::sim {
 
 void append_csv_row(std::string& csv, double t_s, const law::Measurement& y, const RefSample& r,
                     const Vec2& u_Nm, const Vec2& s, law::Phase phase) {
+  // The text of "%.6f,%.9g x 12,%d\n", through std::to_chars (the standard
+  // defines to_chars with a precision as printf's output): 1.4 us -> 0.35 us
+  // per row natively, and the row is most of the controller's user time in
+  // the emulated rig (docs/benchmarks.md).
   char row[512];
-  std::snprintf(row, sizeof row,
-                "%.6f,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d\n", t_s,
-                static_cast<double>(y.q_rad[0]), static_cast<double>(y.q_rad[1]),
-                static_cast<double>(y.dq_radps[0]), static_cast<double>(y.dq_radps[1]),
-                static_cast<double>(r.q_rad[0]), static_cast<double>(r.q_rad[1]),
-                static_cast<double>(r.dq_radps[0]), static_cast<double>(r.dq_radps[1]),
-                static_cast<double>(u_Nm[0]), static_cast<double>(u_Nm[1]),
-                static_cast<double>(s[0]), static_cast<double>(s[1]), static_cast<int>(phase));
-  csv += row;
+  char* p = row;
+  char* const end = row + sizeof row;
+  p = std::to_chars(p, end, t_s, std::chars_format::fixed, 6).ptr;
+  const float v[12] = {y.q_rad[0],     y.q_rad[1],     y.dq_radps[0],   y.dq_radps[1],
+                       r.q_rad[0],     r.q_rad[1],     r.dq_radps[0],   r.dq_radps[1],
+                       u_Nm[0],        u_Nm[1],        s[0],            s[1]};
+  for (float x : v) {
+    *p++ = ',';
+    p = std::to_chars(p, end, x, std::chars_format::general, 9).ptr;
+  }
+  *p++ = ',';
+  p = std::to_chars(p, end, static_cast<int>(phase)).ptr;
+  *p++ = '\n';
+  csv.append(row, static_cast<size_t>(p - row));
 }
 
 TrackingStats::TrackingStats(const law::Params& p, double rate_hz)
