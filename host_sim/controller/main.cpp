@@ -252,6 +252,7 @@ int main(int argc, char** argv) {
           load > 70.0f ? " -- ABOVE the 70 % budget" : "");
   task.start();
   bool by_signal = false;
+  uint64_t waits = 0, wakeups = 0;  // sleeps on the socket, and those ended by a frame
   while (!task.done()) {
     if (g_stop) {
       by_signal = true;
@@ -262,7 +263,10 @@ int main(int argc, char** argv) {
     task.poll();
     port.flush();  // this cycle's frames in one sendmmsg: the drives wake once
     if (task.done()) break;
-    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock);
+    if (!port.rx_pending()) {
+      ++waits;
+      if (hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock)) ++wakeups;
+    }
   }
   // Let the quick-stop frames leave the socket before it closes.
   for (int n = 0; n < 5; ++n) {
@@ -302,7 +306,8 @@ int main(int argc, char** argv) {
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
         "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"skipped_syncs\": %u, \"missed_ticks\": %llu,\n"
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g,\n"
-        "  \"sched_fifo_prio\": %d, \"mlockall\": %s\n}\n",
+        "  \"sched_fifo_prio\": %d, \"mlockall\": %s, \"batched_io\": %s,\n"
+        "  \"waits\": %llu, \"wakeups_by_frame\": %llu\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
         static_cast<unsigned long long>(obs.boot_ms), run_s,
@@ -312,7 +317,8 @@ int main(int argc, char** argv) {
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
         static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
-        mlock_ok ? "true" : "false");
+        mlock_ok ? "true" : "false", batching ? "true" : "false",
+        static_cast<unsigned long long>(waits), static_cast<unsigned long long>(wakeups));
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
       if (rc == 0) rc = 1;
