@@ -45,7 +45,7 @@ def micro(build, smoke):
             args += ["--benchmark_min_time=0.001", "--benchmark_filter=-BM_ClosedLoopOneSecond"]
         else:
             args += ["--benchmark_repetitions=5", "--benchmark_report_aggregates_only=true",
-                     "--benchmark_min_time=0.2"]
+                     "--benchmark_min_time=0.1"]
         p = subprocess.run(args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         sys.stderr.write(p.stderr)
         if p.returncode != 0:
@@ -162,12 +162,16 @@ def report_md(r):
     L.append("")
     L.append("What bounds the step: its floating-point work. On a Cortex-M4F (single-cycle FPU "
              "for add/mul, 14-cycle divide) the NTSMC step is 1579 instructions, 472 of them "
-             "in `powf` (docs/mcu.md); on the host one step is ~80 ns, of which the libm calls "
-             "(`powf` or `expf`, four `sin_cos`) and the per-call validation of the parameters and "
-             "inputs are most. The plain Eigen law does no validation and calls glibc's "
-             "vectorised `cosf`/`expf`: that is why the fixed-size Eigen law can beat ours on the "
-             "host. KDL's recursive Newton-Euler runs three passes over the chain in double with "
-             "6-D spatial algebra, which is what its ratio measures.")
+             "in `powf` (docs/mcu.md). On the host (`perf record` of BM_StepTvsmc) half the time "
+             "is `step`'s own arithmetic (three divisions and chains of dependent scalar float "
+             "operations), `sin_cos` 13 %, `inertia`/`coriolis`/`gravity` 15 % (four `sin_cos` "
+             "calls, not inlined across translation units), `check_inputs` 8 %, parameter "
+             "validation (`validate`, `model_is_valid`) 5 %, `expf` 5 %. The fixed-size Eigen law "
+             "does no validation, computes no diagnostics, and the compiler inlines and pairs its "
+             "2-vectors into SSE operations: on the host it is faster than ours (ratio < 1). "
+             "KDL's recursive Newton-Euler runs three passes over the chain in double with 6-D "
+             "spatial algebra, which is what its ratio measures; the issue's goal (our step >= 15x "
+             "cheaper than KDL's model) is met only if the ratio row above says so.")
     L.append("")
     L.append("## Closed-loop simulation (ftsmc-sim, host)")
     L.append("")
@@ -196,7 +200,7 @@ def report_md(r):
         L.append("| configuration | cycles/s, median (runs) | controller sleeps per cycle | guest CPU us per cycle (both processes) |")
         L.append("|---|---|---|---|")
         for cfg, label in (("unbatched", "before: one syscall per frame (`--no-batch`)"),
-                           ("batched", "as shipped: recvmmsg/sendmmsg, one wake-up per cycle and side"),
+                           ("batched", "as shipped: recvmmsg/sendmmsg, a cycle's frames in one call"),
                            ("pinned_fifo", "as shipped, both on CPU 0 under SCHED_FIFO (`taskset -c 0 chrt -f 10`)")):
             L.append(f"| {label} | {fmt(vm.get(f'lockstep_{cfg}_cycles_per_s'))} "
                      f"({', '.join(str(x) for x in vm.get(f'lockstep_{cfg}_cycles_per_s_runs', []))}) | "
@@ -217,8 +221,9 @@ def report_md(r):
                      f"CSV row {fmt(mv.get('BM_CsvRow'), 0)} (snprintf before: {fmt(mv.get('BM_CsvRowSnprintf'), 0)}), "
                      f"NTSMC step {fmt(mv.get('BM_StepNtsmc'), 0)}")
         L.append("")
-        L.append("Real time, 1 kHz, 10 s, `--csv` on; latency = SYNC sent -> both TPDO1 received -> "
-                 "both RPDO1 sent:")
+        L.append("Real time, 1 kHz, 10 s, `--csv` on, miss limit 2 s; latency = SYNC sent -> both "
+                 "TPDO1 received -> both RPDO1 sent; misses = late cycles + skipped SYNCs + missed "
+                 "ticks, per 10,000 periods of the run:")
         L.append("")
         L.append("| configuration | p50 us | p99 us | p99.9 us | max us | deadline misses per 10,000 periods | cycles done | peak RSS controller / drive sim |")
         L.append("|---|---|---|---|---|---|---|---|")
@@ -230,8 +235,19 @@ def report_md(r):
                 continue
             lat = x["latency_us"]
             L.append(f"| {label} | {lat['p50']} | {lat['p99']} | {lat['p999']} | {lat['max']} | "
-                     f"{x['deadline_misses_per_10000_cycles']} | {x['cycles']} | "
+                     f"{x['deadline_misses_per_10000_cycles']} | {x['cycles']}"
+                     f"{'' if x['fault'] == 'none' else ' (then fault ' + x['fault'] + ')'} | "
                      f"{fmt(x['ctrl_rss_kB'])} / {fmt(x['drive_rss_kB'])} kB |")
+        L.append("")
+        L.append("Where a cycle's time goes (measured above): the drive's plant over one period "
+                 "is the largest piece of guest work, then the CSV row (snprintf before, "
+                 "`std::to_chars` now, same text), then the law; batching cut the syscalls per "
+                 "cycle by about half on each side. Neither moved the wall rate beyond the noise "
+                 "at this host load, and the controller sleeps about 1.2 times per cycle with or "
+                 "without batching: the time is spent waiting for the host to run the woken "
+                 "vCPU. The CAN_RAW filters (both tools, exact ids) already deliver each side only "
+                 "its own frames: per cycle the controller receives the two TPDO1, the drive sim "
+                 "the SYNC and the two RPDO1, nothing else (heartbeats every 50-100 ms).")
         L.append("")
         L.append("What bounds the rig: in the VM, the emulator and the host's scheduler. Each "
                  "lockstep cycle is a ping-pong (SYNC -> drive -> two TPDO1 -> controller -> two "
@@ -253,10 +269,14 @@ def report_md(r):
     L.append("## Reproduce")
     L.append("")
     L.append("```sh")
-    L.append("tests/bench/run-bench            # everything, about 3-5 min on 2 cores (one VM boot)")
+    L.append("tests/bench/run-bench            # everything, one VM boot")
     L.append("tests/bench/run-bench --no-vm    # host figures only")
     L.append("```")
     L.append("")
+    if r.get("vm_wall_s") is not None:
+        L.append(f"This run took {r['vm_wall_s']:.0f} s in the VM (boot included) and {r.get('host_wall_s', 0):.0f} s "
+                 "on the host at the load above; about half of that on a quiet machine.")
+        L.append("")
     L.append("It installs what it needs (`host_sim/scripts/install-deps build bench hil`), builds, "
              "runs `ftsmc-bench`, `ftsmc-sim`, and `tests/bench/vm-bench.sh` inside one "
              "`host_sim/scripts/vcan-run` boot, and writes `build/default/bench.json` and this page. "
@@ -273,7 +293,15 @@ def main():
     ap.add_argument("--docs")
     ap.add_argument("--vm-json")
     ap.add_argument("--smoke", action="store_true")
+    ap.add_argument("--from-json", help="only rewrite the page from an earlier --out JSON")
     a = ap.parse_args()
+    if a.from_json:
+        r = json.load(open(a.from_json))
+        if a.docs:
+            with open(a.docs, "w") as f:
+                f.write(report_md(r))
+        return
+    t_start = time.monotonic()
     r = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpu": cpu_model(),
          "nproc": os.cpu_count(), "load_start": os.getloadavg()[0], "smoke": a.smoke}
     ctx, med, checks = micro(a.build, a.smoke)
@@ -304,6 +332,9 @@ def main():
         r["lockstep_cycles_per_s"] = best[0] or None
         r["lockstep_cycles_per_s_config"] = best[1]
     r["load_end"] = os.getloadavg()[0]
+    r["host_wall_s"] = time.monotonic() - t_start
+    if os.environ.get("FTSMC_BENCH_VM_WALL_S"):
+        r["vm_wall_s"] = float(os.environ["FTSMC_BENCH_VM_WALL_S"])
     missing = [k for k in REQUIRED + (REQUIRED_VM if a.vm_json else []) if r.get(k) is None]
     os.makedirs(os.path.dirname(os.path.abspath(a.out)), exist_ok=True)
     with open(a.out, "w") as f:
