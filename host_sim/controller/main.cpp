@@ -68,8 +68,20 @@ struct Logger {
     va_end(ap);
     std::fputc('\n', stderr);
   }
+  // The cycle's bookkeeping (tracking figures, CSV row) is deferred until
+  // the cycle's frames have left (drain(), after port.flush() in the main
+  // loop): the drives then integrate the plant while we format the row,
+  // instead of waiting for it. Same rows, same order.
+  std::vector<ftsmc::CycleRecord> pending;
   void on_cycle(const ftsmc::CycleRecord& r) {
     latency_us.push_back(static_cast<uint32_t>(std::min<uint64_t>(r.command_us - r.sync_us, 0xFFFFFFFFu)));
+    pending.push_back(r);
+  }
+  void drain() {
+    for (const ftsmc::CycleRecord& r : pending) record(r);
+    pending.clear();
+  }
+  void record(const ftsmc::CycleRecord& r) {
     // Tracking figures from the measurements (the controller cannot see the
     // true plant; ftsmc-sim's summary uses the true state).
     double e[2], de[2];
@@ -226,6 +238,7 @@ int main(int argc, char** argv) {
     obs.csv += ftsmc::sim::kCsvHeader;
   }
   obs.latency_us.reserve(cfg.cycles);
+  obs.pending.reserve(64);
   // Real-time knobs, after the buffers above are allocated (mlockall then
   // pins them too). A refusal is logged and recorded, not fatal.
   bool fifo_ok = false, mlock_ok = false;
@@ -262,6 +275,7 @@ int main(int argc, char** argv) {
     }
     task.poll();
     port.flush();  // this cycle's frames in one sendmmsg: the drives wake once
+    obs.drain();   // then the CSV row, while the drives integrate
     if (task.done()) break;
     if (!port.rx_pending()) {
       ++waits;
@@ -273,6 +287,7 @@ int main(int argc, char** argv) {
     task.poll();
     port.flush();
   }
+  obs.drain();
   const uint64_t end_us = clock.now_us();
 
   const FaultReport& f = task.fault();

@@ -239,15 +239,25 @@ def report_md(r):
                      f"{'' if x['fault'] == 'none' else ' (then fault ' + x['fault'] + ')'} | "
                      f"{fmt(x['ctrl_rss_kB'])} / {fmt(x['drive_rss_kB'])} kB |")
         L.append("")
+        rb = vm.get("lockstep_batched_cycles_per_s_runs") or []
+        ru = vm.get("lockstep_unbatched_cycles_per_s_runs") or []
+        if rb and ru and max(min(rb), min(ru)) <= min(max(rb), max(ru)):
+            verdict = (f"batched ({min(rb)}-{max(rb)} cycles/s) and unbatched ({min(ru)}-{max(ru)}) "
+                       "overlap: at this host load the bench cannot tell them apart")
+        elif rb and ru:
+            verdict = (f"batched runs {min(rb)}-{max(rb)} cycles/s, unbatched {min(ru)}-{max(ru)}: "
+                       + ("batched is faster" if min(rb) > max(ru) else "unbatched is faster"))
+        else:
+            verdict = "not measured"
         L.append("Where a cycle's time goes (measured above): the drive's plant over one period "
                  "is the largest piece of guest work, then the CSV row (snprintf before, "
                  "`std::to_chars` now, same text), then the law; batching cut the syscalls per "
-                 "cycle by about half on each side. Neither moved the wall rate beyond the noise "
-                 "at this host load, and the controller sleeps about 1.2 times per cycle with or "
-                 "without batching: the time is spent waiting for the host to run the woken "
-                 "vCPU. The CAN_RAW filters (both tools, exact ids) already deliver each side only "
-                 "its own frames: per cycle the controller receives the two TPDO1, the drive sim "
-                 "the SYNC and the two RPDO1, nothing else (heartbeats every 50-100 ms).")
+                 f"cycle by about half on each side. On the wall rate: {verdict}. The controller "
+                 "sleeps 1.0-1.3 times per cycle with or without batching; the time goes into "
+                 "waiting for the host to run the woken vCPU. The CAN_RAW filters (both tools, "
+                 "exact ids) already deliver each side only its own frames: per cycle the "
+                 "controller receives the two TPDO1, the drive sim the SYNC and the two RPDO1, "
+                 "nothing else (heartbeats every 50-100 ms).")
         L.append("")
         L.append("What bounds the rig: in the VM, the emulator and the host's scheduler. Each "
                  "lockstep cycle is a ping-pong (SYNC -> drive -> two TPDO1 -> controller -> two "
