@@ -223,7 +223,9 @@ def report_md(r):
         L.append("")
         L.append("Real time, 1 kHz, 10 s, `--csv` on, miss limit 2 s; latency = SYNC sent -> both "
                  "TPDO1 received -> both RPDO1 sent; misses = late cycles + skipped SYNCs + missed "
-                 "ticks, per 10,000 periods of the run:")
+                 "ticks, per 10,000 periods of the run. One run per configuration, in the order "
+                 "of the table, so a drift of the host's load between them shows up as a "
+                 "difference:")
         L.append("")
         L.append("| configuration | p50 us | p99 us | p99.9 us | max us | deadline misses per 10,000 periods | cycles done | peak RSS controller / drive sim |")
         L.append("|---|---|---|---|---|---|---|---|")
