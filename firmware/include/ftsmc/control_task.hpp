@@ -11,6 +11,22 @@
 // Faults:  latched (first one wins) with a numbered code and the node; the
 //          task then commands zero torque with a quick-stop controlword.
 //
+// The parts, each testable alone (firmware/include/ftsmc/task/):
+//   types.hpp           codes, ControlConfig + validate(), reports
+//   tx_queue.hpp        FIFO in front of the port; reports, never reacts
+//   drive_monitor.hpp   boot presence and heartbeat consumer
+//   sdo_client.hpp      one expedited SDO transfer at a time
+//   drive_setup.hpp     the per-drive CiA 402 configuration sequence
+//   cyclic_exchange.hpp which TPDO1s the open SYNC cycle has, misses
+//   feedback_check.hpp  plausibility of the feedback
+//   output_guard.hpp    non-finite -> 0, clamp
+// This class only sequences them and owns the fault latch.
+//
+// Call graph: acyclic. Nothing below latch() can call latch() again (the TX
+// queue returns statuses instead of calling back), so the worst-case stack
+// of a cycle is bounded by static analysis (-fstack-usage over the graph).
+// No 64-bit division on the cycle path (hal::div_u64_by_small).
+//
 // Templated on the CAN port, the clock and an observer (compile-time HAL:
 // no virtual call per frame). No heap, no exceptions, float only.
 #pragma once
@@ -24,137 +40,17 @@
 #include "ftsmc/hal/clock.hpp"
 #include "ftsmc/law.hpp"
 #include "ftsmc/reference.hpp"
+#include "ftsmc/task/cyclic_exchange.hpp"
+#include "ftsmc/task/drive_monitor.hpp"
+#include "ftsmc/task/drive_setup.hpp"
+#include "ftsmc/task/feedback_check.hpp"
+#include "ftsmc/task/output_guard.hpp"
+#include "ftsmc/task/sdo_client.hpp"
+#include "ftsmc/task/tx_queue.hpp"
+#include "ftsmc/task/types.hpp"
 #include "ftsmc/wire_units.hpp"
 
 namespace ftsmc {
-
-constexpr int kDrives = 2;
-
-// Why the task stopped commanding torque. Numbered: printed, logged and
-// returned by ftsmc-controller; never renumber.
-enum class TaskFault : uint8_t {
-  kNone = 0,
-  kInvalidConfig = 1,        // detail: ConfigStatus
-  kBootTimeout = 2,          // no boot-up/heartbeat from `node` within boot_timeout_ms
-  kSdoTimeout = 3,           // no SDO answer from `node` within sdo_timeout_ms; detail: index
-  kSdoAbort = 4,             // `node` aborted an SDO; detail: abort code
-  kModeNotAccepted = 5,      // 0x6061 read back != 10; detail: value read
-  kEnableTimeout = 6,        // `node` not operation enabled within enable_timeout_ms; detail: statusword
-  kFeedbackMissing = 7,      // no TPDO1 from `node` for feedback_miss_limit cycles (or the lockstep timeout)
-  kHeartbeatLost = 8,        // no heartbeat from `node` within heartbeat_timeout_ms
-  kEmcyReceived = 9,         // EMCY from `node`; detail: error code
-  kMalformedFeedback = 10,   // TPDO1-id frame from `node` that does not decode; detail: DecodeStatus
-  kImplausibleFeedback = 11, // feedback of `node` non-finite or jumping; detail: 1 jump, 2 speed, 3 non-finite
-  kLawFault = 12,            // law::arm/step failed; detail: law::Fault
-  kBusOff = 13,              // CAN controller bus-off
-  kSendFailed = 14,          // the port refused a frame (hard error or TX queue full); detail: CanStatus
-  kDriveNotOperational = 15, // `node` left NMT operational (heartbeat/boot-up); detail: NMT state
-};
-const char* to_string(TaskFault f);
-
-// Numbered, never renumbered.
-enum class TaskState : uint8_t {
-  kIdle = 0,        // before start()
-  kWaitBoot = 1,    // waiting for boot-up or heartbeat of all drives
-  kConfigure = 2,   // SDO: mode of operation, 402 walk
-  kRunning = 3,     // cyclic exchange
-  kStopped = 4,     // finished or stopped on request: drives quick-stopped
-  kFaulted = 5,     // fault latched: zero torque, quick stop
-};
-const char* to_string(TaskState s);
-
-// Numbered configuration check results.
-enum class ConfigStatus : uint8_t {
-  kOk = 0,
-  kInvalidLawParams = 1,
-  kRateOutOfRange = 2,       // 1 <= rate_hz <= 10000
-  kNodeIdInvalid = 3,        // 1..127, distinct, not the controller's own id
-  kTorqueLimitInvalid = 4,   // finite, > 0
-  kTimeoutInvalid = 5,       // every timeout > 0
-  kTooManyCycles = 6,        // cycles <= 2^24: float(k) stays exact
-};
-const char* to_string(ConfigStatus s);
-
-struct ControlConfig {
-  uint8_t node_id[kDrives] = {1, 2};
-  // The controller's own heartbeat id (consumed by the drives' watchdog).
-  uint8_t own_node_id = 0x7F;
-  uint32_t rate_hz = 1000;
-  // Cycles to run; 0 = until stop(). 2^24 max so that float(k) * dt is exact in k.
-  uint32_t cycles = 0;
-  // Lockstep: SYNC k+1 goes out as soon as cycle k's RPDOs are sent
-  // (deterministic, as fast as the bus allows); otherwise on the period tick.
-  bool lockstep = false;
-  uint32_t boot_timeout_ms = 3000;
-  uint32_t sdo_timeout_ms = 500;
-  uint32_t enable_timeout_ms = 3000;
-  uint32_t heartbeat_period_ms = 50;    // producer
-  // Consumer: 10 producer periods of the drive (100 ms); generous because
-  // the HIL rig runs under software emulation, about 10x slower.
-  uint32_t heartbeat_timeout_ms = 1000;
-  // Real-time mode: consecutive cycles without a TPDO1 of a drive -> fault.
-  uint32_t feedback_miss_limit = 20;
-  // Lockstep mode: SYNC without both TPDO1 for this long -> fault.
-  uint32_t lockstep_feedback_timeout_ms = 1000;
-  // Output guard, applied after the law and before the wire. 300 N m is
-  // below the int16 wire range (327.67 N m) and above what the paper's run
-  // needs.
-  float torque_limit_Nm = 300.0f;
-  law::Params law = law::kPaperParams;
-  WireUnits wire = kDefaultWireUnits;
-};
-
-inline ConfigStatus validate(const ControlConfig& c) {
-  if (law::validate(c.law) != law::ParamStatus::kOk) return ConfigStatus::kInvalidLawParams;
-  if (c.rate_hz < 1 || c.rate_hz > 10000) return ConfigStatus::kRateOutOfRange;
-  for (int i = 0; i < kDrives; ++i) {
-    if (!canopen::node_id_valid(c.node_id[i]) || c.node_id[i] == c.own_node_id) {
-      return ConfigStatus::kNodeIdInvalid;
-    }
-  }
-  if (c.node_id[0] == c.node_id[1] || !canopen::node_id_valid(c.own_node_id)) {
-    return ConfigStatus::kNodeIdInvalid;
-  }
-  if (!is_finite(c.torque_limit_Nm) || !(c.torque_limit_Nm > 0.0f)) {
-    return ConfigStatus::kTorqueLimitInvalid;
-  }
-  if (c.boot_timeout_ms == 0 || c.sdo_timeout_ms == 0 || c.enable_timeout_ms == 0 ||
-      c.heartbeat_period_ms == 0 || c.heartbeat_timeout_ms == 0 || c.feedback_miss_limit == 0 ||
-      c.lockstep_feedback_timeout_ms == 0) {
-    return ConfigStatus::kTimeoutInvalid;
-  }
-  if (c.cycles > (1u << 24)) return ConfigStatus::kTooManyCycles;
-  return ConfigStatus::kOk;
-}
-
-struct FaultReport {
-  TaskFault fault = TaskFault::kNone;
-  uint8_t node = 0;       // 0 = not node specific
-  uint32_t detail = 0;    // see TaskFault
-  uint32_t cycle = 0;     // cycle index when latched
-  TaskState state = TaskState::kIdle;  // state in which it happened
-};
-
-struct CycleRecord {
-  uint32_t k = 0;
-  float t_s = 0.0f;
-  law::Measurement m;
-  RefSample ref;
-  law::Command cmd;
-  Vec2 torque_Nm;            // after the guard (what is encoded)
-  int16_t torque_raw[kDrives] = {0, 0};
-  uint64_t sync_us = 0;      // SYNC sent
-  uint64_t command_us = 0;   // both RPDO1 handed to the port
-};
-
-// Observer: what the task tells its caller. All calls happen inside poll().
-struct NullObserver {
-  void on_cycle(const CycleRecord&) {}
-  void on_state(TaskState) {}
-  void on_fault(const FaultReport&) {}
-  // Boot progress: a static string, the node (0 = all) and a value.
-  void on_note(const char*, uint8_t, uint32_t) {}
-};
 
 template <class Port, class Clock, class Observer = NullObserver>
 class ControlTask {
@@ -164,7 +60,7 @@ class ControlTask {
  public:
   ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Reference& ref,
               Observer& obs)
-      : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs) {}
+      : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs), tx_(port) {}
 
   // Validates the configuration and starts the boot sequence.
   void start() {
@@ -177,10 +73,7 @@ class ControlTask {
     period_us_ = 1000000u / cfg_.rate_hz;
     const uint64_t now = clock_.now_us();
     next_heartbeat_us_ = now;
-    for (int i = 0; i < kDrives; ++i) {
-      seen_[i] = false;
-      last_heartbeat_us_[i] = now;
-    }
+    monitor_.reset(now);
     enter(TaskState::kWaitBoot, now);
     // Reset communication makes every drive announce itself with a boot-up
     // frame, so the wait does not depend on who started first.
@@ -190,11 +83,7 @@ class ControlTask {
   // Requests an orderly stop (SIGINT): drives are quick-stopped.
   void stop() {
     if (state_ == TaskState::kStopped || state_ == TaskState::kFaulted) return;
-    if (state_ == TaskState::kIdle) {
-      enter(TaskState::kStopped, clock_.now_us());
-      return;
-    }
-    quick_stop_drives();
+    if (state_ != TaskState::kIdle) quick_stop_drives();
     enter(TaskState::kStopped, clock_.now_us());
   }
 
@@ -209,9 +98,9 @@ class ControlTask {
       if (s != hal::CanStatus::kOk) break;
       on_frame(f, clock_.now_us());
     }
-    flush_tx();
+    flush();
     service(clock_.now_us());
-    flush_tx();
+    flush();
   }
 
   TaskState state() const { return state_; }
@@ -223,6 +112,8 @@ class ControlTask {
   // Real time: period ticks without a SYNC because the previous cycle was open.
   uint32_t skipped_syncs() const { return skipped_syncs_; }
   uint32_t error_frames() const { return error_frames_; }
+  // Frames the TX queue dropped because it was full (all time).
+  uint32_t tx_dropped() const { return tx_.dropped(); }
   float dt_s() const { return dt_s_; }
   // When poll() should run next at the latest (for the caller's wait).
   uint64_t next_deadline_us() const {
@@ -235,42 +126,16 @@ class ControlTask {
   }
 
  private:
-  // ---- transmit side: a small queue absorbs kWouldBlock (socket buffer
-  // full); 32 frames are more than 6 cycles of traffic.
-  static constexpr int kTxDepth = 32;
+  static constexpr uint64_t ms(uint32_t v) { return static_cast<uint64_t>(v) * 1000u; }
 
+  // ---- transmit: a refused frame is a fault (first fault wins).
   void send(const hal::CanFrame& f) {
-    if (tx_count_ == 0) {
-      const hal::CanStatus s = port_.send(f);
-      if (s == hal::CanStatus::kOk) return;
-      if (s != hal::CanStatus::kWouldBlock) {
-        send_failed(s);
-        return;
-      }
-    }
-    if (tx_count_ == kTxDepth) {
-      send_failed(hal::CanStatus::kWouldBlock);
-      return;
-    }
-    tx_[(tx_head_ + tx_count_) % kTxDepth] = f;
-    ++tx_count_;
+    const hal::CanStatus s = tx_.push(f);
+    if (s != hal::CanStatus::kOk) latch(TaskFault::kSendFailed, 0, static_cast<uint32_t>(s));
   }
-
-  void flush_tx() {
-    while (tx_count_ > 0) {
-      const hal::CanStatus s = port_.send(tx_[tx_head_]);
-      if (s == hal::CanStatus::kWouldBlock) return;
-      tx_head_ = (tx_head_ + 1) % kTxDepth;
-      --tx_count_;
-      if (s != hal::CanStatus::kOk) send_failed(s);
-    }
-  }
-
-  void send_failed(hal::CanStatus s) {
-    // A fault while stopping must not recurse into another quick stop.
-    if (fault_.fault == TaskFault::kNone && !in_quick_stop_) {
-      latch(TaskFault::kSendFailed, 0, static_cast<uint32_t>(s));
-    }
+  void flush() {
+    const hal::CanStatus s = tx_.flush();
+    if (s != hal::CanStatus::kOk) latch(TaskFault::kSendFailed, 0, static_cast<uint32_t>(s));
   }
 
   // ---- state and faults
@@ -293,15 +158,15 @@ class ControlTask {
   }
 
   // Zero torque with a quick-stop controlword to every drive, then a SYNC so
-  // that the synchronous RPDO takes effect now rather than never.
+  // that the synchronous RPDO takes effect now rather than never. Best
+  // effort: a frame the port refuses here is not a new fault (the task is
+  // stopping or already faulted), and the drives' own watchdogs remain.
   void quick_stop_drives() {
-    in_quick_stop_ = true;
     for (int i = 0; i < kDrives; ++i) {
-      send(canopen::encode_rpdo1(cfg_.node_id[i], canopen::CommandPdo{0, canopen::kCwQuickStop}));
+      (void)tx_.push(canopen::encode_rpdo1(cfg_.node_id[i], canopen::CommandPdo{0, canopen::kCwQuickStop}));
     }
-    send(canopen::encode_sync());
-    flush_tx();
-    in_quick_stop_ = false;
+    (void)tx_.push(canopen::encode_sync());
+    (void)tx_.flush();
   }
 
   int drive_index(uint8_t node) const {
@@ -336,9 +201,8 @@ class ControlTask {
     uint8_t node = 0;
     canopen::NmtState st{};
     if (canopen::decode_heartbeat(f, node, st) != canopen::DecodeStatus::kOk) return;
-    last_heartbeat_us_[i] = now;
-    if (state_ == TaskState::kWaitBoot && !seen_[i]) {
-      seen_[i] = true;
+    const bool first = monitor_.on_heartbeat(i, now);
+    if (state_ == TaskState::kWaitBoot && first) {
       obs_.on_note("drive present", node, static_cast<uint32_t>(st));
     }
     if (state_ == TaskState::kRunning && st != canopen::NmtState::kOperational) {
@@ -360,93 +224,36 @@ class ControlTask {
     }
   }
 
-  // ---- SDO client: one transfer outstanding at a time.
-  void sdo_start(int i, bool write, uint16_t index, uint8_t sub, uint32_t value, uint8_t size,
-                 uint64_t now) {
-    sdo_busy_ = true;
-    sdo_node_ = i;
-    sdo_write_ = write;
-    sdo_index_ = index;
-    sdo_sub_ = sub;
-    sdo_sent_us_ = now;
-    send(write ? canopen::encode_sdo_download(cfg_.node_id[i], index, sub, value, size)
-               : canopen::encode_sdo_upload_request(cfg_.node_id[i], index, sub));
+  // ---- configuration: one drive after the other, one SDO at a time.
+  void sdo_request(const task::SdoRequest& r, uint64_t now) {
+    send(sdo_.begin(cfg_.node_id[setup_drive_], r, now));
+  }
+
+  void configure_drive(int i, uint64_t now) {
+    setup_drive_ = i;
+    sdo_request(setup_.begin(now), now);
   }
 
   void on_sdo(const hal::CanFrame& f, int i, uint64_t now) {
-    if (!sdo_busy_ || i != sdo_node_) return;
-    canopen::SdoMessage m;
-    if (canopen::decode_sdo_response(f, cfg_.node_id[i], m) != canopen::DecodeStatus::kOk) return;
-    if (m.index != sdo_index_ || m.subindex != sdo_sub_) return;  // stale answer
-    sdo_busy_ = false;
-    if (m.kind == canopen::SdoKind::kAbort) {
-      latch(TaskFault::kSdoAbort, cfg_.node_id[i], m.value);
-      return;
-    }
-    if ((m.kind == canopen::SdoKind::kDownload) != sdo_write_) {
-      latch(TaskFault::kSdoAbort, cfg_.node_id[i], canopen::kSdoAbortCommand);
-      return;
-    }
-    on_sdo_done(m.value, now);
-  }
-
-  // Configuration steps per drive.
-  enum class Step : uint8_t { kSetMode, kReadMode, kReadStatus, kWriteControl };
-
-  void configure_begin(uint64_t now) {
-    cfg_drive_ = 0;
-    step_ = Step::kSetMode;
-    drive_since_us_ = now;
-    last_cw_ = 0;
-    sdo_start(0, true, canopen::kObjModesOfOperation, 0,
-              static_cast<uint8_t>(canopen::kModeCyclicSyncTorque), 1, now);
-  }
-
-  void on_sdo_done(uint32_t value, uint64_t now) {
-    const int i = cfg_drive_;
     const uint8_t node = cfg_.node_id[i];
-    switch (step_) {
-      case Step::kSetMode:
-        step_ = Step::kReadMode;
-        sdo_start(i, false, canopen::kObjModesDisplay, 0, 0, 0, now);
-        break;
-      case Step::kReadMode:
-        if (static_cast<int8_t>(value & 0xFFu) != canopen::kModeCyclicSyncTorque) {
-          latch(TaskFault::kModeNotAccepted, node, value);
-          return;
+    uint32_t value = 0;
+    switch (sdo_.on_response(f, node, value)) {
+      case task::SdoResult::kIgnored: return;
+      case task::SdoResult::kAborted:
+      case task::SdoResult::kWrongKind: latch(TaskFault::kSdoAbort, node, value); return;
+      case task::SdoResult::kDone: break;
+    }
+    const task::SetupStep st = setup_.on_done(value, now, ms(cfg_.enable_timeout_ms));
+    if (st.have_status) obs_.on_note(canopen::to_string(st.drive_state), node, st.statusword);
+    switch (st.kind) {
+      case task::SetupStep::Kind::kRequest: sdo_request(st.request, now); break;
+      case task::SetupStep::Kind::kFault: latch(st.fault, node, st.detail); break;
+      case task::SetupStep::Kind::kEnabled:
+        if (setup_drive_ + 1 < kDrives) {
+          configure_drive(setup_drive_ + 1, now);
+        } else {
+          begin_running(now);
         }
-        step_ = Step::kReadStatus;
-        sdo_start(i, false, canopen::kObjStatusword, 0, 0, 0, now);
-        break;
-      case Step::kReadStatus: {
-        last_sw_ = static_cast<uint16_t>(value);
-        const canopen::DriveState ds = canopen::decode_statusword(last_sw_);
-        obs_.on_note(canopen::to_string(ds), node, last_sw_);
-        if (ds == canopen::DriveState::kOperationEnabled) {
-          if (i + 1 < kDrives) {
-            cfg_drive_ = i + 1;
-            step_ = Step::kSetMode;
-            drive_since_us_ = now;
-            last_cw_ = 0;
-            sdo_start(cfg_drive_, true, canopen::kObjModesOfOperation, 0,
-                      static_cast<uint8_t>(canopen::kModeCyclicSyncTorque), 1, now);
-          } else {
-            begin_running(now);
-          }
-          return;
-        }
-        if (now - drive_since_us_ > ms(cfg_.enable_timeout_ms)) {
-          latch(TaskFault::kEnableTimeout, node, last_sw_);
-          return;
-        }
-        last_cw_ = canopen::next_controlword_towards_enabled(ds, last_cw_);
-        step_ = Step::kWriteControl;
-        sdo_start(i, true, canopen::kObjControlword, 0, last_cw_, 2, now);
-        break;
-      }
-      case Step::kWriteControl:
-        step_ = Step::kReadStatus;
-        sdo_start(i, false, canopen::kObjStatusword, 0, 0, 0, now);
         break;
     }
   }
@@ -456,19 +263,15 @@ class ControlTask {
     enter(TaskState::kRunning, now);
     cycle_ = 0;
     cycles_done_ = 0;
-    for (int i = 0; i < kDrives; ++i) {
-      missed_[i] = 0;
-      last_heartbeat_us_[i] = now;
-    }
+    cyc_.reset();
+    monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
     first_sync_ = true;
     if (cfg_.lockstep) send_sync(now);
   }
 
   void send_sync(uint64_t now) {
-    have_[0] = have_[1] = false;
-    cycle_open_ = true;
-    sync_us_ = now;
+    cyc_.open(now);
     send(canopen::encode_sync());
   }
 
@@ -480,43 +283,28 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (!cycle_open_ || have_[i]) return;  // late or duplicate: belongs to no open cycle
-    fb_[i] = p;
-    have_[i] = true;
-    missed_[i] = 0;
-    if (have_[0] && have_[1]) complete_cycle(now);
+    if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
   }
 
+  // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
+  // The record is a member, not a local: it keeps this frame small (the
+  // law's step runs below it) and costs RAM once.
   void complete_cycle(uint64_t now) {
-    cycle_open_ = false;
-    CycleRecord r;
+    cyc_.close();
+    CycleRecord& r = rec_;
     r.k = cycle_;
     r.t_s = static_cast<float>(cycle_) * dt_s_;
-    r.sync_us = sync_us_;
+    r.sync_us = cyc_.sync_us();
     for (int i = 0; i < kDrives; ++i) {
-      r.m.q_rad[i] = canopen::position_rad(fb_[i].position_counts, cfg_.wire);
-      r.m.dq_radps[i] = canopen::velocity_radps(fb_[i].velocity_raw, cfg_.wire);
+      r.m.q_rad[i] = canopen::position_rad(cyc_.feedback(i).position_counts, cfg_.wire);
+      r.m.dq_radps[i] = canopen::velocity_radps(cyc_.feedback(i).velocity_raw, cfg_.wire);
     }
-    // Plausibility before the law sees the values: finite, speed within the
-    // law's limit, and no position jump larger than twice what that speed
-    // covers in one period plus one count.
-    for (int i = 0; i < kDrives; ++i) {
-      const uint8_t node = cfg_.node_id[i];
-      if (!is_finite(r.m.q_rad[i]) || !is_finite(r.m.dq_radps[i])) {
-        latch(TaskFault::kImplausibleFeedback, node, 3);
-        return;
-      }
-      if (abs_f(r.m.dq_radps[i]) > cfg_.law.max_abs_velocity_radps) {
-        latch(TaskFault::kImplausibleFeedback, node, 2);
-        return;
-      }
-      const float periods = static_cast<float>(cycle_ - last_cycle_);
-      const float max_jump = 2.0f * cfg_.law.max_abs_velocity_radps * dt_s_ * periods +
-                             counts_lsb_rad(cfg_.wire.encoder_cpr);
-      if (cycle_ > 0 && abs_f(r.m.q_rad[i] - last_q_[i]) > max_jump) {
-        latch(TaskFault::kImplausibleFeedback, node, 1);
-        return;
-      }
+    const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
+                                   counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, cycle_ > 0, cycle_ - last_cycle_, lim);
+    if (fc.verdict != task::FeedbackVerdict::kOk) {
+      latch(TaskFault::kImplausibleFeedback, cfg_.node_id[fc.drive], static_cast<uint32_t>(fc.verdict));
+      return;
     }
     last_q_ = r.m.q_rad;
     last_cycle_ = cycle_;
@@ -533,14 +321,9 @@ class ControlTask {
       latch(TaskFault::kLawFault, 0, static_cast<uint32_t>(r.cmd.fault));
       return;
     }
-    // Output guard: non-finite -> 0, clamp to the torque limit.
     for (int i = 0; i < kDrives; ++i) {
-      float u = r.cmd.torque_Nm[i];
-      if (!is_finite(u)) u = 0.0f;
-      if (u > cfg_.torque_limit_Nm) u = cfg_.torque_limit_Nm;
-      if (u < -cfg_.torque_limit_Nm) u = -cfg_.torque_limit_Nm;
-      r.torque_Nm[i] = u;
-      canopen::torque_to_raw(u, cfg_.wire, r.torque_raw[i]);
+      r.torque_Nm[i] = task::guard_torque(r.cmd.torque_Nm[i], cfg_.torque_limit_Nm);
+      canopen::torque_to_raw(r.torque_Nm[i], cfg_.wire, r.torque_raw[i]);
       send(canopen::encode_rpdo1(cfg_.node_id[i],
                                  canopen::CommandPdo{r.torque_raw[i], canopen::kCwEnableOperation}));
     }
@@ -562,8 +345,6 @@ class ControlTask {
   }
 
   // ---- timeouts, producer heartbeat, period tick
-  static constexpr uint64_t ms(uint32_t v) { return static_cast<uint64_t>(v) * 1000u; }
-
   void service(uint64_t now) {
     if (done()) return;
     if (now >= next_heartbeat_us_) {
@@ -571,73 +352,69 @@ class ControlTask {
       send(canopen::encode_heartbeat(cfg_.own_node_id, canopen::NmtState::kOperational));
     }
     switch (state_) {
-      case TaskState::kWaitBoot:
-        if (seen_[0] && seen_[1]) {
-          for (int i = 0; i < kDrives; ++i) {
-            send(canopen::encode_nmt(canopen::NmtCommand::kStart, cfg_.node_id[i]));
-          }
-          enter(TaskState::kConfigure, now);
-          configure_begin(now);
-        } else if (now - state_since_us_ > ms(cfg_.boot_timeout_ms)) {
-          latch(TaskFault::kBootTimeout, cfg_.node_id[seen_[0] ? 1 : 0], 0);
-        }
-        break;
+      case TaskState::kWaitBoot: service_boot(now); break;
       case TaskState::kConfigure:
-        if (sdo_busy_ && now - sdo_sent_us_ > ms(cfg_.sdo_timeout_ms)) {
-          sdo_busy_ = false;
-          latch(TaskFault::kSdoTimeout, cfg_.node_id[sdo_node_], sdo_index_);
+        if (sdo_.expire(now, ms(cfg_.sdo_timeout_ms))) {
+          latch(TaskFault::kSdoTimeout, sdo_.node(), sdo_.index());
         }
         break;
-      case TaskState::kRunning:
-        check_heartbeats(now);
-        if (done()) return;
-        if (cfg_.lockstep) {
-          if (cycle_open_ && now - sync_us_ > ms(cfg_.lockstep_feedback_timeout_ms)) {
-            latch(TaskFault::kFeedbackMissing, cfg_.node_id[have_[0] ? 1 : 0], cycle_);
-          }
-        } else if (tick_.due(now)) {
-          if (cycle_open_) {
-            // The previous cycle is still waiting for feedback: skip this
-            // SYNC rather than pair a late TPDO with the wrong SYNC.
-            for (int i = 0; i < kDrives; ++i) {
-              if (!have_[i] && ++missed_[i] >= cfg_.feedback_miss_limit) {
-                latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], missed_[i]);
-                return;
-              }
-            }
-            ++skipped_syncs_;
-          } else {
-            // Law time follows the period grid (t = k dt with k the tick
-            // index), so skipped ticks do not slow the reference down.
-            // The first SYNC is cycle 0 even when the first tick came late.
-            if (first_sync_) {
-              tick_base_ = tick_.count() - 1u;
-              first_sync_ = false;
-            }
-            const uint64_t k = tick_.count() - 1u - tick_base_;
-            if (cfg_.cycles != 0 && k >= cfg_.cycles) {
-              quick_stop_drives();
-              enter(TaskState::kStopped, now);
-              return;
-            }
-            cycle_ = static_cast<uint32_t>(k);
-            send_sync(now);
-          }
-        }
-        break;
-      default:
-        break;
+      case TaskState::kRunning: service_running(now); break;
+      default: break;
     }
   }
 
-  void check_heartbeats(uint64_t now) {
-    for (int i = 0; i < kDrives; ++i) {
-      if (now - last_heartbeat_us_[i] > ms(cfg_.heartbeat_timeout_ms)) {
-        latch(TaskFault::kHeartbeatLost, cfg_.node_id[i],
-              static_cast<uint32_t>((now - last_heartbeat_us_[i]) / 1000u));
+  void service_boot(uint64_t now) {
+    if (monitor_.all_seen()) {
+      for (int i = 0; i < kDrives; ++i) {
+        send(canopen::encode_nmt(canopen::NmtCommand::kStart, cfg_.node_id[i]));
+      }
+      enter(TaskState::kConfigure, now);
+      configure_drive(0, now);
+    } else if (now - state_since_us_ > ms(cfg_.boot_timeout_ms)) {
+      latch(TaskFault::kBootTimeout, cfg_.node_id[monitor_.first_unseen()], 0);
+    }
+  }
+
+  void service_running(uint64_t now) {
+    uint32_t age_ms = 0;
+    const int lost = monitor_.lost(now, ms(cfg_.heartbeat_timeout_ms), age_ms);
+    if (lost >= 0) {
+      latch(TaskFault::kHeartbeatLost, cfg_.node_id[lost], age_ms);
+      return;
+    }
+    if (cfg_.lockstep) {
+      if (cyc_.is_open() && now - cyc_.sync_us() > ms(cfg_.lockstep_feedback_timeout_ms)) {
+        latch(TaskFault::kFeedbackMissing, cfg_.node_id[cyc_.first_missing()], cycle_);
+      }
+      return;
+    }
+    if (!tick_.due(now)) return;
+    if (cyc_.is_open()) {
+      // The previous cycle is still waiting for feedback: skip this SYNC
+      // rather than pair a late TPDO with the wrong SYNC.
+      const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
+      if (i >= 0) {
+        latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
         return;
       }
+      ++skipped_syncs_;
+      return;
     }
+    // Law time follows the period grid (t = k dt with k the tick index), so
+    // skipped ticks do not slow the reference down. The first SYNC is cycle
+    // 0 even when the first tick came late.
+    if (first_sync_) {
+      tick_base_ = tick_.count() - 1u;
+      first_sync_ = false;
+    }
+    const uint64_t k = tick_.count() - 1u - tick_base_;
+    if (cfg_.cycles != 0 && k >= cfg_.cycles) {
+      quick_stop_drives();
+      enter(TaskState::kStopped, now);
+      return;
+    }
+    cycle_ = static_cast<uint32_t>(k);
+    send_sync(now);
   }
 
   Port& port_;
@@ -653,34 +430,18 @@ class ControlTask {
   uint64_t period_us_ = 1000;
   hal::PeriodicTick tick_;
 
-  hal::CanFrame tx_[kTxDepth];
-  int tx_head_ = 0;
-  int tx_count_ = 0;
-  bool in_quick_stop_ = false;
-
-  bool seen_[kDrives] = {false, false};
-  uint64_t last_heartbeat_us_[kDrives] = {0, 0};
+  task::TxQueue<Port> tx_;
+  task::DriveMonitor monitor_;
   uint64_t next_heartbeat_us_ = 0;
 
-  bool sdo_busy_ = false;
-  int sdo_node_ = 0;
-  bool sdo_write_ = false;
-  uint16_t sdo_index_ = 0;
-  uint8_t sdo_sub_ = 0;
-  uint64_t sdo_sent_us_ = 0;
-  int cfg_drive_ = 0;
-  Step step_ = Step::kSetMode;
-  uint64_t drive_since_us_ = 0;
-  uint16_t last_cw_ = 0;
-  uint16_t last_sw_ = 0;
+  task::SdoClient sdo_;
+  task::DriveSetup setup_;
+  int setup_drive_ = 0;
 
+  task::CyclicExchange cyc_;
+  CycleRecord rec_;
   uint32_t cycle_ = 0;
   uint32_t cycles_done_ = 0;
-  bool cycle_open_ = false;
-  bool have_[kDrives] = {false, false};
-  canopen::FeedbackPdo fb_[kDrives];
-  uint32_t missed_[kDrives] = {0, 0};
-  uint64_t sync_us_ = 0;
   Vec2 last_q_;
   law::State law_state_;
   uint32_t late_cycles_ = 0;

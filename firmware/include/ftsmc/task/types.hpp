@@ -1,0 +1,144 @@
+// The control task's vocabulary: fault and state codes, its configuration
+// and what it reports to its observer. Shared by every unit under task/ and
+// by callers (ftsmc-controller, the MCU image, tests). No behaviour here
+// except validate().
+#pragma once
+
+#include <cstdint>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/law.hpp"
+#include "ftsmc/reference.hpp"
+#include "ftsmc/wire_units.hpp"
+
+namespace ftsmc {
+
+constexpr int kDrives = 2;
+
+// Why the task stopped commanding torque. Numbered: printed, logged and
+// returned by ftsmc-controller; never renumber.
+enum class TaskFault : uint8_t {
+  kNone = 0,
+  kInvalidConfig = 1,        // detail: ConfigStatus
+  kBootTimeout = 2,          // no boot-up/heartbeat from `node` within boot_timeout_ms
+  kSdoTimeout = 3,           // no SDO answer from `node` within sdo_timeout_ms; detail: index
+  kSdoAbort = 4,             // `node` aborted an SDO; detail: abort code
+  kModeNotAccepted = 5,      // 0x6061 read back != 10; detail: value read
+  kEnableTimeout = 6,        // `node` not operation enabled within enable_timeout_ms; detail: statusword
+  kFeedbackMissing = 7,      // no TPDO1 from `node` for feedback_miss_limit cycles (or the lockstep timeout)
+  kHeartbeatLost = 8,        // no heartbeat from `node` within heartbeat_timeout_ms
+  kEmcyReceived = 9,         // EMCY from `node`; detail: error code
+  kMalformedFeedback = 10,   // TPDO1-id frame from `node` that does not decode; detail: DecodeStatus
+  kImplausibleFeedback = 11, // feedback of `node` non-finite or jumping; detail: 1 jump, 2 speed, 3 non-finite
+  kLawFault = 12,            // law::arm/step failed; detail: law::Fault
+  kBusOff = 13,              // CAN controller bus-off
+  kSendFailed = 14,          // the port refused a frame (hard error or TX queue full); detail: CanStatus
+  kDriveNotOperational = 15, // `node` left NMT operational (heartbeat/boot-up); detail: NMT state
+};
+const char* to_string(TaskFault f);
+
+// Numbered, never renumbered.
+enum class TaskState : uint8_t {
+  kIdle = 0,        // before start()
+  kWaitBoot = 1,    // waiting for boot-up or heartbeat of all drives
+  kConfigure = 2,   // SDO: mode of operation, 402 walk
+  kRunning = 3,     // cyclic exchange
+  kStopped = 4,     // finished or stopped on request: drives quick-stopped
+  kFaulted = 5,     // fault latched: zero torque, quick stop
+};
+const char* to_string(TaskState s);
+
+// Numbered configuration check results.
+enum class ConfigStatus : uint8_t {
+  kOk = 0,
+  kInvalidLawParams = 1,
+  kRateOutOfRange = 2,       // 1 <= rate_hz <= 10000
+  kNodeIdInvalid = 3,        // 1..127, distinct, not the controller's own id
+  kTorqueLimitInvalid = 4,   // finite, > 0
+  kTimeoutInvalid = 5,       // every timeout > 0
+  kTooManyCycles = 6,        // cycles <= 2^24: float(k) stays exact
+};
+const char* to_string(ConfigStatus s);
+
+struct ControlConfig {
+  uint8_t node_id[kDrives] = {1, 2};
+  // The controller's own heartbeat id (consumed by the drives' watchdog).
+  uint8_t own_node_id = 0x7F;
+  uint32_t rate_hz = 1000;
+  // Cycles to run; 0 = until stop(). 2^24 max so that float(k) * dt is exact in k.
+  uint32_t cycles = 0;
+  // Lockstep: SYNC k+1 goes out as soon as cycle k's RPDOs are sent
+  // (deterministic, as fast as the bus allows); otherwise on the period tick.
+  bool lockstep = false;
+  uint32_t boot_timeout_ms = 3000;
+  uint32_t sdo_timeout_ms = 500;
+  uint32_t enable_timeout_ms = 3000;
+  uint32_t heartbeat_period_ms = 50;    // producer
+  // Consumer: 10 producer periods of the drive (100 ms); generous because
+  // the HIL rig runs under software emulation, about 10x slower.
+  uint32_t heartbeat_timeout_ms = 1000;
+  // Real-time mode: consecutive cycles without a TPDO1 of a drive -> fault.
+  uint32_t feedback_miss_limit = 20;
+  // Lockstep mode: SYNC without both TPDO1 for this long -> fault.
+  uint32_t lockstep_feedback_timeout_ms = 1000;
+  // Output guard, applied after the law and before the wire. 300 N m is
+  // below the int16 wire range (327.67 N m) and above what the paper's run
+  // needs.
+  float torque_limit_Nm = 300.0f;
+  law::Params law = law::kPaperParams;
+  WireUnits wire = kDefaultWireUnits;
+};
+
+inline ConfigStatus validate(const ControlConfig& c) {
+  if (law::validate(c.law) != law::ParamStatus::kOk) return ConfigStatus::kInvalidLawParams;
+  if (c.rate_hz < 1 || c.rate_hz > 10000) return ConfigStatus::kRateOutOfRange;
+  for (int i = 0; i < kDrives; ++i) {
+    if (!canopen::node_id_valid(c.node_id[i]) || c.node_id[i] == c.own_node_id) {
+      return ConfigStatus::kNodeIdInvalid;
+    }
+  }
+  if (c.node_id[0] == c.node_id[1] || !canopen::node_id_valid(c.own_node_id)) {
+    return ConfigStatus::kNodeIdInvalid;
+  }
+  if (!is_finite(c.torque_limit_Nm) || !(c.torque_limit_Nm > 0.0f)) {
+    return ConfigStatus::kTorqueLimitInvalid;
+  }
+  if (c.boot_timeout_ms == 0 || c.sdo_timeout_ms == 0 || c.enable_timeout_ms == 0 ||
+      c.heartbeat_period_ms == 0 || c.heartbeat_timeout_ms == 0 || c.feedback_miss_limit == 0 ||
+      c.lockstep_feedback_timeout_ms == 0) {
+    return ConfigStatus::kTimeoutInvalid;
+  }
+  if (c.cycles > (1u << 24)) return ConfigStatus::kTooManyCycles;
+  return ConfigStatus::kOk;
+}
+
+struct FaultReport {
+  TaskFault fault = TaskFault::kNone;
+  uint8_t node = 0;       // 0 = not node specific
+  uint32_t detail = 0;    // see TaskFault
+  uint32_t cycle = 0;     // cycle index when latched
+  TaskState state = TaskState::kIdle;  // state in which it happened
+};
+
+struct CycleRecord {
+  uint32_t k = 0;
+  float t_s = 0.0f;
+  law::Measurement m;
+  RefSample ref;
+  law::Command cmd;
+  Vec2 torque_Nm;            // after the guard (what is encoded)
+  int16_t torque_raw[kDrives] = {0, 0};
+  uint64_t sync_us = 0;      // SYNC sent
+  uint64_t command_us = 0;   // both RPDO1 handed to the port
+};
+
+// Observer: what the task tells its caller. All calls happen inside poll().
+struct NullObserver {
+  void on_cycle(const CycleRecord&) {}
+  void on_state(TaskState) {}
+  void on_fault(const FaultReport&) {}
+  // Boot progress: a static string, the node (0 = all) and a value.
+  void on_note(const char*, uint8_t, uint32_t) {}
+};
+
+}  // namespace ftsmc
