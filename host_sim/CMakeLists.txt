@@ -1,3 +1,4 @@
+include(${CMAKE_CURRENT_SOURCE_DIR}/plant/float_plant.cmake)
 add_library(ftsmc_plant STATIC plant/two_link_plant.cpp)
 add_library(ftsmc::plant ALIAS ftsmc_plant)
 target_include_directories(ftsmc_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plant ${CMAKE_CURRENT_SOURCE_DIR})

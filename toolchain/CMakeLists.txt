@@ -32,9 +32,10 @@ add_library(ftsmc_mcu_runtime STATIC ${_target_dir}/startup.cpp ${_target_dir}/s
 target_include_directories(ftsmc_mcu_runtime PUBLIC ${_target_dir})
 target_link_libraries(ftsmc_mcu_runtime PRIVATE ftsmc::firmware_flags)
 
+include(${PROJECT_SOURCE_DIR}/host_sim/plant/float_plant.cmake)
 add_library(ftsmc_mcu_scenario STATIC ${_target_dir}/scenario.cpp)
 target_include_directories(ftsmc_mcu_scenario PUBLIC ${_target_dir})
-target_link_libraries(ftsmc_mcu_scenario PUBLIC ftsmc::law PRIVATE ftsmc::firmware_flags)
+target_link_libraries(ftsmc_mcu_scenario PUBLIC ftsmc::law ftsmc::float_plant PRIVATE ftsmc::firmware_flags)
 
 function(ftsmc_mcu_image name)
   cmake_parse_arguments(A "" "" "SOURCES;LIBS;DEFINES" ${ARGN})
@@ -56,3 +57,10 @@ ftsmc_mcu_image(ftsmc-mcu-bench SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_
   DEFINES FTSMC_BENCH_FULL_RUN=1)
 ftsmc_mcu_image(ftsmc-mcu-bench-trace SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_scenario
   DEFINES FTSMC_BENCH_FULL_RUN=0)
+
+# The whole firmware on the target: ControlTask + CANopen + law against the
+# on-target drive model (task_scenario.hpp), SysTick as its clock.
+add_library(ftsmc_mcu_task_scenario STATIC ${_target_dir}/task_scenario.cpp)
+target_include_directories(ftsmc_mcu_task_scenario PUBLIC ${_target_dir})
+target_link_libraries(ftsmc_mcu_task_scenario PUBLIC ftsmc::firmware ftsmc_mcu_scenario PRIVATE ftsmc::firmware_flags)
+ftsmc_mcu_image(ftsmc-mcu-task-image SOURCES ${_target_dir}/task_main.cpp LIBS ftsmc_mcu_task_scenario)

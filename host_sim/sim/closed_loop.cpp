@@ -6,6 +6,7 @@
 #include <deque>
 
 #include "drive_io.hpp"
+#include "float_plant.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
 
 namespace ftsmc::sim {
@@ -16,7 +17,16 @@ namespace {
 law::Measurement sense(const Config& c, const plant::TwoLinkPlant::State& x) {
   law::Measurement m;
   for (int i = 0; i < 2; ++i) {
-    if (c.wire) {
+    if (c.float_plant && (c.wire || c.encoder_cpr > 0)) {
+      // The float drive model's sampling (the MCU image's), on the float
+      // state (exact in double, so the casts are exact too).
+      WireUnits w = c.wire_units;
+      if (!c.wire) w.encoder_cpr = c.encoder_cpr;
+      const float q = static_cast<float>(x.q_rad[i]);
+      const float dq = static_cast<float>(x.dq_radps[i]);
+      m.q_rad[i] = canopen::position_rad(plant::encoder_counts_f(q, w), w);
+      m.dq_radps[i] = c.wire ? canopen::velocity_radps(plant::velocity_raw_f(dq, w), w) : dq;
+    } else if (c.wire) {
       // The drive's sampling (drive_io.hpp) and the controller's decoding
       // (the firmware codec, pdo_map.hpp): the bus minus the frames.
       m.q_rad[i] = canopen::position_rad(plant::encoder_counts(x.q_rad[i], c.wire_units), c.wire_units);
@@ -56,6 +66,15 @@ plant::Vec2d actuate(const Config& c, const Vec2& u) {
 Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample) {
   Summary sum;
   plant::TwoLinkPlant plant(c.plant, c.x0);
+  // --plant float: the same interval, in float (float_plant.hpp).
+  const TwoLinkParams fp{static_cast<float>(c.plant.m1_kg), static_cast<float>(c.plant.m2_kg),
+                         static_cast<float>(c.plant.l1_m), static_cast<float>(c.plant.l2_m),
+                         static_cast<float>(c.plant.g_mps2)};
+  const plant::FloatPlantState fx0{
+      Vec2{static_cast<float>(c.x0.q_rad[0]), static_cast<float>(c.x0.q_rad[1])},
+      Vec2{static_cast<float>(c.x0.dq_radps[0]), static_cast<float>(c.x0.dq_radps[1])}};
+  plant::FloatPlant fplant(fp, c.plant.disturbance, c.plant.substeps,
+                           static_cast<uint32_t>(std::llround(c.rate_hz)), fx0);
   // The controller's nominal model in double, only for the M0^-1 d diagnostic.
   plant::TwoLinkPlant nominal(plant::TwoLinkPlant::Params::from(c.law.nominal, false), c.x0);
   const PaperReference ref;
@@ -67,10 +86,19 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   const double T = static_cast<double>(c.law.T_s);
   std::deque<Vec2> pending;  // commands not yet applied (the delay line)
   TrackingStats tracking(c.law, c.rate_hz);
+  uint32_t n_samples_run = n_samples;
 
   for (uint32_t k = 0; k < n_samples; ++k) {
-    const plant::TwoLinkPlant::State x = plant.state();
     const double t = static_cast<double>(k) * dt;
+    plant::TwoLinkPlant::State x = plant.state();
+    if (c.float_plant) {
+      const plant::FloatPlantState& xf = fplant.state();
+      for (int i = 0; i < 2; ++i) {
+        x.q_rad[i] = static_cast<double>(xf.q_rad[i]);
+        x.dq_radps[i] = static_cast<double>(xf.dq_radps[i]);
+      }
+      x.t_s = t;
+    }
     const float t_f = static_cast<float>(k) * dt_f;
     const law::Measurement y = sense(c, x);
     const RefSample r = ref.sample(t_f);
@@ -117,10 +145,18 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     }
     tracking.add(k, t, e, de, cmd.torque_Nm, cmd.s, cmd.phase);
 
-    if (k + 1 < n_samples) plant.step(dt, u_plant);
+    if (k + 1 < n_samples) {
+      if (!c.float_plant) {
+        plant.step(dt, u_plant);
+      } else if (!fplant.step(Vec2{static_cast<float>(u_plant[0]), static_cast<float>(u_plant[1])})) {
+        sum.plant_ok = false;  // float(u_plant) is exact: u_plant holds float values
+        n_samples_run = k + 1;
+        break;
+      }
+    }
   }
   static_cast<Tracking&>(sum) = tracking.result();
-  sum.samples = n_samples;
+  sum.samples = n_samples_run;
   sum.sliding_bound_ok =
       static_cast<double>(c.law.v) > std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
   return sum;

@@ -32,6 +32,10 @@ struct Config {
   bool wire = false;               // quantize feedback and torque as the bus does
   WireUnits wire_units = kDefaultWireUnits;
   uint32_t encoder_cpr = 0;        // >0: quantize position like an encoder (without --wire)
+  // The MCU images' float plant (float_plant.hpp) instead of the double one:
+  // the host run that the control-task image must match bit for bit on the
+  // host (docs/mcu.md). Needs an integer rate_hz and no friction.
+  bool float_plant = false;
 };
 
 struct Sample {
@@ -56,6 +60,7 @@ struct Summary : Tracking {
   uint32_t samples = 0;
   uint32_t first_fault_sample = 0;
   law::Fault first_fault = law::Fault::kNone;
+  bool plant_ok = true;            // false: the float plant's solve2() rejected M(q) (the run stopped there)
 };
 
 // Runs the loop; `on_sample` (may be empty) sees every sample.

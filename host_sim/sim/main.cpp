@@ -3,6 +3,7 @@
 // 1 if the controller faulted, 2 on bad flags or parameters (nothing is
 // written then).
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -27,6 +28,8 @@ const char* kUsage =
     "  --true-m1 X       true plant m1 [kg]                                [0.5]\n"
     "  --true-m2 X       true plant m2 [kg]                                [0.8]\n"
     "  --no-disturbance  no external disturbance u_d\n"
+    "  --plant double|float  the true plant in double (reference) or in float,\n"
+    "                    as in the MCU images (integer --rate-hz)           [double]\n"
     "  --pick-v MARGIN   choose v >= MARGIN x max|M0^-1 d| along the run, then run with it\n"
     "Output:\n"
     "  --csv FILE            trajectory, one row per sample\n"
@@ -89,6 +92,10 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d >= 1.0) || d > 10.0)
         return fail("--pick-v: margin must be a number in [1, 10]");
       pick_margin = d;
+    } else if (flag == "--plant") {
+      const std::string v = value;
+      if (v != "double" && v != "float") return fail("--plant: must be 'double' or 'float'");
+      cfg.float_plant = v == "float";
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {
@@ -96,6 +103,9 @@ int main(int argc, char** argv) {
     } else {
       return fail("unknown flag '" + flag + "' (see --help)");
     }
+  }
+  if (cfg.float_plant && cfg.rate_hz != std::floor(cfg.rate_hz)) {
+    return fail("--plant: float needs an integer --rate-hz");
   }
   const law::ParamStatus st = law::validate(cfg.law);
   if (st != law::ParamStatus::kOk) {

@@ -20,7 +20,7 @@ set(_target ${CMAKE_SOURCE_DIR}/toolchain/target)
 # as the MCU presets (x86-64 without -march has no FMA to contract into).
 add_executable(ftsmc-mcu-scenario-host scenario_host_main.cpp ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 
 # The yardstick for the tolerance: every libm result moved by +-1 ulp
@@ -28,10 +28,23 @@ target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 add_executable(ftsmc-mcu-scenario-host-ulp scenario_host_main.cpp ulp_perturb.cpp
   ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host-ulp PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host-ulp PRIVATE -ffp-contract=off)
 target_link_options(ftsmc-mcu-scenario-host-ulp PRIVATE
   -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf)
+
+# The control-task image's cases on the host (same sources as the image).
+add_library(ftsmc_task_scenario_host STATIC ${_target}/task_scenario.cpp ${_target}/scenario.cpp)
+target_include_directories(ftsmc_task_scenario_host PUBLIC ${_target})
+target_link_libraries(ftsmc_task_scenario_host PUBLIC ftsmc::firmware ftsmc::float_plant PRIVATE ftsmc::firmware_flags)
+target_compile_options(ftsmc_task_scenario_host PRIVATE -ffp-contract=off)
+add_executable(ftsmc-mcu-task-host task_host_main.cpp)
+target_link_libraries(ftsmc-mcu-task-host PRIVATE ftsmc_task_scenario_host ftsmc::firmware_flags)
+target_compile_options(ftsmc-mcu-task-host PRIVATE -ffp-contract=off)
+# ... and against ftsmc-sim's loop with the float plant (label unit).
+add_executable(ftsmc_task_equivalence_tests task_equivalence_test.cpp)
+target_link_libraries(ftsmc_task_equivalence_tests PRIVATE ftsmc_task_scenario_host ftsmc::simcore GTest::gtest_main)
+gtest_discover_tests(ftsmc_task_equivalence_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
   --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
@@ -41,10 +54,15 @@ set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::f
 
 add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
   --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host>)
+add_test(NAME mcu.control_task_host_vs_target COMMAND ${_checks} task
+  --image ${_tc}/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
-  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf --lib ${_lib} --optional-lib ${_fwlib})
+  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf
+  --image ${_tc}/ftsmc-mcu-task-image.elf --lib ${_lib} --optional-lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
   --lib ${_lib} --lib ${_fwlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
@@ -54,6 +72,6 @@ add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
   --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
-set_tests_properties(mcu.scenario_host_vs_target mcu.exit_status_propagates mcu.symbols
+set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

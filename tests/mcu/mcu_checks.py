@@ -85,7 +85,9 @@ TOL = [  # (key regex, absolute, relative)
 ]
 
 
-def compare(host, target):
+def compare(host, target, quantum=lambda base: 0.0):
+    """`quantum(base key)`: an absolute allowance added to the tolerance for
+    fields that are measured through an integer wire unit."""
     fails, rows, identical = [], [], 0
     keys = sorted(set(host) | set(target))
     for k in keys:
@@ -102,7 +104,7 @@ def compare(host, target):
         identical += 1 if h == t else 0
         for rx, atol, rtol in TOL:
             if re.fullmatch(rx, base):
-                tol = max(atol, rtol * abs(h))
+                tol = max(atol, rtol * abs(h)) + quantum(base)
                 d = abs(t - h)
                 rows.append((k, h, t, d, tol))
                 if d > tol:
@@ -485,6 +487,121 @@ def cmd_bench(args):
     return 0
 
 
+# ---------- the control task on the target ----------
+
+# The task's summaries are the controller's view: measured through the
+# wire's integer units (ftsmc/wire_units.hpp). A libm difference of an ulp
+# in the state can move a sample across a rounding boundary: one LSB, and
+# never more, is added to the host-vs-target tolerance of those fields.
+WIRE_POSITION_LSB_RAD = 2.0 * 3.14159265358979 / 65536  # 0x6064, 2^16 counts/rev
+WIRE_VELOCITY_LSB_RADPS = 1e-4                           # 0x606C
+
+
+def task_quantum(base):
+    if re.fullmatch(r"de_tf_\d", base):
+        return WIRE_VELOCITY_LSB_RADPS
+    if re.fullmatch(r"(e_tf|e_final|q_final|max_abs_e_after_tf)_\d", base):
+        return WIRE_POSITION_LSB_RAD
+    return 0.0
+
+
+TASK_SHIFT = 3  # -icount: 8 ns per instruction, 125 000 instructions per 1 ms period
+
+
+def task_cycle_figures(target, shift):
+    """Instructions per whole control cycle, per phase, from the image's
+    SysTick readings under -icount (ticks * 40 ns / 2^shift ns)."""
+    per_tick = 40.0 / (1 << shift)
+    overhead = 2 * int(target.get("meter.empty_bracket_ticks", "0"))  # two working polls per cycle
+    rows = {}
+    for name in ("cycle_tvsmc_reaching", "cycle_tvsmc", "cycle_ntsmc"):
+        n = int(target[name + ".n"])
+        tot = int(target[name + ".sum_ticks_lo"]) + (int(target[name + ".sum_ticks_hi"]) << 32)
+        conv = lambda t: max(0.0, (t - overhead) * per_tick)
+        rows[name] = (n, conv(int(target[name + ".min_ticks"])), conv(tot / n) if n else 0.0,
+                      conv(int(target[name + ".max_ticks"])))
+    return rows
+
+
+def deepest_from(args, image, ci_dirs, root_rx):
+    ci_frames, ci_edges = parse_ci(ci_dirs)
+    od_frames, od_calls, indirect = objdump_graph(args.objdump, image)
+    roots = [f for f in od_frames if re.fullmatch(root_rx, f)]
+    if len(roots) != 1:
+        raise RuntimeError("expected one function matching %s in %s, found %r" % (root_rx, image, roots))
+
+    def frame(f):
+        return ci_frames[f][0] if f in ci_frames else od_frames.get(f, 0)
+
+    def callees(f):
+        return (od_calls.get(f, set()) | ci_edges.get(f, set())) & (set(od_frames) | set(ci_frames))
+
+    total, path = deepest(roots[0], frame, callees)
+    reach, todo = set(), [roots[0]]
+    while todo:
+        f = todo.pop()
+        if f not in reach:
+            reach.add(f)
+            todo.extend(callees(f))
+    return total, [(f, frame(f)) for f in path], sorted(reach & indirect)
+
+
+def cmd_task(args):
+    """The control-task image under QEMU against its host build: summaries
+    within the host-vs-target tolerance, the printed case's fault at the same
+    cycle, and the whole firmware's cost per cycle against the budgets."""
+    need_cross(args, args.image)
+    need_qemu(args)
+    rc_t, out_t = run_qemu(args, args.image, ["-icount", "shift=%d,sleep=off" % TASK_SHIFT])
+    p = subprocess.run([args.host], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    rc_h, out_h = p.returncode, p.stdout.decode()
+    target_all, host = parse_summary(out_t), parse_summary(out_h)
+    target = {k: v for k, v in target_all.items() if not k.startswith(("cycle_", "meter.", "sizeof."))}
+    print("target exit status %d, host exit status %d" % (rc_t, rc_h))
+    fails, rows, ident, n = compare(host, target, task_quantum)
+    print("%-36s %16s %16s %10s %10s" % ("key", "host", "target", "|diff|", "tol"))
+    for k, h, t, d, tol in rows:
+        print("%-36s %16.9g %16.9g %10.3g %10.3g" % (k, h, t, d, tol))
+    print("bit-identical fields: %d of %d" % (ident, n))
+    if rc_t != 0 or rc_h != 0:
+        fails.append("exit status target %d host %d (expected 0: the bus case runs all its cycles)" % (rc_t, rc_h))
+    if target.get("task_paper.fault_name") != "law_fault" or target.get("task_paper.fault_detail") != "7":
+        fails.append("paper case: expected law_fault / error_out_of_range (7), got %r / %r"
+                     % (target.get("task_paper.fault_name"), target.get("task_paper.fault_detail")))
+    for case in ("task_paper", "task_bus"):
+        for k in ("tick_misses", "skipped_syncs", "drive_send_failures"):
+            if target.get(case + "." + k) != "0":
+                fails.append("%s.%s = %r: the target did not keep the 1 kHz period" % (case, k, target.get(case + "." + k)))
+    budgets = read_budgets(args.budgets)
+    if "cycle_tvsmc.n" in target_all:
+        cyc = task_cycle_figures(target_all, TASK_SHIFT)
+        print("\ninstructions per whole control cycle (SYNC sent; both TPDO1 decoded and checked; law step;")
+        print("both RPDO1 encoded; heartbeats when due), Cortex-M4F, QEMU -icount shift=%d:" % TASK_SHIFT)
+        print("%-22s %6s %8s %8s %8s %8s" % ("phase", "cycles", "min", "mean", "max", "budget"))
+        bud = budgets.get("cycle_insns_mean_max")
+        for name, (cnt, mn, mean, mx) in cyc.items():
+            print("%-22s %6d %8.0f %8.0f %8.0f %8s" % (name[6:], cnt, mn, mean, mx, bud))
+            if bud is not None and mean > bud:
+                fails.append("%s: mean %.0f instructions per cycle exceeds the budget %d" % (name, mean, bud))
+    else:
+        fails.append("the image printed no cycle figures")
+    try:
+        total, path, indirect = deepest_from(args, args.image, args.ci_dir, r"_ZN5ftsmc11ControlTask.*4pollEv")
+        print("\nworst-case stack of one poll() (a whole cycle's work), deepest path: %d B" % total)
+        for f, fr in path:
+            print("  %5d  %s" % (fr, f))
+        if indirect:
+            fails.append("indirect calls below ControlTask::poll: stack bound incomplete (%s)" % ", ".join(indirect))
+        b = budgets.get("cycle_stack_max")
+        if b is not None and total > b:
+            fails.append("cycle stack %d B exceeds the budget %d B" % (total, b))
+    except RuntimeError as e:
+        fails.append(str(e))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mcu-build", required=True)
@@ -515,8 +632,14 @@ def main():
     s = sub.add_parser("bench")
     s.add_argument("--image", required=True)
     s.add_argument("--shift", type=int, default=10)
+    s = sub.add_parser("task")
+    s.add_argument("--image", required=True)
+    s.add_argument("--host", required=True)
+    s.add_argument("--budgets", required=True)
+    s.add_argument("--objdump", default="arm-none-eabi-objdump")
+    s.add_argument("--ci-dir", action="append", required=True)
     args = ap.parse_args()
-    return {"scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
+    return {"task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
 
 

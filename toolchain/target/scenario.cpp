@@ -6,57 +6,16 @@
 #include "ftsmc/math.hpp"
 #include "ftsmc/model.hpp"
 #include "ftsmc/reference.hpp"
+#include "float_plant.hpp"
 
 namespace ftsmc {
 namespace mcu {
 
-namespace {
-
-constexpr float kPi = 3.14159265358979323846f;
-constexpr float kDegToRad = kPi / 180.0f;
-
-// The paper's disturbance u_d(t) = [0.3 sin(t + pi/6), 0.2 sin(t + pi/3)].
-Vec2 disturbance(float t_s) {
-  // The project's sin_cos, not libm: the same bits on both ISAs.
-  return {0.3f * sin_cos(t_s + kPi / 6.0f).sin, 0.2f * sin_cos(t_s + kPi / 3.0f).sin};
-}
-
-// qdd = M(q)^-1 (u + u_d - C(q, dq) dq - G(q)) with the firmware's terms().
-bool acceleration(const TwoLinkParams& p, bool dist, float t_s, const Vec2& q, const Vec2& dq,
-                  const Vec2& u, Vec2& qdd) {
-  const DynamicsTerms tr = terms(p, q, dq);
-  Vec2 rhs = u - tr.Cdq - tr.G;
-  if (dist) rhs += disturbance(t_s);
-  return solve2(tr.M, rhs, qdd);
-}
-
-}  // namespace
-
-PlantState paper_initial_state() {
-  return {{70.0f * kDegToRad, 50.0f * kDegToRad}, {20.0f * kDegToRad, -20.0f * kDegToRad}};
-}
+PlantState paper_initial_state() { return plant::float_paper_initial_state(); }
 
 bool plant_step(const TwoLinkParams& p, bool dist, PlantState& x, float t0_s, float dt_s,
                 uint32_t substeps, const Vec2& u) {
-  const float h = dt_s / static_cast<float>(substeps);
-  const float h2 = 0.5f * h;
-  const float h6 = h / 6.0f;
-  for (uint32_t i = 0; i < substeps; ++i) {
-    const float t = t0_s + static_cast<float>(i) * h;
-    const Vec2 q = x.q_rad;
-    const Vec2 dq = x.dq_radps;
-    Vec2 a1, a2, a3, a4;
-    if (!acceleration(p, dist, t, q, dq, u, a1)) return false;
-    const Vec2 q2 = q + dq * h2, dq2 = dq + a1 * h2;
-    if (!acceleration(p, dist, t + h2, q2, dq2, u, a2)) return false;
-    const Vec2 q3 = q + dq2 * h2, dq3 = dq + a2 * h2;
-    if (!acceleration(p, dist, t + h2, q3, dq3, u, a3)) return false;
-    const Vec2 q4 = q + dq3 * h, dq4 = dq + a3 * h;
-    if (!acceleration(p, dist, t + h, q4, dq4, u, a4)) return false;
-    x.q_rad = q + (dq + dq2 * 2.0f + dq3 * 2.0f + dq4) * h6;
-    x.dq_radps = dq + (a1 + a2 * 2.0f + a3 * 2.0f + a4) * h6;
-  }
-  return true;
+  return plant::float_plant_step(p, dist, x, t0_s, dt_s, substeps, u);
 }
 
 Summary run_scenario(const ScenarioConfig& cfg) {
@@ -343,18 +302,43 @@ void put_vec(LineSink put, void* ctx, const char* key, const Vec2& v) {
   put_float(put, ctx, k, v[1]);
 }
 
+// Sets the line prefix for the duration of one writer call.
+struct PrefixScope {
+  explicit PrefixScope(const char* p) { g_prefix = p; }
+  ~PrefixScope() { g_prefix = ""; }
+};
+
 }  // namespace
 
-void write_summary(const char* name, const Summary& s, LineSink put, void* ctx) {
-  char prefix[24];
+SummaryLines::SummaryLines(const char* name, LineSink put, void* ctx) : put_(put), ctx_(ctx) {
   int n = 0;
   while (name[n] != '\0' && n < 22) {
-    prefix[n] = name[n];
+    prefix_[n] = name[n];
     ++n;
   }
-  prefix[n++] = '.';
-  prefix[n] = '\0';
-  g_prefix = prefix;
+  prefix_[n++] = '.';
+  prefix_[n] = '\0';
+}
+void SummaryLines::u32(const char* key, uint32_t v) const {
+  PrefixScope p(prefix_);
+  put_u32(put_, ctx_, key, v);
+}
+void SummaryLines::str(const char* key, const char* v) const {
+  PrefixScope p(prefix_);
+  put_str(put_, ctx_, key, v);
+}
+void SummaryLines::f32(const char* key, float v) const {
+  PrefixScope p(prefix_);
+  put_float(put_, ctx_, key, v);
+}
+void SummaryLines::vec(const char* key, const Vec2& v) const {
+  PrefixScope p(prefix_);
+  put_vec(put_, ctx_, key, v);
+}
+
+void write_summary(const char* name, const Summary& s, LineSink put, void* ctx) {
+  SummaryLines w(name, put, ctx);
+  PrefixScope scope(w.prefix());
   put_str(put, ctx, "ftsmc_mcu_summary", "begin");
   put_u32(put, ctx, "steps", s.steps);
   put_u32(put, ctx, "fault", static_cast<uint32_t>(s.fault));
@@ -374,7 +358,6 @@ void write_summary(const char* name, const Summary& s, LineSink put, void* ctx) 
   put_float(put, ctx, "v", s.v);
   put_u32(put, ctx, "exit_status", static_cast<uint32_t>(exit_status(s)));
   put_str(put, ctx, "ftsmc_mcu_summary", "end");
-  g_prefix = "";
 }
 
 }  // namespace mcu

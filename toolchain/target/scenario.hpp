@@ -14,6 +14,7 @@
 
 #include <cstdint>
 
+#include "float_plant.hpp"
 #include "ftsmc/law.hpp"
 
 #ifndef FTSMC_SCENARIO_DURATION_S
@@ -51,10 +52,8 @@ struct Summary {
 
 // One controller period of the float plant: RK4 with `substeps` sub-steps,
 // the torque held constant. Returns false if M(q) was rejected by solve2().
-struct PlantState {
-  Vec2 q_rad;
-  Vec2 dq_radps;
-};
+// The float plant (host_sim/plant/float_plant.hpp).
+using PlantState = plant::FloatPlantState;
 bool plant_step(const TwoLinkParams& p, bool disturbance, PlantState& x, float t0_s, float dt_s,
                 uint32_t substeps, const Vec2& u_Nm);
 
@@ -82,6 +81,23 @@ ScenarioConfig bounded_v_case();
 // formatter (no printf of doubles) and, on a second "<key>.hex=" line, as
 // their exact IEEE-754 bits, which the comparison script uses.
 using LineSink = void (*)(const char* line, void* ctx);
+// Writes "<name>.<key>=value" lines through `put`; floats also as
+// "<name>.<key>.hex=<IEEE-754 bits>" (the comparison reads those).
+class SummaryLines {
+ public:
+  SummaryLines(const char* name, LineSink put, void* ctx);
+  void u32(const char* key, uint32_t v) const;
+  void str(const char* key, const char* v) const;
+  void f32(const char* key, float v) const;
+  void vec(const char* key, const Vec2& v) const;  // key_0, key_1
+  const char* prefix() const { return prefix_; }
+
+ private:
+  char prefix_[24] = {};
+  LineSink put_;
+  void* ctx_;
+};
+
 // Every key is prefixed "<name>." .
 void write_summary(const char* name, const Summary& s, LineSink put, void* ctx);
 

@@ -17,6 +17,8 @@ extern InitFn __init_array_start[], __init_array_end[];
 int ftsmc_app_main() __asm("main");
 void Reset_Handler();
 void Fault_Handler();
+// An image that uses the SysTick interrupt defines it; elsewhere it is a fault.
+void SysTick_Handler() __attribute__((weak, alias("Fault_Handler")));
 }
 
 namespace {
@@ -42,7 +44,7 @@ const Vector g_vector_table[kVectors] = {
     Fault_Handler,  // DebugMon
     nullptr,
     Fault_Handler,  // PendSV
-    Fault_Handler,  // SysTick
+    SysTick_Handler,
     // External interrupts: none enabled.
     Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,
     Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler, Fault_Handler,

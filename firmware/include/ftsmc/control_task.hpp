@@ -32,6 +32,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/canopen/cia402.hpp"
@@ -52,13 +53,18 @@
 
 namespace ftsmc {
 
-template <class Port, class Clock, class Observer = NullObserver>
+// Ref: the Reference interface (a virtual call per cycle, any trajectory
+// chosen at run time) or a final implementation such as PaperReference (a
+// direct call: the cycle's call graph then has no indirect call, and its
+// stack is bounded by analysis; the MCU image does this).
+template <class Port, class Clock, class Observer = NullObserver, class Ref = Reference>
 class ControlTask {
   static_assert(hal::is_can_port_v<Port>, "Port must satisfy the CanPort contract (hal/can.hpp)");
   static_assert(hal::is_clock_v<Clock>, "Clock must provide uint64_t now_us() const");
+  static_assert(std::is_base_of_v<Reference, Ref>, "Ref must implement ftsmc::Reference");
 
  public:
-  ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Reference& ref,
+  ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Ref& ref,
               Observer& obs)
       : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs), tx_(port) {}
 
@@ -88,7 +94,9 @@ class ControlTask {
   }
 
   // Non-blocking: drains the port, advances the state machine, checks timeouts.
-  void poll() {
+  // Never inlined: it is the root of the per-cycle stack analysis
+  // (tests/mcu/mcu_checks.py task) and of the cycle's cost.
+  __attribute__((noinline)) void poll() {
     if (state_ == TaskState::kIdle) return;
     hal::CanFrame f;
     // Bounded so that a flooded bus cannot starve the timeout checks: at
@@ -420,7 +428,7 @@ class ControlTask {
   Port& port_;
   const Clock& clock_;
   ControlConfig cfg_;
-  const Reference& ref_;
+  const Ref& ref_;
   Observer& obs_;
 
   TaskState state_ = TaskState::kIdle;
