@@ -58,6 +58,12 @@ add_test(NAME mcu.control_task_host_vs_target COMMAND ${_checks} task
   --image ${_tc}/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+add_test(NAME mcu.control_task_m7_host_vs_target COMMAND ${FTSMC_PYTHON3}
+  ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM}
+  task --machine mps2-an500
+  --image ${FTSMC_MCU_M7_BUILD_DIR}/toolchain/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
@@ -72,6 +78,7 @@ add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
   --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
-set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target mcu.exit_status_propagates mcu.symbols
+set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
+  mcu.control_task_m7_host_vs_target mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

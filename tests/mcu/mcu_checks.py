@@ -543,7 +543,12 @@ def deepest_from(args, image, ci_dirs, root_rx):
         if f not in reach:
             reach.add(f)
             todo.extend(callees(f))
-    return total, [(f, frame(f)) for f in path], sorted(reach & indirect)
+    return total, [(f, frame(f)) for f in path], sorted(reach & indirect), reach
+
+
+# Software 64-bit division (libgcc): ~100+ cycles a call on Cortex-M; the
+# cycle must not need it (hal::div_u64_by_small).
+SOFT_DIV64 = ("__aeabi_uldivmod", "__aeabi_ldivmod", "__udivmoddi4", "__divmoddi4")
 
 
 def cmd_task(args):
@@ -552,7 +557,11 @@ def cmd_task(args):
     cycle, and the whole firmware's cost per cycle against the budgets."""
     need_cross(args, args.image)
     need_qemu(args)
-    rc_t, out_t = run_qemu(args, args.image, ["-icount", "shift=%d,sleep=off" % TASK_SHIFT])
+    extra = ["-icount", "shift=%d,sleep=off" % TASK_SHIFT]
+    if args.machine:
+        extra = ["-M", args.machine] + extra  # a later -M wins over QEMU_ARGS' mps2-an386
+    rc_t, out_t = run_qemu(args, args.image, extra)
+    print("machine: %s" % (args.machine or "mps2-an386"))
     p = subprocess.run([args.host], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     rc_h, out_h = p.returncode, p.stdout.decode()
     target_all, host = parse_summary(out_t), parse_summary(out_h)
@@ -586,7 +595,12 @@ def cmd_task(args):
     else:
         fails.append("the image printed no cycle figures")
     try:
-        total, path, indirect = deepest_from(args, args.image, args.ci_dir, r"_ZN5ftsmc11ControlTask.*4pollEv")
+        total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir,
+                                                    r"_ZN5ftsmc11ControlTask.*4pollEv")
+        div64 = sorted(reach & set(SOFT_DIV64))
+        print("software 64-bit division reachable from ControlTask::poll: %s" % (", ".join(div64) or "none"))
+        if div64:
+            fails.append("ControlTask::poll reaches %s" % ", ".join(div64))
         print("\nworst-case stack of one poll() (a whole cycle's work), deepest path: %d B" % total)
         for f, fr in path:
             print("  %5d  %s" % (fr, f))
@@ -638,6 +652,7 @@ def main():
     s.add_argument("--budgets", required=True)
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
+    s.add_argument("--machine", default="", help="QEMU machine (default mps2-an386; mps2-an500 for Cortex-M7)")
     args = ap.parse_args()
     return {"task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
