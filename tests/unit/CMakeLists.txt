@@ -16,8 +16,16 @@ set_tests_properties(CliRejectsEachInvalidParameter PROPERTIES LABELS unit)
 # firmware/ is float-only and heap-free, checked in its sources (the
 # compiler flags -Wdouble-promotion -Werror catch implicit promotions).
 add_test(NAME FirmwareSourcesAreFloatOnlyAndHeapFree
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh ${PROJECT_SOURCE_DIR}/firmware ${PROJECT_SOURCE_DIR}/hal/include)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh ${PROJECT_SOURCE_DIR}/firmware ${PROJECT_SOURCE_DIR}/hal/include ${PROJECT_SOURCE_DIR}/hal/stm32g4)
 set_tests_properties(FirmwareSourcesAreFloatOnlyAndHeapFree PROPERTIES LABELS unit)
 add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
+
+# hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
+# against a register block and message RAM in memory (docs/fdcan.md).
+find_package(Threads REQUIRED)
+add_executable(ftsmc_hal_unit_tests spsc_ring_test.cpp board_test.cpp fdcan_test.cpp)
+target_link_libraries(ftsmc_hal_unit_tests PRIVATE ftsmc::fdcan ftsmc::firmware ftsmc::hal
+  Threads::Threads GTest::gtest_main)
+gtest_discover_tests(ftsmc_hal_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -1,0 +1,673 @@
+// STM32G4 FDCAN driver (hal/stm32g4) against a register block and a message
+// RAM in ordinary memory. Expected values are derived here from RM0440
+// (Rev 8) chapter 44 (formulas and element layouts, sections cited), and
+// the driver's constants are compared with an independent oracle: ST's
+// CMSIS device header and HAL, transcribed below (facts, not code).
+#include "ftsmc/hal/stm32g4/fdcan.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <set>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/canopen/cia402.hpp"
+#include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+
+namespace {
+
+using namespace ftsmc::hal;
+using namespace ftsmc::hal::stm32g4;
+
+// ===================================================================
+// Oracle, transcribed from ST sources (register facts only):
+//   repository STMicroelectronics/x-cube-tcpp,
+//   Drivers/CMSIS/Device/ST/STM32G4xx/Include/stm32g474xx.h,
+//   commit 8fa2a090c8b8613809ea046012bb805978316dbc:
+//   FDCAN_GlobalTypeDef field order and the FDCAN_*_Pos / _Msk defines;
+//   repository STMicroelectronics/STM32CubeG4,
+//   Drivers/STM32G4xx_HAL_Driver/Src/stm32g4xx_hal_fdcan.c,
+//   commit c4132af65fe74ddd7f54aced85a0f4acce736405:
+//   the SRAMCAN_* message RAM layout (the CMSIS header has no such defines).
+// ===================================================================
+namespace cmsis {
+struct FDCAN_GlobalTypeDef {  // field order as in stm32g474xx.h
+  uint32_t CREL, ENDN, RESERVED1, DBTP, TEST, RWD, CCCR, NBTP, TSCC, TSCV, TOCC, TOCV;
+  uint32_t RESERVED2[4];
+  uint32_t ECR, PSR, TDCR, RESERVED3, IR, IE, ILS, ILE;
+  uint32_t RESERVED4[8];
+  uint32_t RXGFC, XIDAM, HPMS, RESERVED5, RXF0S, RXF0A, RXF1S, RXF1A;
+  uint32_t RESERVED6[8];
+  uint32_t TXBC, TXFQS, TXBRP, TXBAR, TXBCR, TXBTO, TXBCF, TXBTIE, TXBCIE, TXEFS, TXEFA;
+};
+constexpr uint32_t FDCAN_CCCR_INIT_Pos = 0, FDCAN_CCCR_CCE_Pos = 1, FDCAN_CCCR_ASM_Pos = 2,
+                   FDCAN_CCCR_CSA_Pos = 3, FDCAN_CCCR_CSR_Pos = 4, FDCAN_CCCR_MON_Pos = 5,
+                   FDCAN_CCCR_DAR_Pos = 6, FDCAN_CCCR_TEST_Pos = 7, FDCAN_CCCR_FDOE_Pos = 8,
+                   FDCAN_CCCR_BRSE_Pos = 9;
+constexpr uint32_t FDCAN_NBTP_NTSEG2_Pos = 0, FDCAN_NBTP_NTSEG2_Msk = 0x7FUL << 0;
+constexpr uint32_t FDCAN_NBTP_NTSEG1_Pos = 8, FDCAN_NBTP_NTSEG1_Msk = 0xFFUL << 8;
+constexpr uint32_t FDCAN_NBTP_NBRP_Pos = 16, FDCAN_NBTP_NBRP_Msk = 0x1FFUL << 16;
+constexpr uint32_t FDCAN_NBTP_NSJW_Pos = 25, FDCAN_NBTP_NSJW_Msk = 0x7FUL << 25;
+constexpr uint32_t FDCAN_ECR_TEC_Pos = 0, FDCAN_ECR_REC_Pos = 8;
+constexpr uint32_t FDCAN_PSR_EP_Pos = 5, FDCAN_PSR_EW_Pos = 6, FDCAN_PSR_BO_Pos = 7;
+constexpr uint32_t FDCAN_IR_RF0N_Pos = 0, FDCAN_IR_RF0F_Pos = 1, FDCAN_IR_RF0L_Pos = 2,
+                   FDCAN_IR_EP_Pos = 17, FDCAN_IR_EW_Pos = 18, FDCAN_IR_BO_Pos = 19,
+                   FDCAN_IR_ARA_Pos = 23;
+constexpr uint32_t FDCAN_IE_RF0NE_Pos = 0, FDCAN_IE_RF0LE_Pos = 2, FDCAN_IE_EPE_Pos = 17,
+                   FDCAN_IE_EWE_Pos = 18, FDCAN_IE_BOE_Pos = 19;
+constexpr uint32_t FDCAN_ILE_EINT0_Pos = 0;
+constexpr uint32_t FDCAN_RXGFC_RRFE_Pos = 0, FDCAN_RXGFC_RRFS_Pos = 1, FDCAN_RXGFC_ANFE_Pos = 2,
+                   FDCAN_RXGFC_ANFE_Msk = 0x3UL << 2, FDCAN_RXGFC_ANFS_Pos = 4,
+                   FDCAN_RXGFC_ANFS_Msk = 0x3UL << 4, FDCAN_RXGFC_F0OM_Pos = 9,
+                   FDCAN_RXGFC_LSS_Pos = 16, FDCAN_RXGFC_LSS_Msk = 0x1FUL << 16,
+                   FDCAN_RXGFC_LSE_Pos = 24, FDCAN_RXGFC_LSE_Msk = 0xFUL << 24;
+constexpr uint32_t FDCAN_RXF0S_F0FL_Msk = 0xFUL << 0, FDCAN_RXF0S_F0GI_Pos = 8,
+                   FDCAN_RXF0S_F0GI_Msk = 0x3UL << 8;
+constexpr uint32_t FDCAN_RXF0A_F0AI_Msk = 0x7UL;
+constexpr uint32_t FDCAN_TXBC_TFQM_Pos = 24;
+constexpr uint32_t FDCAN_TXFQS_TFFL_Pos = 0, FDCAN_TXFQS_TFQPI_Pos = 16,
+                   FDCAN_TXFQS_TFQPI_Msk = 0x3UL << 16, FDCAN_TXFQS_TFQF_Pos = 21;
+// stm32g4xx_hal_fdcan.c
+constexpr uint32_t SRAMCAN_FLS_NBR = 28, SRAMCAN_FLE_NBR = 8, SRAMCAN_RF0_NBR = 3, SRAMCAN_RF1_NBR = 3,
+                   SRAMCAN_TEF_NBR = 3, SRAMCAN_TFQ_NBR = 3;
+constexpr uint32_t SRAMCAN_FLS_SIZE = 1 * 4, SRAMCAN_FLE_SIZE = 2 * 4, SRAMCAN_RF0_SIZE = 18 * 4,
+                   SRAMCAN_RF1_SIZE = 18 * 4, SRAMCAN_TEF_SIZE = 2 * 4, SRAMCAN_TFQ_SIZE = 18 * 4;
+constexpr uint32_t SRAMCAN_FLSSA = 0;
+constexpr uint32_t SRAMCAN_FLESA = SRAMCAN_FLSSA + SRAMCAN_FLS_NBR * SRAMCAN_FLS_SIZE;
+constexpr uint32_t SRAMCAN_RF0SA = SRAMCAN_FLESA + SRAMCAN_FLE_NBR * SRAMCAN_FLE_SIZE;
+constexpr uint32_t SRAMCAN_RF1SA = SRAMCAN_RF0SA + SRAMCAN_RF0_NBR * SRAMCAN_RF0_SIZE;
+constexpr uint32_t SRAMCAN_TEFSA = SRAMCAN_RF1SA + SRAMCAN_RF1_NBR * SRAMCAN_RF1_SIZE;
+constexpr uint32_t SRAMCAN_TFQSA = SRAMCAN_TEFSA + SRAMCAN_TEF_NBR * SRAMCAN_TEF_SIZE;
+constexpr uint32_t SRAMCAN_SIZE = SRAMCAN_TFQSA + SRAMCAN_TFQ_NBR * SRAMCAN_TFQ_SIZE;
+}  // namespace cmsis
+
+#define EXPECT_SAME_OFFSET(reg) \
+  EXPECT_EQ(offsetof(FdcanRegisters, reg), offsetof(cmsis::FDCAN_GlobalTypeDef, reg)) << #reg
+
+TEST(FdcanOracle, RegisterOffsetsEqualTheCmsisStructure) {
+  EXPECT_SAME_OFFSET(CREL);
+  EXPECT_SAME_OFFSET(ENDN);
+  EXPECT_SAME_OFFSET(DBTP);
+  EXPECT_SAME_OFFSET(TEST);
+  EXPECT_SAME_OFFSET(RWD);
+  EXPECT_SAME_OFFSET(CCCR);
+  EXPECT_SAME_OFFSET(NBTP);
+  EXPECT_SAME_OFFSET(TSCC);
+  EXPECT_SAME_OFFSET(TSCV);
+  EXPECT_SAME_OFFSET(TOCC);
+  EXPECT_SAME_OFFSET(TOCV);
+  EXPECT_SAME_OFFSET(ECR);
+  EXPECT_SAME_OFFSET(PSR);
+  EXPECT_SAME_OFFSET(TDCR);
+  EXPECT_SAME_OFFSET(IR);
+  EXPECT_SAME_OFFSET(IE);
+  EXPECT_SAME_OFFSET(ILS);
+  EXPECT_SAME_OFFSET(ILE);
+  EXPECT_SAME_OFFSET(RXGFC);
+  EXPECT_SAME_OFFSET(XIDAM);
+  EXPECT_SAME_OFFSET(HPMS);
+  EXPECT_SAME_OFFSET(RXF0S);
+  EXPECT_SAME_OFFSET(RXF0A);
+  EXPECT_SAME_OFFSET(RXF1S);
+  EXPECT_SAME_OFFSET(RXF1A);
+  EXPECT_SAME_OFFSET(TXBC);
+  EXPECT_SAME_OFFSET(TXFQS);
+  EXPECT_SAME_OFFSET(TXBRP);
+  EXPECT_SAME_OFFSET(TXBAR);
+  EXPECT_SAME_OFFSET(TXBCR);
+  EXPECT_SAME_OFFSET(TXBTO);
+  EXPECT_SAME_OFFSET(TXBCF);
+  EXPECT_SAME_OFFSET(TXBTIE);
+  EXPECT_SAME_OFFSET(TXBCIE);
+  EXPECT_SAME_OFFSET(TXEFS);
+  EXPECT_SAME_OFFSET(TXEFA);
+  EXPECT_EQ(sizeof(FdcanRegisters), sizeof(cmsis::FDCAN_GlobalTypeDef));
+}
+
+TEST(FdcanOracle, BitPositionsEqualTheCmsisDefines) {
+  using namespace cmsis;
+  EXPECT_EQ(reg::kCccrInit, 1u << FDCAN_CCCR_INIT_Pos);
+  EXPECT_EQ(reg::kCccrCce, 1u << FDCAN_CCCR_CCE_Pos);
+  EXPECT_EQ(reg::kCccrAsm, 1u << FDCAN_CCCR_ASM_Pos);
+  EXPECT_EQ(reg::kCccrCsa, 1u << FDCAN_CCCR_CSA_Pos);
+  EXPECT_EQ(reg::kCccrCsr, 1u << FDCAN_CCCR_CSR_Pos);
+  EXPECT_EQ(reg::kCccrMon, 1u << FDCAN_CCCR_MON_Pos);
+  EXPECT_EQ(reg::kCccrDar, 1u << FDCAN_CCCR_DAR_Pos);
+  EXPECT_EQ(reg::kCccrTest, 1u << FDCAN_CCCR_TEST_Pos);
+  EXPECT_EQ(reg::kCccrFdoe, 1u << FDCAN_CCCR_FDOE_Pos);
+  EXPECT_EQ(reg::kCccrBrse, 1u << FDCAN_CCCR_BRSE_Pos);
+  EXPECT_EQ(reg::kNbtpNtseg2Pos, FDCAN_NBTP_NTSEG2_Pos);
+  EXPECT_EQ(reg::kNbtpNtseg1Pos, FDCAN_NBTP_NTSEG1_Pos);
+  EXPECT_EQ(reg::kNbtpNbrpPos, FDCAN_NBTP_NBRP_Pos);
+  EXPECT_EQ(reg::kNbtpNsjwPos, FDCAN_NBTP_NSJW_Pos);
+  EXPECT_EQ(reg::kNbtpNtseg2Mask << reg::kNbtpNtseg2Pos, FDCAN_NBTP_NTSEG2_Msk);
+  EXPECT_EQ(reg::kNbtpNtseg1Mask << reg::kNbtpNtseg1Pos, FDCAN_NBTP_NTSEG1_Msk);
+  EXPECT_EQ(reg::kNbtpNbrpMask << reg::kNbtpNbrpPos, FDCAN_NBTP_NBRP_Msk);
+  EXPECT_EQ(reg::kNbtpNsjwMask << reg::kNbtpNsjwPos, FDCAN_NBTP_NSJW_Msk);
+  EXPECT_EQ(reg::kEcrTecPos, FDCAN_ECR_TEC_Pos);
+  EXPECT_EQ(reg::kEcrRecPos, FDCAN_ECR_REC_Pos);
+  EXPECT_EQ(reg::kPsrEp, 1u << FDCAN_PSR_EP_Pos);
+  EXPECT_EQ(reg::kPsrEw, 1u << FDCAN_PSR_EW_Pos);
+  EXPECT_EQ(reg::kPsrBo, 1u << FDCAN_PSR_BO_Pos);
+  EXPECT_EQ(reg::kIrRf0n, 1u << FDCAN_IR_RF0N_Pos);
+  EXPECT_EQ(reg::kIrRf0f, 1u << FDCAN_IR_RF0F_Pos);
+  EXPECT_EQ(reg::kIrRf0l, 1u << FDCAN_IR_RF0L_Pos);
+  EXPECT_EQ(reg::kIrEp, 1u << FDCAN_IR_EP_Pos);
+  EXPECT_EQ(reg::kIrEw, 1u << FDCAN_IR_EW_Pos);
+  EXPECT_EQ(reg::kIrBo, 1u << FDCAN_IR_BO_Pos);
+  EXPECT_EQ(reg::kIrAll, (1u << (FDCAN_IR_ARA_Pos + 1)) - 1u);
+  // IE uses IR's positions (the driver writes IE with the kIr* constants).
+  EXPECT_EQ(reg::kIrRf0n, 1u << FDCAN_IE_RF0NE_Pos);
+  EXPECT_EQ(reg::kIrRf0l, 1u << FDCAN_IE_RF0LE_Pos);
+  EXPECT_EQ(reg::kIrEp, 1u << FDCAN_IE_EPE_Pos);
+  EXPECT_EQ(reg::kIrEw, 1u << FDCAN_IE_EWE_Pos);
+  EXPECT_EQ(reg::kIrBo, 1u << FDCAN_IE_BOE_Pos);
+  EXPECT_EQ(reg::kIleEint0, 1u << FDCAN_ILE_EINT0_Pos);
+  EXPECT_EQ(reg::kRxgfcRrfe, 1u << FDCAN_RXGFC_RRFE_Pos);
+  EXPECT_EQ(reg::kRxgfcRrfs, 1u << FDCAN_RXGFC_RRFS_Pos);
+  EXPECT_EQ(reg::kRxgfcAnfePos, FDCAN_RXGFC_ANFE_Pos);
+  EXPECT_EQ(reg::kRxgfcAnfsPos, FDCAN_RXGFC_ANFS_Pos);
+  EXPECT_EQ(reg::kRxgfcF0om, 1u << FDCAN_RXGFC_F0OM_Pos);
+  EXPECT_EQ(reg::kRxgfcLssPos, FDCAN_RXGFC_LSS_Pos);
+  EXPECT_EQ(reg::kRxgfcLsePos, FDCAN_RXGFC_LSE_Pos);
+  EXPECT_EQ(reg::kRxf0sFlMask, FDCAN_RXF0S_F0FL_Msk);
+  EXPECT_EQ(reg::kRxf0sGiPos, FDCAN_RXF0S_F0GI_Pos);
+  EXPECT_EQ(reg::kRxf0sGiMask << reg::kRxf0sGiPos, FDCAN_RXF0S_F0GI_Msk);
+  EXPECT_EQ(reg::kTxbcTfqm, 1u << FDCAN_TXBC_TFQM_Pos);
+  EXPECT_EQ(reg::kTxfqsTfqpiPos, FDCAN_TXFQS_TFQPI_Pos);
+  EXPECT_EQ(reg::kTxfqsTfqpiMask << reg::kTxfqsTfqpiPos, FDCAN_TXFQS_TFQPI_Msk);
+  EXPECT_EQ(reg::kTxfqsTfqf, 1u << FDCAN_TXFQS_TFQF_Pos);
+}
+
+TEST(FdcanOracle, MessageRamLayoutEqualsTheStHalLayout) {
+  using namespace cmsis;
+  EXPECT_EQ(ram::kFlssa * 4, SRAMCAN_FLSSA);
+  EXPECT_EQ(ram::kFlesa * 4, SRAMCAN_FLESA);
+  EXPECT_EQ(ram::kRf0sa * 4, SRAMCAN_RF0SA);
+  EXPECT_EQ(ram::kRf1sa * 4, SRAMCAN_RF1SA);
+  EXPECT_EQ(ram::kTefsa * 4, SRAMCAN_TEFSA);
+  EXPECT_EQ(ram::kTbsa * 4, SRAMCAN_TFQSA);
+  EXPECT_EQ(ram::kWords * 4, SRAMCAN_SIZE);
+  EXPECT_EQ(ram::kInstanceStrideBytes, SRAMCAN_SIZE);
+  EXPECT_EQ(ram::kStdFilterWords * 4, SRAMCAN_FLS_SIZE);
+  EXPECT_EQ(ram::kExtFilterWords * 4, SRAMCAN_FLE_SIZE);
+  EXPECT_EQ(ram::kRxElementWords * 4, SRAMCAN_RF0_SIZE);
+  EXPECT_EQ(ram::kTxEventWords * 4, SRAMCAN_TEF_SIZE);
+  EXPECT_EQ(ram::kTxElementWords * 4, SRAMCAN_TFQ_SIZE);
+  EXPECT_EQ(ram::kStdFilterCount, SRAMCAN_FLS_NBR);
+  EXPECT_EQ(ram::kExtFilterCount, SRAMCAN_FLE_NBR);
+  EXPECT_EQ(ram::kRxFifoElements, SRAMCAN_RF0_NBR);
+  EXPECT_EQ(ram::kTxEventElements, SRAMCAN_TEF_NBR);
+  EXPECT_EQ(ram::kTxBuffers, SRAMCAN_TFQ_NBR);
+  // RM0440 44.3.6: 212 words; FDCAN2 starts at 0x350.
+  EXPECT_EQ(ram::kWords, 212u);
+}
+
+// ===================================================================
+// A fake FDCAN: registers at their reset values (RM0440 44.4.38) and a
+// message RAM with guard words on both sides.
+// ===================================================================
+constexpr uint32_t kGuard = 16;
+constexpr uint32_t kGuardValue = 0xDEADBEEFu;
+constexpr uint32_t kJunk = 0xA5A5A5A5u;
+
+struct FakeFdcan : ::testing::Test {
+  FdcanRegisters regs{};
+  uint32_t mem[kGuard + ram::kWords + kGuard];
+  volatile uint32_t* ram = mem + kGuard;
+  FdcanPort port{regs, mem + kGuard};
+
+  FakeFdcan() {
+    regs.CREL = 0x32141218u;
+    regs.ENDN = 0x87654321u;
+    regs.DBTP = 0x00000A33u;
+    regs.CCCR = 0x00000001u;  // INIT after reset (44.4.6)
+    regs.NBTP = 0x06000A03u;
+    regs.TOCC = 0xFFFF0000u;
+    regs.TOCV = 0x0000FFFFu;
+    regs.PSR = 0x00000707u;
+    regs.XIDAM = 0x1FFFFFFFu;
+    regs.TXFQS = 0x00000003u;  // 3 free, put index 0
+    for (uint32_t i = 0; i < kGuard; ++i) mem[i] = mem[kGuard + ram::kWords + i] = kGuardValue;
+    for (uint32_t i = 0; i < ram::kWords; ++i) ram[i] = kJunk;  // the RAM is not initialised by reset
+  }
+  void TearDown() override {
+    for (uint32_t i = 0; i < kGuard; ++i) {
+      EXPECT_EQ(mem[i], kGuardValue) << "write below the message RAM";
+      EXPECT_EQ(mem[kGuard + ram::kWords + i], kGuardValue) << "write past the message RAM";
+    }
+  }
+  // An interrupt with the IR flags `flags` set. IR is write-1-to-clear
+  // (44.4.15): the driver must write back exactly the flags it handled;
+  // then the fake clears them, as the hardware does.
+  void irq(uint32_t flags) {
+    regs.IR = flags;
+    port.on_interrupt();
+    EXPECT_EQ(regs.IR, flags) << "IR flags not cleared by writing 1";
+    regs.IR = 0;
+  }
+  FdcanConfig config(uint32_t clk, uint32_t rate) {
+    FdcanConfig c;
+    c.kernel_clock_hz = clk;
+    c.bitrate = rate;
+    const uint8_t nodes[2] = {1, 2};
+    c.accept = controller_rx_ids(nodes);
+    return c;
+  }
+};
+
+// ---- bit timing (RM0440 44.3.3, 44.4.7) ----
+struct Decoded {
+  uint32_t brp, tseg1, tseg2, sjw;
+};
+Decoded decode_nbtp(uint32_t v) {  // field = programmed + 1 (44.4.7)
+  using namespace cmsis;
+  return {((v & FDCAN_NBTP_NBRP_Msk) >> FDCAN_NBTP_NBRP_Pos) + 1,
+          ((v & FDCAN_NBTP_NTSEG1_Msk) >> FDCAN_NBTP_NTSEG1_Pos) + 1,
+          ((v & FDCAN_NBTP_NTSEG2_Msk) >> FDCAN_NBTP_NTSEG2_Pos) + 1,
+          ((v & FDCAN_NBTP_NSJW_Msk) >> FDCAN_NBTP_NSJW_Pos) + 1};
+}
+
+// The best exact timing by brute force over every prescaler and segment
+// split (independent of compute_bit_timing): largest sample point <= 87.5 %,
+// >= 80 %, 8..25 tq per bit; returns the sample point as num/den.
+bool best_sample_point(uint64_t clk, uint64_t rate, uint32_t& num, uint32_t& den) {
+  bool any = false;
+  for (uint32_t brp = 1; brp <= 512; ++brp) {
+    for (uint32_t n = 8; n <= 25; ++n) {
+      if (clk != rate * brp * n) continue;
+      for (uint32_t t1 = 1; t1 + 2 <= n; ++t1) {
+        const uint32_t s = 1 + t1;
+        if (s * 1000 > 875 * n || s * 1000 < 800 * n) continue;
+        if (!any || s * den > num * n) {
+          num = s;
+          den = n;
+          any = true;
+        }
+      }
+    }
+  }
+  return any;
+}
+
+struct TimingCase {
+  uint32_t clk, rate, brp, tseg1, tseg2, sjw;
+};
+// Hand-derived with the 44.3.3 formula bit = (1 + tseg1 + tseg2) tq,
+// tq = brp / clk, sample point (1 + tseg1) / bit:
+//  170 MHz / 1 Mbit/s = 170 = n * brp, n in {10, 17}: n = 17, 14/17 = 82.4 %
+//  170 MHz / 500 kbit/s = 340: n = 20, brp 17, 17/20 = 85 %
+//   80 MHz / 1 Mbit/s  =  80: n = 16 (ties with 8 at 87.5 %, more tq), brp 5
+//   80 MHz / 500 kbit/s = 160: n = 16, brp 10, 87.5 %
+// SJW = min(tseg2, 4).
+constexpr TimingCase kTimingCases[] = {
+    {170000000, 1000000, 10, 13, 3, 3},
+    {170000000, 500000, 17, 16, 3, 3},
+    {80000000, 1000000, 5, 13, 2, 2},
+    {80000000, 500000, 10, 13, 2, 2},
+};
+
+TEST_F(FakeFdcan, NominalBitTimingGivesTheRateExactlyWithTheBestSamplePoint) {
+  for (const TimingCase& c : kTimingCases) {
+    regs.CCCR = 1;
+    ASSERT_EQ(port.init(config(c.clk, c.rate)), FdcanStatus::kOk) << c.clk << " " << c.rate;
+    const Decoded d = decode_nbtp(regs.NBTP);
+    EXPECT_EQ(d.brp, c.brp) << c.clk << " " << c.rate;
+    EXPECT_EQ(d.tseg1, c.tseg1);
+    EXPECT_EQ(d.tseg2, c.tseg2);
+    EXPECT_EQ(d.sjw, c.sjw);
+    const uint32_t n = 1 + d.tseg1 + d.tseg2;
+    // bit rate = clk / (brp * n), exactly
+    EXPECT_EQ(static_cast<uint64_t>(c.rate) * d.brp * n, c.clk);
+    // sample point in [80 %, 87.5 %] and the best the clock allows
+    EXPECT_GE((1 + d.tseg1) * 1000, 800 * n);
+    EXPECT_LE((1 + d.tseg1) * 1000, 875 * n);
+    uint32_t num = 0, den = 1;
+    ASSERT_TRUE(best_sample_point(c.clk, c.rate, num, den));
+    EXPECT_EQ(static_cast<uint64_t>(1 + d.tseg1) * den, static_cast<uint64_t>(num) * n);
+    EXPECT_LE(d.sjw, d.tseg2);  // ISO 11898-1: SJW <= PHASE_SEG2
+  }
+}
+
+TEST_F(FakeFdcan, AClockThatCannotMakeTheRateExactlyIsRefusedAndTheBusIsNotJoined) {
+  // 7 MHz / 1 Mbit/s: 7 tq per bit < 8. 170 MHz / 800 kbit/s: 212.5 clocks
+  // per bit. 24 MHz / 1 Mbit/s works (24 tq), as a control.
+  for (auto [clk, rate] : {std::pair<uint32_t, uint32_t>{7000000, 1000000}, {170000000, 800000},
+                           {170000000, 2000000}, {0, 500000}}) {
+    uint32_t num = 0, den = 1;
+    EXPECT_FALSE(best_sample_point(clk, rate, num, den) && rate <= 1000000 && clk > 0);
+    EXPECT_EQ(port.init(config(clk, rate)), FdcanStatus::kBitTimingInexact) << clk << " " << rate;
+    EXPECT_EQ(regs.NBTP, 0x06000A03u);       // untouched
+    EXPECT_EQ(regs.CCCR & reg::kCccrInit, 1u);  // still off the bus
+    CanFrame f;
+    f.id = 0x201;
+    EXPECT_EQ(port.send(f), CanStatus::kNotOpen);
+  }
+  EXPECT_EQ(port.init(config(24000000, 1000000)), FdcanStatus::kOk);
+  EXPECT_EQ(port.bit_timing().tq_per_bit(), 24u);
+}
+
+// ---- init: CCCR, RXGFC, TXBC, interrupts (RM0440 44.3.4, 44.4.6, 44.4.16-19, 44.4.26) ----
+TEST_F(FakeFdcan, InitLeavesAClassicCanControllerOnTheBusWithFifo0InterruptsOnLine0) {
+  regs.CCCR = 1u | (1u << cmsis::FDCAN_CCCR_FDOE_Pos) | (1u << cmsis::FDCAN_CCCR_DAR_Pos) |
+              (1u << cmsis::FDCAN_CCCR_MON_Pos);  // leftovers from a bootloader
+  regs.TXBC = 1u << cmsis::FDCAN_TXBC_TFQM_Pos;
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  EXPECT_TRUE(port.started());
+  const uint32_t cccr = regs.CCCR;
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_INIT_Pos), 0u);  // normal operation
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_FDOE_Pos), 0u);  // classic CAN
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_BRSE_Pos), 0u);
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_DAR_Pos), 0u);   // automatic retransmission
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_MON_Pos), 0u);
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_TEST_Pos), 0u);
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_ASM_Pos), 0u);
+  EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_CSR_Pos), 0u);
+  EXPECT_EQ(regs.TXBC & (1u << cmsis::FDCAN_TXBC_TFQM_Pos), 0u);  // TX FIFO, not queue
+  const uint32_t g = regs.RXGFC;
+  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_LSS_Msk) >> cmsis::FDCAN_RXGFC_LSS_Pos, 4u);  // 8 ids, 2 per element
+  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_LSE_Msk) >> cmsis::FDCAN_RXGFC_LSE_Pos, 0u);
+  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_ANFS_Msk) >> cmsis::FDCAN_RXGFC_ANFS_Pos, 2u);  // reject
+  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_ANFE_Msk) >> cmsis::FDCAN_RXGFC_ANFE_Pos, 2u);  // reject
+  EXPECT_NE(g & (1u << cmsis::FDCAN_RXGFC_RRFS_Pos), 0u);
+  EXPECT_NE(g & (1u << cmsis::FDCAN_RXGFC_RRFE_Pos), 0u);
+  EXPECT_EQ(g & (1u << cmsis::FDCAN_RXGFC_F0OM_Pos), 0u);  // blocking: losses are flagged
+  EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_RF0NE_Pos), 0u);
+  EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_RF0LE_Pos), 0u);
+  EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_BOE_Pos), 0u);
+  EXPECT_EQ(regs.IR, 0x00FFFFFFu);  // every flag of bits 23:0 written 1 = cleared
+  EXPECT_EQ(regs.ILS, 0u);  // everything on line 0
+  EXPECT_EQ(regs.ILE, 1u << cmsis::FDCAN_ILE_EINT0_Pos);
+  // The message RAM is cleared except the 4 filter elements.
+  for (uint32_t i = 4; i < ram::kWords; ++i) ASSERT_EQ(ram[i], 0u) << "word " << i;
+}
+
+// ---- acceptance filters (RM0440 44.3.6 "Acceptance filter", 44.3.11) ----
+// The ids the control task receives for drives 1 and 2, written out from
+// CiA 301's predefined connection set (not from the firmware's constants).
+const std::set<uint32_t> kTaskIds = {0x181, 0x182, 0x581, 0x582, 0x701, 0x702, 0x081, 0x082};
+
+// RM0440 figure 671 / 44.3.6: the standard filter path, as a model: remote
+// frames rejected when RRFS; list elements #0..LSS-1 in order, first match
+// wins; SFEC 001 stores in FIFO 0, 011 rejects, 000 or SFT 11 is disabled;
+// no match: ANFS (00 FIFO 0, 01 FIFO 1, 1x reject).
+enum class Dest { kFifo0, kFifo1, kReject };
+Dest filter_std(const FdcanRegisters& r, const volatile uint32_t* ram_words, uint32_t id, bool rtr) {
+  const uint32_t g = r.RXGFC;
+  if (rtr && (g & (1u << cmsis::FDCAN_RXGFC_RRFS_Pos))) return Dest::kReject;
+  const uint32_t lss = (g & cmsis::FDCAN_RXGFC_LSS_Msk) >> cmsis::FDCAN_RXGFC_LSS_Pos;
+  for (uint32_t k = 0; k < lss && k < 28; ++k) {
+    const uint32_t s0 = ram_words[cmsis::SRAMCAN_FLSSA / 4 + k];
+    const uint32_t sft = s0 >> 30, sfec = (s0 >> 27) & 7u, id1 = (s0 >> 16) & 0x7FFu, id2 = s0 & 0x7FFu;
+    if (sfec == 0 || sft == 3) continue;
+    bool match = false;
+    if (sft == 0) match = id1 <= id && id <= id2;
+    if (sft == 1) match = id == id1 || id == id2;
+    if (sft == 2) match = (id & id2) == (id1 & id2);
+    if (!match) continue;
+    if (sfec == 1 || sfec == 5) return Dest::kFifo0;
+    if (sfec == 2 || sfec == 6) return Dest::kFifo1;
+    if (sfec == 3) return Dest::kReject;
+    continue;  // 100: priority only, not stored here
+  }
+  const uint32_t anfs = (g & cmsis::FDCAN_RXGFC_ANFS_Msk) >> cmsis::FDCAN_RXGFC_ANFS_Pos;
+  return anfs == 0 ? Dest::kFifo0 : anfs == 1 ? Dest::kFifo1 : Dest::kReject;
+}
+
+TEST_F(FakeFdcan, FiltersStoreExactlyTheTaskIdsInFifo0AndRejectEveryOtherId) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  // The elements as RM0440 table 417 lays them out: SFT[31:30] = 01 dual
+  // id, SFEC[29:27] = 001 FIFO 0, SFID1[26:16], SFID2[10:0].
+  auto dual = [](uint32_t a, uint32_t b) { return (1u << 30) | (1u << 27) | (a << 16) | b; };
+  EXPECT_EQ(ram[0], dual(0x181, 0x581));
+  EXPECT_EQ(ram[1], dual(0x701, 0x081));
+  EXPECT_EQ(ram[2], dual(0x182, 0x582));
+  EXPECT_EQ(ram[3], dual(0x702, 0x082));
+  for (uint32_t k = 4; k < 28; ++k) EXPECT_EQ(ram[k], 0u) << k;  // disabled (SFEC = 000)
+  for (uint32_t id = 0; id <= 0x7FF; ++id) {
+    const Dest d = filter_std(regs, ram, id, false);
+    EXPECT_EQ(d == Dest::kFifo0, kTaskIds.count(id) == 1) << std::hex << id;
+    EXPECT_NE(d, Dest::kFifo1);
+    EXPECT_EQ(filter_std(regs, ram, id, true), Dest::kReject);  // remote frames
+  }
+  EXPECT_EQ(filter_std(regs, ram, 0x080, false), Dest::kReject);  // SYNC: sent, not received
+  EXPECT_EQ(filter_std(regs, ram, 0x201, false), Dest::kReject);  // own RPDO1
+  EXPECT_EQ(filter_std(regs, ram, 0x183, false), Dest::kReject);  // a third drive
+}
+
+TEST(FdcanFilterIds, TheListComesFromTheNodeIdsAndRefusesInvalidNodes) {
+  const uint8_t nodes[2] = {1, 2};
+  const StdIdList l = controller_rx_ids(nodes);
+  ASSERT_EQ(l.count, 8u);
+  EXPECT_EQ(std::set<uint32_t>(l.id, l.id + l.count), kTaskIds);
+  const uint8_t other[2] = {5, 127};
+  const StdIdList m = controller_rx_ids(other);
+  EXPECT_EQ(std::set<uint32_t>(m.id, m.id + m.count),
+            (std::set<uint32_t>{0x185, 0x1FF, 0x585, 0x5FF, 0x705, 0x77F, 0x085, 0x0FF}));
+  const uint8_t bad0[2] = {0, 2}, bad128[2] = {1, 128};
+  EXPECT_EQ(controller_rx_ids(bad0).count, 0u);
+  EXPECT_EQ(controller_rx_ids(bad128).count, 0u);
+  static constexpr uint8_t kNodes[2] = {1, 2};
+  static_assert(controller_rx_ids(kNodes).count == 8, "usable at compile time");
+}
+
+TEST_F(FakeFdcan, AnEmptyOrOverlongFilterListIsRefused) {
+  FdcanConfig c = config(170000000, 1000000);
+  c.accept = StdIdList{};
+  EXPECT_EQ(port.init(c), FdcanStatus::kBadFilterList);
+  EXPECT_EQ(regs.CCCR & reg::kCccrInit, 1u);
+  StdIdList full;
+  for (uint32_t i = 0; i < kMaxStdIds; ++i) ASSERT_TRUE(full.add(0x100 + i));
+  EXPECT_FALSE(full.add(0x7FF));  // 57th
+  EXPECT_FALSE(StdIdList{}.add(0x800));  // not an 11-bit id
+  c.accept = full;
+  ASSERT_EQ(port.init(c), FdcanStatus::kOk);  // 56 ids fill all 28 elements
+  EXPECT_EQ((regs.RXGFC & cmsis::FDCAN_RXGFC_LSS_Msk) >> cmsis::FDCAN_RXGFC_LSS_Pos, 28u);
+  EXPECT_EQ(ram[27], (1u << 30) | (1u << 27) | (0x136u << 16) | 0x137u);
+}
+
+// ---- TX (RM0440 44.3.6 "Tx FIFO", 44.3.9 table 413, 44.4.27, 44.4.29) ----
+TEST_F(FakeFdcan, ACia402Rpdo1IsWrittenAsATxElementAtThePutIndexAndRequested) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  // Put index 2, one buffer free (TFFL = 1).
+  regs.TXFQS = (2u << cmsis::FDCAN_TXFQS_TFQPI_Pos) | (1u << cmsis::FDCAN_TXFQS_TFFL_Pos);
+  regs.TXBAR = 0;
+  // RPDO1 of drive 1 (ftsmc's mapping, pdo_map.hpp): 0x201, 4 bytes,
+  // [0x6071 target torque int16 LE, 0x6040 controlword u16 LE].
+  const CanFrame f = ftsmc::canopen::encode_rpdo1(1, {-300, ftsmc::canopen::kCwEnableOperation});
+  ASSERT_EQ(port.send(f), CanStatus::kOk);
+  const volatile uint32_t* t = ram + cmsis::SRAMCAN_TFQSA / 4 + 2 * 18;  // TBSA + 18 words x put index
+  EXPECT_EQ(t[0], 0x201u << 18);   // T0: XTD = 0, RTR = 0, ID[28:18] = standard id
+  EXPECT_EQ(t[1], 4u << 16);       // T1: DLC[19:16] = 4, FDF = BRS = EFC = 0, MM = 0
+  // -300 = 0xFED4 -> D4 FE, controlword 0x000F -> 0F 00; T2 = DB3..DB0
+  EXPECT_EQ(t[2], 0x000FFED4u);
+  EXPECT_EQ(t[3], 0u);
+  EXPECT_EQ(regs.TXBAR, 1u << 2);  // add request for buffer 2
+  // Buffers 0 and 1 untouched (still cleared by init).
+  for (uint32_t i = 0; i < 2 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
+}
+
+TEST_F(FakeFdcan, ExtendedAndRemoteFramesSetXtdAndRtr) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  CanFrame f;
+  f.id = 0x1ABCDEF1u;
+  f.flags = kCanFlagExtended | kCanFlagRtr;
+  f.dlc = 0;
+  ASSERT_EQ(port.send(f), CanStatus::kOk);
+  const volatile uint32_t* t = ram + cmsis::SRAMCAN_TFQSA / 4;
+  EXPECT_EQ(t[0], (1u << 30) | (1u << 29) | 0x1ABCDEF1u);  // XTD bit 30, RTR bit 29, ID[28:0]
+  EXPECT_EQ(regs.TXBAR, 1u);
+}
+
+TEST_F(FakeFdcan, AFullTxFifoWouldBlockAndTouchesNothing) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  regs.TXFQS = 1u << cmsis::FDCAN_TXFQS_TFQF_Pos;  // full, free level 0
+  regs.TXBAR = 0;
+  const CanFrame f = ftsmc::canopen::encode_rpdo1(1, {1, 2});
+  EXPECT_EQ(port.send(f), CanStatus::kWouldBlock);
+  EXPECT_EQ(regs.TXBAR, 0u);
+  for (uint32_t i = 0; i < 3 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
+}
+
+TEST_F(FakeFdcan, SendRefusesBeforeInitInvalidFramesAndBusOff) {
+  const CanFrame ok = ftsmc::canopen::encode_rpdo1(1, {1, 2});
+  EXPECT_EQ(port.send(ok), CanStatus::kNotOpen);
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  regs.TXBAR = 0;
+  CanFrame bad = ok;
+  bad.dlc = 9;
+  EXPECT_EQ(port.send(bad), CanStatus::kInvalidFrame);
+  bad = ok;
+  bad.id = 0x800;  // 12 bits without the extended flag
+  EXPECT_EQ(port.send(bad), CanStatus::kInvalidFrame);
+  bad = ok;
+  bad.flags = kCanFlagError;
+  EXPECT_EQ(port.send(bad), CanStatus::kInvalidFrame);
+  regs.PSR = 1u << cmsis::FDCAN_PSR_BO_Pos;
+  EXPECT_EQ(port.send(ok), CanStatus::kBusOff);
+  EXPECT_EQ(regs.TXBAR, 0u);
+  for (uint32_t i = 0; i < 3 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
+}
+
+// ---- RX FIFO 0 in the interrupt (RM0440 44.3.7, 44.3.8 table 411, 44.4.22-23) ----
+void put_rx_element(volatile uint32_t* ram_words, uint32_t index, uint32_t r0, uint32_t r1, uint32_t r2,
+                    uint32_t r3) {
+  volatile uint32_t* e = ram_words + cmsis::SRAMCAN_RF0SA / 4 + index * 18;  // RF0SA + 18 words x index
+  e[0] = r0;
+  e[1] = r1;
+  e[2] = r2;
+  e[3] = r3;
+}
+uint32_t rxf0s(uint32_t fill, uint32_t get) { return fill | (get << cmsis::FDCAN_RXF0S_F0GI_Pos); }
+
+TEST_F(FakeFdcan, TheIsrCopiesTheElementAtTheGetIndexIntoTheRingAndAcknowledgesIt) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  // TPDO1 of drive 1: 0x181, DLC 8; R1 also carries a timestamp (15:0),
+  // FIDX (30:24) and ANMF, which the frame does not keep.
+  put_rx_element(ram, 1, 0x181u << 18, (8u << 16) | (3u << 24) | 0x1234u, 0x44332211u, 0x88776655u);
+  regs.RXF0S = rxf0s(1, 1);
+  regs.RXF0A = 7;
+  CanFrame f;
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+  irq(1u << cmsis::FDCAN_IR_RF0N_Pos);
+  EXPECT_EQ(regs.RXF0A & cmsis::FDCAN_RXF0A_F0AI_Msk, 1u);  // the get index just read
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_EQ(f.id, 0x181u);
+  EXPECT_EQ(f.flags, 0u);
+  EXPECT_EQ(f.dlc, 8u);
+  const uint8_t expect[8] = {0x11, 0x22, 0x33, 0x44, 0x55, 0x66, 0x77, 0x88};
+  for (int i = 0; i < 8; ++i) EXPECT_EQ(f.data[i], expect[i]) << i;
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+}
+
+TEST_F(FakeFdcan, TheIsrReadsEveryFilledElementAcrossTheFifoWrapInOrder) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  put_rx_element(ram, 2, 0x701u << 18, 1u << 16, 0x05, 0);                   // heartbeat, operational
+  put_rx_element(ram, 0, (1u << 30) | 0x12345u, 2u << 16, 0xBBAA, 0);         // extended id
+  put_rx_element(ram, 1, (0x082u << 18) | (1u << 31), 15u << 16, 0x04030201u, 0x08070605u);  // ESI, DLC 15
+  regs.RXF0S = rxf0s(3, 2);
+  irq(1u << cmsis::FDCAN_IR_RF0N_Pos);
+  EXPECT_EQ(regs.RXF0A, 1u);  // the last element read: 2, 0, 1
+  CanFrame f;
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_EQ(f.id, 0x701u);
+  EXPECT_EQ(f.dlc, 1u);
+  EXPECT_EQ(f.data[0], 0x05);
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_EQ(f.id, 0x12345u);
+  EXPECT_EQ(f.flags, kCanFlagExtended);
+  EXPECT_EQ(f.dlc, 2u);
+  EXPECT_EQ(f.data[1], 0xBB);
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_EQ(f.id, 0x082u);
+  EXPECT_EQ(f.dlc, 8u);  // classic DLC 9..15 means 8 bytes (44.3.8 table 412)
+  EXPECT_EQ(f.data[7], 0x08);
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+}
+
+TEST_F(FakeFdcan, AnEmptyFifoIsNotAcknowledgedAndALostMessageIsCounted) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  regs.RXF0S = rxf0s(0, 2);
+  regs.RXF0A = 7;
+  irq(1u << cmsis::FDCAN_IR_RF0L_Pos);
+  EXPECT_EQ(regs.RXF0A, 7u);
+  EXPECT_EQ(port.rx_fifo_lost(), 1u);
+  CanFrame f;
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+}
+
+TEST_F(FakeFdcan, ARingOverflowIsCountedAndTheOldestFramesKept) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  uint32_t seq = 0;
+  for (int n = 0; n < 11; ++n) {  // 33 frames into a 32-frame ring
+    for (uint32_t k = 0; k < 3; ++k) put_rx_element(ram, k, 0x181u << 18, 1u << 16, seq++, 0);
+    regs.RXF0S = rxf0s(3, 0);
+    irq((1u << cmsis::FDCAN_IR_RF0N_Pos) | (1u << cmsis::FDCAN_IR_RF0F_Pos));
+  }
+  EXPECT_EQ(port.rx_overflows(), 1u);
+  CanFrame f;
+  for (uint32_t k = 0; k < kRxRingDepth; ++k) {
+    ASSERT_EQ(port.receive(f), CanStatus::kOk);
+    EXPECT_EQ(f.data[0], static_cast<uint8_t>(k));
+  }
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+}
+
+// ---- bus state (RM0440 44.4.13 PSR: EW bit 6, EP bit 5, BO bit 7) ----
+TEST(FdcanBusState, PsrBitsMapToTheIsoFaultConfinementStates) {
+  using cmsis::FDCAN_PSR_BO_Pos, cmsis::FDCAN_PSR_EP_Pos, cmsis::FDCAN_PSR_EW_Pos;
+  for (uint32_t bits = 0; bits < 8; ++bits) {
+    const bool ew = bits & 1, ep = bits & 2, bo = bits & 4;
+    // Other PSR fields (LEC = DLEC = 7 at reset, ACT, TDCV) must not matter.
+    const uint32_t psr = 0x007F0707u | (ew ? 1u << FDCAN_PSR_EW_Pos : 0) | (ep ? 1u << FDCAN_PSR_EP_Pos : 0) |
+                         (bo ? 1u << FDCAN_PSR_BO_Pos : 0) | (3u << 3);
+    const BusState expect = bo ? BusState::kBusOff
+                            : ep ? BusState::kErrorPassive
+                            : ew ? BusState::kErrorWarning
+                                 : BusState::kErrorActive;
+    EXPECT_EQ(FdcanPort::bus_state_from_psr(psr), expect) << bits;
+  }
+}
+
+TEST_F(FakeFdcan, BusStateReadsPsrAndAStateChangeQueuesAnErrorFrame) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  EXPECT_EQ(port.bus_state(), BusState::kErrorActive);  // PSR reset value 0x707
+  regs.PSR = 1u << cmsis::FDCAN_PSR_EW_Pos;
+  EXPECT_EQ(port.bus_state(), BusState::kErrorWarning);
+  regs.PSR = (1u << cmsis::FDCAN_PSR_EW_Pos) | (1u << cmsis::FDCAN_PSR_EP_Pos) | (1u << cmsis::FDCAN_PSR_BO_Pos);
+  regs.ECR = (0x10u << cmsis::FDCAN_ECR_REC_Pos) | (0xF8u << cmsis::FDCAN_ECR_TEC_Pos);
+  regs.RXF0S = 0;
+  irq(1u << cmsis::FDCAN_IR_BO_Pos);
+  EXPECT_EQ(port.bus_state(), BusState::kBusOff);
+  CanFrame f;
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_TRUE(f.error());
+  EXPECT_EQ(f.id, 0xE0u);  // BO | EW | EP
+  EXPECT_EQ(f.dlc, 2u);
+  EXPECT_EQ(f.data[0], 0xF8);  // TEC
+  EXPECT_EQ(f.data[1], 0x10);  // REC
+}
+
+// ---- bus-off recovery (RM0440 44.4.13: clearing INIT starts 129 x 11 recessive bits) ----
+TEST_F(FakeFdcan, BusOffRecoveryClearsInitOnlyWhenBusOffAndStillInInit) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  // Not bus-off: nothing to do, CCCR untouched.
+  regs.CCCR = 1u;
+  regs.PSR = 0;
+  EXPECT_FALSE(port.start_bus_off_recovery());
+  EXPECT_EQ(regs.CCCR, 1u);
+  // Bus-off: hardware has set INIT; software clears it.
+  regs.PSR = 1u << cmsis::FDCAN_PSR_BO_Pos;
+  regs.CCCR = 1u;
+  EXPECT_TRUE(port.start_bus_off_recovery());
+  EXPECT_EQ(regs.CCCR & (1u << cmsis::FDCAN_CCCR_INIT_Pos), 0u);
+  // Recovery running (BO still set, INIT already clear): not started twice.
+  EXPECT_FALSE(port.start_bus_off_recovery());
+  EXPECT_EQ(regs.CCCR, 0u);
+}
+
+static_assert(is_can_port_v<FdcanPort>, "the driver meets the CanPort contract");
+
+}  // namespace
