@@ -20,6 +20,10 @@ if(_fw_type STREQUAL "STATIC_LIBRARY")
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/hal/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endif()
 
+# The STM32G4 FDCAN driver (docs/fdcan.md) and its headers.
+install(TARGETS ftsmc_fdcan ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/hal/stm32g4/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
 if(NOT FTSMC_MCU_IMAGES)
   return()
 endif()

@@ -38,22 +38,25 @@ set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
 set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
 set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
 set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
+set(_fdcanlib ${FTSMC_MCU_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)  # STM32G4 FDCAN driver (docs/fdcan.md)
 
 add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
   --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host>)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
-  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf --lib ${_lib} --optional-lib ${_fwlib})
+  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf --lib ${_lib} --lib ${_fdcanlib}
+  --optional-lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
-  --lib ${_lib} --lib ${_fwlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+  --lib ${_lib} --lib ${_fwlib} --lib ${_fdcanlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
 add_test(NAME mcu.step_trace COMMAND ${_checks} trace
   --image ${_tc}/ftsmc-mcu-bench-trace.elf)
 add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
-  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
+  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
+  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
 set_tests_properties(mcu.scenario_host_vs_target mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -1,6 +1,6 @@
 // STM32G4 FDCAN driver (hal/stm32g4) against a register block and a message
 // RAM in ordinary memory. Expected values are derived here from RM0440
-// (Rev 8) chapter 44 (formulas and element layouts, sections cited), and
+// chapter 44 (formulas and element layouts, sections cited), and
 // the driver's constants are compared with an independent oracle: ST's
 // CMSIS device header and HAL, transcribed below (facts, not code).
 #include "ftsmc/hal/stm32g4/fdcan.hpp"

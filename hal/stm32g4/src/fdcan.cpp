@@ -4,6 +4,9 @@
 
 namespace ftsmc::hal::stm32g4 {
 
+// Checked in every build, the cross build included.
+static_assert(is_can_port_v<FdcanPort>, "FdcanPort must meet the CanPort contract (hal/can.hpp)");
+
 const char* to_string(FdcanStatus s) {
   switch (s) {
     case FdcanStatus::kOk: return "ok";

@@ -1,7 +1,7 @@
 // Register-level driver for one STM32G4 FDCAN instance, classic CAN frames
 // (11- and 29-bit ids, DLC 0..8) at 1 Mbit/s, 500 kbit/s or any rate the
 // kernel clock divides exactly. No vendor HAL: the registers and the message
-// RAM are as documented in ST's RM0440 (Rev 8), chapter 44 "FD controller
+// RAM are as documented in ST's RM0440, chapter 44 "FD controller
 // area network (FDCAN)"; section numbers are cited where a fact is used.
 //
 // UNTESTED ON SILICON. Host unit tests (tests/unit/fdcan_test.cpp) run it
