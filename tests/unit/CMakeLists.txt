@@ -25,7 +25,9 @@ set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
 # hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
 # against a register block and message RAM in memory (docs/fdcan.md).
 find_package(Threads REQUIRED)
-add_executable(ftsmc_hal_unit_tests spsc_ring_test.cpp board_test.cpp fdcan_test.cpp)
+add_executable(ftsmc_hal_unit_tests spsc_ring_test.cpp board_test.cpp fdcan_test.cpp
+  fdcan_control_task_test.cpp)
 target_link_libraries(ftsmc_hal_unit_tests PRIVATE ftsmc::fdcan ftsmc::firmware ftsmc::hal
-  Threads::Threads GTest::gtest_main)
+  ftsmc::drive_core Threads::Threads GTest::gtest_main)
+target_compile_options(ftsmc_hal_unit_tests PRIVATE -Wall -Wextra -Werror)
 gtest_discover_tests(ftsmc_hal_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)

@@ -87,6 +87,12 @@ CanStatus FdcanPort::send(const CanFrame& f) {
   if (fqs & reg::kTxfqsTfqf) return CanStatus::kWouldBlock;  // 3 frames pending
   const uint32_t put = (fqs >> reg::kTxfqsTfqpiPos) & reg::kTxfqsTfqpiMask;
   if (put >= ram::kTxBuffers) return CanStatus::kError;  // not a value the RM allows
+  // Never overwrite a buffer whose request is still pending: TXFQS can lag
+  // an add request (44.4.27: "the effect of add/cancellation requests can be
+  // delayed due to a running Tx scan"), and an add request for a pending
+  // buffer is ignored (44.4.29), so the frame in it would be corrupted and
+  // the new one lost. Retry later instead.
+  if ((r_.TXBRP | r_.TXBAR) & (1u << put)) return CanStatus::kWouldBlock;
   // TX buffer element (44.3.9, table 413): T0 id/XTD/RTR, T1 DLC (FDF = BRS
   // = EFC = 0, MM = 0), T2/T3 data bytes 0..7 little-endian.
   volatile uint32_t* e = ram_ + ram::kTbsa + put * ram::kTxElementWords;

@@ -313,7 +313,9 @@ class FdcanPort {
 
   // CanPort (hal/can.hpp). send(): kNotOpen before init, kInvalidFrame for
   // an invalid or error frame, kBusOff while PSR.BO (nothing written),
-  // kWouldBlock when the 3-element TX FIFO is full (TXFQS.TFQF).
+  // kWouldBlock when the 3-element TX FIFO is full (TXFQS.TFQF) or the
+  // buffer at the put index still has a request pending (TXBRP/TXBAR: the
+  // put index has not caught up with the last add request yet).
   CanStatus send(const CanFrame& f);
   CanStatus receive(CanFrame& f) { return rx_.pop(f) ? CanStatus::kOk : CanStatus::kWouldBlock; }
   BusState bus_state() const { return bus_state_from_psr(r_.PSR); }
