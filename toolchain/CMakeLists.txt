@@ -68,3 +68,10 @@ add_library(ftsmc_mcu_task_scenario STATIC ${_target_dir}/task_scenario.cpp)
 target_include_directories(ftsmc_mcu_task_scenario PUBLIC ${_target_dir})
 target_link_libraries(ftsmc_mcu_task_scenario PUBLIC ftsmc::firmware ftsmc_mcu_scenario PRIVATE ftsmc::firmware_flags)
 ftsmc_mcu_image(ftsmc-mcu-task-image SOURCES ${_target_dir}/task_main.cpp LIBS ftsmc_mcu_task_scenario)
+
+# The whole firmware as a board links it (ControlTask + FDCAN driver +
+# SysTick clock, everything static): measured by mcu_checks.py footprint,
+# never run (QEMU's mps2 boards have no FDCAN).
+ftsmc_mcu_image(ftsmc-mcu-footprint SOURCES ${_target_dir}/footprint_main.cpp LIBS ftsmc::firmware ftsmc::fdcan)
+target_include_directories(ftsmc-mcu-footprint PRIVATE ${_target_dir})
+target_link_options(ftsmc-mcu-footprint PRIVATE -Wl,--undefined=FDCAN1_IT0_IRQHandler)

@@ -65,11 +65,16 @@ add_test(NAME mcu.control_task_m7_host_vs_target COMMAND ${FTSMC_PYTHON3}
   --image ${FTSMC_MCU_M7_BUILD_DIR}/toolchain/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware)
+add_test(NAME mcu.firmware_footprint COMMAND ${_checks} footprint
+  --image ${_tc}/ftsmc-mcu-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/hal)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
   --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf
-  --image ${_tc}/ftsmc-mcu-task-image.elf --lib ${_lib} --lib ${_fdcanlib}
+  --image ${_tc}/ftsmc-mcu-task-image.elf --image ${_tc}/ftsmc-mcu-footprint.elf
+  --lib ${_lib} --lib ${_fdcanlib}
   --optional-lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
@@ -82,6 +87,6 @@ add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
   --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
 set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
-  mcu.control_task_m7_host_vs_target mcu.exit_status_propagates mcu.symbols
+  mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -616,6 +616,63 @@ def cmd_task(args):
     return 1 if fails else 0
 
 
+def section_sizes(size_tool, image):
+    p = subprocess.run([size_tool, "-A", image], stdout=subprocess.PIPE, check=True)
+    out = {}
+    for line in p.stdout.decode().splitlines():
+        f = line.split()
+        if len(f) >= 2 and f[0].startswith(".") and f[1].isdigit():
+            out[f[0]] = int(f[1])
+    return out
+
+
+# Cortex-M4F exception entry with the FP context (lazy stacking reserves it):
+# 8 core + 18 FP words (ARMv7-M ARM B1.5.7).
+EXCEPTION_FRAME_FP_BYTES = 104
+
+
+def cmd_footprint(args):
+    """The whole firmware as a board links it (footprint_main.cpp: ControlTask
+    + FDCAN driver + SysTick clock): flash, RAM, stack of a cycle and of the
+    interrupts on top, against toolchain/budgets.txt."""
+    need_cross(args, args.image)
+    budgets = read_budgets(args.budgets)
+    sec = section_sizes(args.size, args.image)
+    flash = sec.get(".isr_vector", 0) + sec.get(".text", 0) + sec.get(".data", 0)
+    ram = sec.get(".data", 0) + sec.get(".bss", 0)
+    fails = []
+    total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir, r"_ZN5ftsmc11ControlTask.*4pollEv")
+    isr = {}
+    for name in ("FDCAN1_IT0_IRQHandler", "SysTick_Handler"):
+        isr[name] = deepest_from(args, args.image, args.ci_dir, re.escape(name))[0]
+    worst_isr = max(isr.values())
+    figures = [
+        ("firmware_flash", flash, "text+rodata+data of %s (vectors and startup included)" % os.path.basename(args.image)),
+        ("firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
+        ("cycle_stack", total, "deepest stack below ControlTask::poll() (one poll does a cycle's work)"),
+    ]
+    print("%-16s %8s %8s  %s" % ("figure", "bytes", "budget", "what"))
+    for key, val, what in figures:
+        bud = budgets.get(key + "_max")
+        print("%-16s %8d %8s  %s" % (key, val, bud if bud is not None else "-", what))
+        if bud is not None and val > bud:
+            fails.append("%s = %d B exceeds the budget %d B" % (key, val, bud))
+    print("interrupts: " + ", ".join("%s %d B" % kv for kv in sorted(isr.items())) +
+          "; a cycle preempted by the deepest: %d + %d (FP exception frame) + %d = %d B"
+          % (total, EXCEPTION_FRAME_FP_BYTES, worst_isr, total + EXCEPTION_FRAME_FP_BYTES + worst_isr))
+    print("deepest path below poll():")
+    for f, fr in path:
+        print("  %5d  %s" % (fr, f))
+    if indirect:
+        fails.append("indirect calls below ControlTask::poll: %s" % ", ".join(indirect))
+    div64 = sorted(reach & set(SOFT_DIV64))
+    if div64:
+        fails.append("ControlTask::poll reaches %s" % ", ".join(div64))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mcu-build", required=True)
@@ -653,8 +710,14 @@ def main():
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
     s.add_argument("--machine", default="", help="QEMU machine (default mps2-an386; mps2-an500 for Cortex-M7)")
+    s = sub.add_parser("footprint")
+    s.add_argument("--image", required=True)
+    s.add_argument("--budgets", required=True)
+    s.add_argument("--size", default="arm-none-eabi-size")
+    s.add_argument("--objdump", default="arm-none-eabi-objdump")
+    s.add_argument("--ci-dir", action="append", required=True)
     args = ap.parse_args()
-    return {"task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
+    return {"footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
 
 

@@ -15,6 +15,7 @@
 #include "ftsmc/task/output_guard.hpp"
 #include "ftsmc/task/sdo_client.hpp"
 #include "ftsmc/task/tx_queue.hpp"
+#include "ftsmc/control_task.hpp"
 
 using namespace ftsmc;
 using namespace ftsmc::task;
@@ -353,4 +354,39 @@ TEST(PeriodicTick, CountsSkippedDeadlinesWhenTheCallerIsLate) {
   EXPECT_TRUE(t.due(7000 + 3600000000ull + 10));
   EXPECT_EQ(t.missed(), 3u + 3600000u);
   EXPECT_EQ(t.next_deadline_us(), 7000 + 3600000000ull + 1000u);
+}
+
+// ---- a port that can drop received frames (hal::has_rx_lost_v)
+namespace {
+struct LossyPort {
+  ScriptedPort inner;
+  uint32_t lost = 0;
+  hal::CanStatus send(const hal::CanFrame& f) { return inner.send(f); }
+  hal::CanStatus receive(hal::CanFrame& f) { return inner.receive(f); }
+  hal::BusState bus_state() const { return inner.bus_state(); }
+  uint32_t rx_lost() const { return lost; }
+};
+static_assert(hal::has_rx_lost_v<LossyPort>);
+static_assert(!hal::has_rx_lost_v<ScriptedPort>);
+}  // namespace
+
+TEST(ControlTaskFramesLost, APortThatDropsAReceivedFrameLatchesFramesLostCountedFromStart) {
+  LossyPort port;
+  port.lost = 7;  // lost before start(): not this run's
+  hal::ManualClock clock;
+  const PaperReference ref;
+  NullObserver obs;
+  ControlTask<LossyPort, hal::ManualClock> task(port, clock, ControlConfig{}, ref, obs);
+  task.start();
+  for (int n = 0; n < 5; ++n) {
+    task.poll();
+    clock.advance_us(100);
+  }
+  EXPECT_EQ(task.state(), TaskState::kWaitBoot);
+  EXPECT_EQ(task.fault().fault, TaskFault::kNone);
+  port.lost = 9;
+  task.poll();
+  EXPECT_EQ(task.state(), TaskState::kFaulted);
+  EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
+  EXPECT_EQ(task.fault().detail, 2u);
 }

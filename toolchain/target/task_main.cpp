@@ -13,54 +13,17 @@
 #include <cstdint>
 
 #include "semihost.hpp"
+#define FTSMC_SYSTICK_DEFINE_HANDLER
+#include "systick_clock.hpp"
 #include "task_scenario.hpp"
 
 namespace {
 
-volatile uint32_t* const kSystCsr = reinterpret_cast<volatile uint32_t*>(0xE000E010u);
-volatile uint32_t* const kSystRvr = reinterpret_cast<volatile uint32_t*>(0xE000E014u);
-volatile uint32_t* const kSystCvr = reinterpret_cast<volatile uint32_t*>(0xE000E018u);
-
-// 25 MHz SYSCLK (mps2-an386); one interrupt per 100 us.
-constexpr uint32_t kSysclkPerUs = 25;
-constexpr uint32_t kReload = 100u * kSysclkPerUs - 1u;
-
-volatile uint32_t g_ticks_100us = 0;
-
-}  // namespace
-
-extern "C" void SysTick_Handler() { g_ticks_100us = g_ticks_100us + 1u; }
-
-namespace {
-
-// Monotonic microseconds from the SysTick interrupt count and the counter.
-// Read the count, the counter, the count again: a wrap in between (and its
-// interrupt) shows as a changed count and the read is retried. The 32-bit
-// count (5 days at 100 us) is extended to 64 bits here (main context only).
-class SysTickClock {
- public:
-  uint64_t now_us() const {
-    uint32_t t1, v;
-    do {
-      t1 = g_ticks_100us;
-      v = *kSystCvr;
-    } while (t1 != g_ticks_100us);
-    if (t1 < last_) high_ += 1u;
-    last_ = t1;
-    const uint64_t ticks = (static_cast<uint64_t>(high_) << 32) | t1;
-    return ticks * 100u + (kReload - v) / kSysclkPerUs;
-  }
-
- private:
-  mutable uint32_t last_ = 0;
-  mutable uint32_t high_ = 0;
-};
-
-void systick_start() {
-  *kSystRvr = kReload;
-  *kSystCvr = 0u;
-  *kSystCsr = 0x7u;  // enable, interrupt, processor clock
-}
+using ftsmc::mcu::SysTickClock;
+using ftsmc::mcu::systick_start;
+using ftsmc::mcu::kSystCvr;
+using ftsmc::mcu::kReload;
+using ftsmc::mcu::g_ticks_100us;
 
 // SysTick time in SYSCLK ticks since start (count of reloads and the
 // down-counter, read as in SysTickClock).

@@ -79,6 +79,7 @@ class ControlTask {
     period_us_ = 1000000u / cfg_.rate_hz;
     const uint64_t now = clock_.now_us();
     next_heartbeat_us_ = now;
+    if constexpr (hal::has_rx_lost_v<Port>) rx_lost_at_start_ = port_.rx_lost();
     monitor_.reset(now);
     enter(TaskState::kWaitBoot, now);
     // Reset communication makes every drive announce itself with a boot-up
@@ -105,6 +106,12 @@ class ControlTask {
       const hal::CanStatus s = port_.receive(f);
       if (s != hal::CanStatus::kOk) break;
       on_frame(f, clock_.now_us());
+    }
+    if constexpr (hal::has_rx_lost_v<Port>) {
+      // A frame the port dropped is a gap in the protocol (a TPDO1, an EMCY,
+      // a boot-up) that no later frame repairs: the port is overloaded.
+      const uint32_t lost = port_.rx_lost() - rx_lost_at_start_;
+      if (lost != 0 && !done()) latch(TaskFault::kFramesLost, 0, lost);
     }
     flush();
     service(clock_.now_us());
@@ -458,6 +465,7 @@ class ControlTask {
   bool first_sync_ = true;
   uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
+  uint32_t rx_lost_at_start_ = 0;
 };
 
 }  // namespace ftsmc

@@ -34,6 +34,8 @@ enum class TaskFault : uint8_t {
   kBusOff = 13,              // CAN controller bus-off
   kSendFailed = 14,          // the port refused a frame (hard error or TX queue full); detail: CanStatus
   kDriveNotOperational = 15, // `node` left NMT operational (heartbeat/boot-up); detail: NMT state
+  kFramesLost = 17,          // the port dropped received frames (ISR ring / hardware FIFO overflow,
+                             // hal::has_rx_lost_v); detail: frames lost since start()
 };
 const char* to_string(TaskFault f);
 

@@ -96,6 +96,19 @@ struct is_can_port<
 template <class P>
 inline constexpr bool is_can_port_v = is_can_port<P>::value;
 
+// Optional part of the contract: `uint32_t rx_lost() const`, the number of
+// received frames a port dropped before the task could read them (an ISR
+// ring or a hardware FIFO that overflowed), monotonic, wrapping at 2^32.
+// A port that can lose frames silently must provide it; the control task
+// latches TaskFault::kFramesLost when it changes.
+template <class P, class = void>
+struct has_rx_lost : std::false_type {};
+template <class P>
+struct has_rx_lost<P, std::void_t<decltype(std::declval<const P&>().rx_lost())>>
+    : std::is_same<decltype(std::declval<const P&>().rx_lost()), uint32_t> {};
+template <class P>
+inline constexpr bool has_rx_lost_v = has_rx_lost<P>::value;
+
 // The same contract as a virtual interface, for slow edges (tools, tests that
 // swap transports at run time). The control task never calls through it.
 class CanPortInterface {

@@ -147,6 +147,8 @@ class IsrCanPort {
   bool push_from_isr(const CanFrame& f) { return rx_.push(f); }
   // Received frames dropped because the task did not drain the ring in time.
   uint32_t rx_overflows() const { return rx_.overflow_count(); }
+  // hal/can.hpp's optional rx_lost(): what the control task watches.
+  uint32_t rx_lost() const { return rx_overflows(); }
   uint32_t rx_pending() const { return rx_.size(); }
 
  private:

@@ -338,6 +338,9 @@ class FdcanPort {
   // FIFO 0 full (IR.RF0L, the ISR was late). Both should be latched as faults.
   uint32_t rx_overflows() const { return rx_.overflow_count(); }
   uint32_t rx_fifo_lost() const { return fifo_lost_.load(std::memory_order_relaxed); }
+  // hal/can.hpp's optional rx_lost(): both kinds, what the control task
+  // watches (TaskFault::kFramesLost).
+  uint32_t rx_lost() const { return rx_overflows() + rx_fifo_lost(); }
   const BitTiming& bit_timing() const { return timing_; }
   bool started() const { return started_; }
 
