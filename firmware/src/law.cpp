@@ -1,6 +1,7 @@
 #include "ftsmc/law.hpp"
 
-#include <cmath>
+#include <cstring>
+#include <limits>
 
 namespace ftsmc {
 namespace law {
@@ -52,6 +53,7 @@ const char* to_string(Fault f) {
     case Fault::kErrorOutOfRange: return "error_out_of_range";
     case Fault::kVelocityOutOfRange: return "velocity_out_of_range";
     case Fault::kNonFiniteTorque: return "non_finite_torque";
+    case Fault::kParamsChangedSinceArming: return "params_changed_since_arming";
   }
   return "unknown";
 }
@@ -63,7 +65,8 @@ bool ref_is_finite(const RefSample& r) {
          is_finite(r.ddq_radps2);
 }
 
-// Checks shared by arm() and step(); fills the errors on success.
+// Checks shared by arm() and step() (in step() only on its cold path, to
+// name the fault); fills the errors on success.
 Fault check_inputs(const Params& p, const Measurement& m, const RefSample& ref, Vec2& e,
                    Vec2& de) {
   if (!is_finite(m.q_rad) || !is_finite(m.dq_radps)) {
@@ -81,16 +84,103 @@ Fault check_inputs(const Params& p, const Measurement& m, const RefSample& ref, 
   return Fault::kNone;
 }
 
+// step()'s fault checks in their documented order: the first that fails,
+// or kNone. Only reached when the fast test in step() fails.
+Fault classify(const Params& p, const State& s, float t_s, const Measurement& m,
+               const RefSample& ref) {
+  if (!s.armed) return validate(p) != ParamStatus::kOk ? Fault::kInvalidParams : Fault::kNotArmed;
+  if (!same_params(p, s.params)) {
+    return validate(p) != ParamStatus::kOk ? Fault::kInvalidParams
+                                           : Fault::kParamsChangedSinceArming;
+  }
+  if (!is_finite(t_s)) return Fault::kNonFiniteTime;
+  if (t_s < 0.0f) return Fault::kTimeBeforeArming;
+  Vec2 e, de;
+  return check_inputs(p, m, ref, e, de);
+}
+
+// The Command of a fault: zero torque and diagnostics; the input faults
+// report the phase of (a finite, non-negative) t.
+Command fault_command(const Params& p, float t_s, Fault f) {
+  Command c;
+  c.fault = f;
+  if (f == Fault::kNonFiniteMeasurement || f == Fault::kNonFiniteReference ||
+      f == Fault::kErrorOutOfRange || f == Fault::kVelocityOutOfRange) {
+    c.phase = phase_at(p, t_s);
+  }
+  return c;
+}
+
+constexpr float kFloatMax = std::numeric_limits<float>::max();
+
+// |x| <= FLT_MAX: false for NaN and +/-Inf (the comparison with NaN is
+// false).
+bool finite_abs(float x) { return abs_f(x) <= kFloatMax; }
+
+uint32_t bits_of(float x) {
+  uint32_t u;
+  std::memcpy(&u, &x, sizeof u);
+  return u;
+}
+uint32_t diff(float a, float b) { return bits_of(a) ^ bits_of(b); }
+uint32_t diff(int32_t a, int32_t b) { return static_cast<uint32_t>(a ^ b); }
+
 // n (1 - e^{-q~}) element-wise; |q~| <= 20 so e^{-q~} <= 4.9e8 is finite.
 Vec2 exp_term(float n, const Vec2& e) {
-  return {n * (1.0f - std::exp(-e[0])), n * (1.0f - std::exp(-e[1]))};
+  return {n * (1.0f - exp_f(-e[0])), n * (1.0f - exp_f(-e[1]))};
 }
 
 Vec2 sat(const Vec2& s, float eps) {
   return {s[0] / (abs_f(s[0]) + eps), s[1] / (abs_f(s[1]) + eps)};
 }
 
+NominalConstants nominal_constants(const TwoLinkParams& p) {
+  // The products of model.cpp, in its order of operations.
+  NominalConstants k;
+  k.m22 = p.m2_kg * p.l2_m * p.l2_m;
+  k.m2l1l2 = p.m2_kg * p.l1_m * p.l2_m;
+  k.m11_0 = (p.m1_kg + p.m2_kg) * p.l1_m * p.l1_m + k.m22;
+  k.m11_c2 = 2.0f * k.m2l1l2;
+  k.g1 = (p.m1_kg + p.m2_kg) * p.l1_m;
+  k.g2 = p.m2_kg * p.l2_m;
+  k.g = p.g_mps2;
+  return k;
+}
+
+// model.hpp's inertia(), coriolis() * dq and gravity() from the constants,
+// with sin_cos(theta) and sin_cos(phi) computed once each (model.cpp takes
+// four sin_cos calls, 81 instructions each on the M4F) and
+// cos(theta + phi) = cos theta cos phi - sin theta sin phi.
+DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q, const Vec2& dq) {
+  const SinCos t1 = sin_cos(q[0]);
+  const SinCos t2 = sin_cos(q[1]);
+  const float m12 = k.m22 + k.m2l1l2 * t2.cos;
+  const float h = k.m2l1l2 * t2.sin;
+  const float c12 = t1.cos * t2.cos - t1.sin * t2.sin;
+  const float g2 = k.g2 * c12 * k.g;
+  return {Mat2{k.m11_0 + k.m11_c2 * t2.cos, m12, m12, k.m22},
+          Vec2{-h * dq[1] * dq[0] + -h * (dq[0] + dq[1]) * dq[1], h * dq[0] * dq[0]},
+          Vec2{k.g1 * t1.cos * k.g + g2, g2}};
+}
+
 }  // namespace
+
+bool same_params(const Params& a, const Params& b) {
+  const uint32_t d =
+      diff(a.n, b.n) | diff(a.T_s, b.T_s) | diff(a.tf_s, b.tf_s) | diff(a.beta_p1, b.beta_p1) |
+      diff(a.beta_p2, b.beta_p2) | diff(a.K, b.K) | diff(a.eps, b.eps) | diff(a.v, b.v) |
+      (static_cast<uint32_t>(a.ntsmc_layer) ^ static_cast<uint32_t>(b.ntsmc_layer)) |
+      diff(a.layer_dt_s, b.layer_dt_s) | diff(a.nominal.m1_kg, b.nominal.m1_kg) |
+      diff(a.nominal.m2_kg, b.nominal.m2_kg) | diff(a.nominal.l1_m, b.nominal.l1_m) |
+      diff(a.nominal.l2_m, b.nominal.l2_m) | diff(a.nominal.g_mps2, b.nominal.g_mps2) |
+      diff(a.tau_min_s, b.tau_min_s) | diff(a.max_abs_error_rad, b.max_abs_error_rad) |
+      diff(a.max_abs_velocity_radps, b.max_abs_velocity_radps);
+  return d == 0u;
+}
+
+DynamicsTerms nominal_terms(const State& s, const Vec2& q_rad, const Vec2& dq_radps) {
+  return dynamics(s.nominal, q_rad, dq_radps);
+}
 
 Vec2 alpha(const Params& p, const State& s, float t_s) {
   if (t_s > p.T_s) return {};
@@ -120,44 +210,43 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   s.D = -sigma0;
   s.A = s.D * inv_T2;
   s.B = s.A * (-2.0f * p.T_s);
+  s.params = p;
+  s.nominal = nominal_constants(p.nominal);
+  s.beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
+  s.inv_k_beta = 1.0f / (p.K * s.beta);
+  s.ntsmc_eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
+  // 2 - beta = (2 p2 - p1) / p2 exactly; p2 - (p1 - p2) does not overflow
+  // (p2 < p1 < 2 p2, validated) and is a positive odd integer below p2.
+  s.two_minus_beta = make_ratio_exponent(p.beta_p2 - (p.beta_p1 - p.beta_p2), p.beta_p2);
   s.armed = true;
   return Fault::kNone;
 }
 
 Command step(const Params& p, const State& s, float t_s, const Measurement& m,
              const RefSample& ref) {
-  // One Command, returned from every path: the compiler builds it in the
-  // caller's slot (NRVO), which keeps this frame small (the stack budget in
-  // toolchain/budgets.txt is 256 B for the whole step).
-  Command c;
-  if (validate(p) != ParamStatus::kOk) {
-    c.fault = Fault::kInvalidParams;
-    return c;
+  const Vec2 e = m.q_rad - ref.q_rad;
+  const Vec2 de = m.dq_radps - ref.dq_radps;
+  // Every fault condition of classify() in one pass, on the external inputs
+  // only (the parameters were validated by arm(); same_params() ties p to
+  // them). |dq| <= v_max implies dq finite; |q - q_d| <= e_max implies q
+  // and q_d finite; dq finite and dq - dq_d finite imply dq_d finite. When
+  // it fails, classify() names the first failed check, as before.
+  const bool ok = s.armed && same_params(p, s.params) && t_s >= 0.0f && t_s <= kFloatMax &&
+                  abs_f(m.dq_radps[0]) <= p.max_abs_velocity_radps &&
+                  abs_f(m.dq_radps[1]) <= p.max_abs_velocity_radps &&
+                  abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
+                  finite_abs(de[0]) && finite_abs(de[1]) && finite_abs(ref.ddq_radps2[0]) &&
+                  finite_abs(ref.ddq_radps2[1]);
+  if (!ok) {
+    const Fault f = classify(p, s, t_s, m, ref);
+    if (f != Fault::kNone) return fault_command(p, t_s, f);
   }
-  if (!s.armed) {
-    c.fault = Fault::kNotArmed;
-    return c;
-  }
-  if (!is_finite(t_s)) {
-    c.fault = Fault::kNonFiniteTime;
-    return c;
-  }
-  if (t_s < 0.0f) {
-    c.fault = Fault::kTimeBeforeArming;
-    return c;
-  }
-  c.phase = phase_at(p, t_s);
-  c.fault = check_inputs(p, m, ref, c.error_rad, c.derror_radps);
-  if (c.fault != Fault::kNone) {
-    c.error_rad = {};
-    c.derror_radps = {};
-    return c;
-  }
-  const Vec2& e = c.error_rad;
-  const Vec2& de = c.derror_radps;
-
+  const Phase phase = phase_at(p, t_s);
+  Vec2 sv;     // the active sliding variable
   Vec2 accel;  // the bracket multiplied by M0, before the switching term
-  if (c.phase != Phase::kNtsmc) {
+  float tau_s = 0.0f;
+  float eps;
+  if (phase != Phase::kNtsmc) {
     // (31) S1 = (tf - t) dq~ + n (1 - e^{-q~}) + alpha(t).
     // (32) M0/(tf - t) E, E = dq~ + (tf - t) qdd_d - n dq~ e^{-q~} - alpha',
     // written as M0 [qdd_d + (dq~ (1 - n e^{-q~}) - alpha') / tau] so that the
@@ -165,55 +254,46 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
     // reference acceleration is not scaled by it). paper-notes 3: the
     // printed qdd~_d is the reference acceleration qdd_d.
     const float tf_minus_t = p.tf_s - t_s;
-    c.tau_s = tf_minus_t > p.tau_min_s ? tf_minus_t : p.tau_min_s;
-    const float inv_tau = 1.0f / c.tau_s;
+    tau_s = tf_minus_t > p.tau_min_s ? tf_minus_t : p.tau_min_s;
+    const float inv_tau = 1.0f / tau_s;
     const Vec2 a = alpha(p, s, t_s);
     const Vec2 ad = alpha_dot(p, s, t_s);
     for (int i = 0; i < 2; ++i) {
       // |q~| <= max_abs_error_rad <= 20, so e^{-q~} <= 4.9e8: finite.
-      const float exp_neg = std::exp(-e[i]);
-      c.s[i] = de[i] * tf_minus_t + p.n * (1.0f - exp_neg) + a[i];
+      const float exp_neg = exp_f(-e[i]);
+      sv[i] = de[i] * tf_minus_t + p.n * (1.0f - exp_neg) + a[i];
       accel[i] = ref.ddq_radps2[i] + (de[i] * (1.0f - p.n * exp_neg) - ad[i]) * inv_tau;
     }
     const float sampled = p.layer_dt_s * tf_minus_t * p.v;
-    c.eps = sampled > p.eps ? sampled : p.eps;
+    eps = sampled > p.eps ? sampled : p.eps;
   } else {
     // (22) S2 = q~ + K |dq~|^beta sgn(dq~); (24) F = qdd_d - dq~/(K beta |dq~|^(beta-1)),
     // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
     // (paper-notes 11).
-    const float beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
-    // 2 - beta = (2 p2 - p1) / p2 in one rounding: 2.0f - 1.6666666f is
-    // 0.33333337, 4e-8 off 1/3, and an exponent error d costs d |ln a| of
-    // relative accuracy (9e-7 at a = 1e-10). |2 p2 - p1| < p2: no overflow.
-    const float two_minus_beta =
-        static_cast<float>(2 * p.beta_p2 - p.beta_p1) / static_cast<float>(p.beta_p2);
-    const float inv_k_beta = 1.0f / (p.K * beta);
     for (int i = 0; i < 2; ++i) {
       const float a = abs_f(de[i]);
       const float sg = sign_f(de[i]);
-      // One powf for both powers: a^beta * a^(2-beta) = a^2, so
-      // a^beta = a^2 / a^(2-beta) for a > 0. powf is ~470 of the ~2100
-      // instructions of an NTSMC step on Cortex-M4F (toolchain/bench-insns.sh).
+      // One power for both: a^beta * a^(2-beta) = a^2, so a^beta =
+      // a^2 / a^(2-beta) for a > 0; a^(2-beta) with the exact rational
+      // exponent (2 p2 - p1)/p2 (pow_ratio, ftsmc/fastmath.hpp).
       // a^2 underflows to 0 below 1e-19 rad/s, where K a^beta < 1e-30 anyway.
-      const float a_2mb = a > 0.0f ? std::pow(a, two_minus_beta) : 0.0f;
+      const float a_2mb = a > 0.0f ? pow_ratio(a, s.two_minus_beta) : 0.0f;
       const float a_b = a > 0.0f ? (a * a) / a_2mb : 0.0f;
-      c.s[i] = e[i] + p.K * a_b * sg;
-      accel[i] = ref.ddq_radps2[i] - sg * a_2mb * inv_k_beta;
+      sv[i] = e[i] + p.K * a_b * sg;
+      accel[i] = ref.ddq_radps2[i] - sg * a_2mb * s.inv_k_beta;
     }
-    c.eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
+    eps = s.ntsmc_eps;
   }
-  c.sat_s = sat(c.s, c.eps);
-  // M0 (accel - v sat(S)) + C0 dq + G0, the terms one at a time rather than
-  // through terms(): one DynamicsTerms less on the deepest stack path.
-  c.torque_Nm = inertia(p.nominal, m.q_rad) * (accel - c.sat_s * p.v) +
-                coriolis(p.nominal, m.q_rad, m.dq_radps) * m.dq_radps + gravity(p.nominal, m.q_rad);
-  if (!is_finite(c.torque_Nm) || !is_finite(c.s)) {
-    c.fault = Fault::kNonFiniteTorque;
-    c.torque_Nm = {};
-    c.s = {};
-    c.sat_s = {};
+  const Vec2 sat_s = sat(sv, eps);
+  // M0 (accel - v sat(S)) + C0 dq + G0.
+  const DynamicsTerms d = dynamics(s.nominal, m.q_rad, m.dq_radps);
+  const Vec2 torque = d.M * (accel - sat_s * p.v) + d.Cdq + d.G;
+  // Built in the caller's slot (a prvalue: no copy, no memset of a
+  // default-constructed Command).
+  if (!is_finite(torque) || !is_finite(sv)) {
+    return Command{Vec2{}, Vec2{}, Vec2{}, e, de, tau_s, eps, phase, Fault::kNonFiniteTorque};
   }
-  return c;
+  return Command{torque, sv, sat_s, e, de, tau_s, eps, phase, Fault::kNone};
 }
 
 }  // namespace law

@@ -1,5 +1,6 @@
 add_executable(ftsmc_unit_tests
   math_test.cpp
+  fastmath_test.cpp
   model_test.cpp
   law_test.cpp
   validate_test.cpp

@@ -3,6 +3,7 @@
 // is reported. 2 million steps with a fixed seed (reproducible).
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <random>
@@ -47,6 +48,40 @@ class Source {
   std::uniform_int_distribution<int> pick_{0, 7};
 };
 
+// The fault step() must report: the first failed check in law.hpp's
+// documented order, written out here independently of law.cpp (whose fast
+// path tests all conditions at once and classifies only on failure).
+Fault expected_fault(const Params& p, const Params& armed_with, const State& s, float t,
+                     const Measurement& m, const RefSample& r) {
+  if (validate(p) != ParamStatus::kOk) return Fault::kInvalidParams;
+  if (!s.armed) return Fault::kNotArmed;
+  if (!same_params(p, armed_with)) return Fault::kParamsChangedSinceArming;
+  if (!std::isfinite(t)) return Fault::kNonFiniteTime;
+  if (t < 0.0f) return Fault::kTimeBeforeArming;
+  for (int i = 0; i < 2; ++i) {
+    if (!std::isfinite(m.q_rad[i]) || !std::isfinite(m.dq_radps[i])) {
+      return Fault::kNonFiniteMeasurement;
+    }
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (!std::isfinite(r.q_rad[i]) || !std::isfinite(r.dq_radps[i]) ||
+        !std::isfinite(r.ddq_radps2[i])) {
+      return Fault::kNonFiniteReference;
+    }
+  }
+  for (int i = 0; i < 2; ++i) {
+    if (std::fabs(m.dq_radps[i]) > p.max_abs_velocity_radps) return Fault::kVelocityOutOfRange;
+  }
+  for (int i = 0; i < 2; ++i) {
+    const float e = m.q_rad[i] - r.q_rad[i];
+    const float de = m.dq_radps[i] - r.dq_radps[i];
+    if (!(std::fabs(e) <= p.max_abs_error_rad) || !std::isfinite(de)) {
+      return Fault::kErrorOutOfRange;
+    }
+  }
+  return Fault::kNone;
+}
+
 TEST(LawRobustnessTest, NoInputEverGivesANonFiniteTorque) {
   Source src(20261214);
   Params p;
@@ -62,8 +97,23 @@ TEST(LawRobustnessTest, NoInputEverGivesANonFiniteTorque) {
     RefSample r = PaperReference().sample(is_finite(t) ? t : 0.0f);
     if (k % 7 == 0) r.ddq_radps2[k % 2] = src.any();
     if (k % 11 == 0) r.q_rad[k % 2] = src.any();
-    const Command c = step(p, armed_state, t, m, r);
+    // Now and then a Params other than the armed one: valid (v changed) or
+    // not (n <= 2).
+    Params q = p;
+    if (k % 13 == 0) q.v = 19.0f;
+    if (k % 17 == 0) q.n = 2.0f;
+    const Command c = step(q, armed_state, t, m, r);
     ASSERT_TRUE(is_finite(c.torque_Nm)) << "k = " << k;
+    // The reported fault is the first failed check (kNonFiniteTorque only
+    // when every input check passed).
+    const Fault want = expected_fault(q, p, armed_state, t, m, r);
+    if (want == Fault::kNone) {
+      ASSERT_TRUE(c.fault == Fault::kNone || c.fault == Fault::kNonFiniteTorque)
+          << "k = " << k << ": " << to_string(c.fault);
+    } else {
+      ASSERT_EQ(c.fault, want) << "k = " << k << ": " << to_string(c.fault) << " instead of "
+                               << to_string(want);
+    }
     ASSERT_TRUE(is_finite(c.s)) << "k = " << k;
     if (c.fault != Fault::kNone) {
       ASSERT_EQ(c.torque_Nm[0], 0.0f);

@@ -1,7 +1,9 @@
 // The control law against the paper's statements, one property per test.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <utility>
 #include <limits>
 
@@ -162,7 +164,9 @@ TEST(LawTest, NtsmcPowersMatchDoublePrecisionOverTwelveDecades) {
     p.beta_p1 = pq.first;
     p.beta_p2 = pq.second;
     const double beta = static_cast<double>(pq.first) / pq.second;
-    const State s = armed(p);
+    Params hp = p;
+    hp.v = 1e-30f;  // take the switching term out: u = M0 F + C0 dq + G0
+    const State s = armed(hp);  // step() runs only with the params it was armed with
     // A set point (dq_d = 0), so that dq = dq~ is exact in float.
     const HoldReference ref(Vec2{0.3f, -0.4f});
     const float t = 7.0f;
@@ -170,8 +174,6 @@ TEST(LawTest, NtsmcPowersMatchDoublePrecisionOverTwelveDecades) {
     for (double de = 1e-10; de < 10.0; de *= 1.7) {
       for (double sg : {1.0, -1.0}) {
         const float def = static_cast<float>(sg * de);
-        Params hp = p;
-        hp.v = 1e-30f;  // take the switching term out: u = M0 F + C0 dq + G0
         const Measurement m = at(r, {}, {def, 0.0f});
         const Command c = step(hp, s, t, m, r);
         ASSERT_EQ(c.fault, Fault::kNone);
@@ -247,6 +249,8 @@ TEST(LawTest, EveryBadInputGivesItsOwnFaultAndZeroTorque) {
   };
   Params bad_p = p;
   bad_p.n = 2.0f;
+  Params other_p = p;  // valid, but not what s was armed with
+  other_p.v = 19.5f;
   const Case cases[] = {
       {"NaN q", step(p, s, 1.0f, {{kNaN, 0.0f}, {}}, r), Fault::kNonFiniteMeasurement},
       {"Inf dq", step(p, s, 1.0f, {r.q_rad, {0.0f, -kInf}}, r), Fault::kNonFiniteMeasurement},
@@ -256,12 +260,107 @@ TEST(LawTest, EveryBadInputGivesItsOwnFaultAndZeroTorque) {
       {"negative time", step(p, s, -1e-3f, good, r), Fault::kTimeBeforeArming},
       {"not armed", step(p, State{}, 1.0f, good, r), Fault::kNotArmed},
       {"invalid params", step(bad_p, s, 1.0f, good, r), Fault::kInvalidParams},
+      {"invalid params, not armed", step(bad_p, State{}, 1.0f, good, r), Fault::kInvalidParams},
+      {"params changed since arming", step(other_p, s, 1.0f, good, r),
+       Fault::kParamsChangedSinceArming},
+      {"NaN dq_d", step(p, s, 1.0f, good, [&] { RefSample b = r; b.dq_radps[0] = kNaN; return b; }()),
+       Fault::kNonFiniteReference},
+      {"Inf q_d", step(p, s, 1.0f, good, [&] { RefSample b = r; b.q_rad[1] = kInf; return b; }()),
+       Fault::kNonFiniteReference},
+      {"error too large", step(p, s, 1.0f, at(r, {0.0f, 10.5f}, {}), r), Fault::kErrorOutOfRange},
       {"too fast", step(p, s, 1.0f, {r.q_rad, {150.0f, 0.0f}}, r), Fault::kVelocityOutOfRange},
   };
   for (const Case& k : cases) {
     EXPECT_EQ(k.c.fault, k.want) << k.what;
     expect_zero_torque(k.c);
   }
+}
+
+// step() does not re-validate its Params: arm() latches the validated set
+// and step() requires the same bits. A caller that edits its Params after
+// arming (in place, the same object) gets a fault until it re-arms, never
+// a torque computed with unvalidated values.
+TEST(LawTest, ParamsEditedAfterArmingFaultUntilRearmed) {
+  Params p;
+  State s = armed(p);
+  const PaperReference ref;
+  const RefSample r = ref.sample(0.5f);
+  const Measurement m = at(r, {0.01f, -0.01f}, {});
+  ASSERT_EQ(step(p, s, 0.5f, m, r).fault, Fault::kNone);
+  p.eps = -1.0f;  // invalid, in place
+  EXPECT_EQ(step(p, s, 0.5f, m, r).fault, Fault::kInvalidParams);
+  expect_zero_torque(step(p, s, 0.5f, m, r));
+  p.eps = 2e-3f;  // valid but different
+  EXPECT_EQ(step(p, s, 0.5f, m, r).fault, Fault::kParamsChangedSinceArming);
+  expect_zero_torque(step(p, s, 0.5f, m, r));
+  s = armed(p);
+  EXPECT_EQ(step(p, s, 0.5f, m, r).fault, Fault::kNone);
+}
+
+TEST(LawTest, SameParamsSeesEveryField) {
+  const Params p;
+  EXPECT_TRUE(same_params(p, Params{}));
+  // One change per field; each must be seen (a field left out of
+  // same_params would let step() run with an unvalidated value).
+  auto changed = [&](auto edit) {
+    Params q = p;
+    edit(q);
+    return !same_params(p, q) && !same_params(q, p);
+  };
+  EXPECT_TRUE(changed([](Params& q) { q.n = 3.5f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.T_s = 0.5f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.tf_s = 6.0f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.beta_p1 = 7; }));
+  EXPECT_TRUE(changed([](Params& q) { q.beta_p2 = 5; }));
+  EXPECT_TRUE(changed([](Params& q) { q.K = 11.0f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.eps = 2e-3f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.v = 19.5f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.ntsmc_layer = NtsmcLayer::kScaledByOneOverN; }));
+  EXPECT_TRUE(changed([](Params& q) { q.layer_dt_s = 1e-3f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.nominal.m1_kg = 0.31f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.nominal.m2_kg = 0.51f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.nominal.l1_m = 1.01f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.nominal.l2_m = 0.81f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.nominal.g_mps2 = 9.8f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.tau_min_s = 0.02f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.max_abs_error_rad = 11.0f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.max_abs_velocity_radps = 101.0f; }));
+  // Bits, not values: -0 is not +0 (layer_dt_s = -0 would validate too,
+  // but it is not the latched set).
+  EXPECT_TRUE(changed([](Params& q) { q.layer_dt_s = -0.0f; }));
+  // Every byte of the fields counts: the smallest change of a float.
+  EXPECT_TRUE(changed([](Params& q) { q.v = std::nextafter(q.v, 10.0f); }));
+}
+
+// The law's nominal dynamics (two sin_cos calls, constants latched by arm())
+// are model.hpp's inertia/coriolis/gravity: one model, checked here.
+TEST(LawTest, NominalTermsEqualTheModelsTerms) {
+  Params p;
+  p.nominal = TwoLinkParams{0.37f, 0.61f, 1.1f, 0.7f, 9.81f};
+  const State s = armed(p);
+  double worst = 0.0;
+  for (int i = 0; i < 2000; ++i) {
+    const Vec2 q{-7.0f + 0.0071f * static_cast<float>(i), 3.0f - 0.0043f * static_cast<float>(i)};
+    const Vec2 dq{2.0f * std::sin(0.1f * static_cast<float>(i)), -1.5f + 0.0017f * static_cast<float>(i)};
+    const DynamicsTerms a = nominal_terms(s, q, dq);
+    const DynamicsTerms b = terms(p.nominal, q, dq);
+    // Inertia and Coriolis use the same sin_cos(phi) and operation order:
+    // identical bits.
+    EXPECT_EQ(a.M.a00, b.M.a00);
+    EXPECT_EQ(a.M.a01, b.M.a01);
+    EXPECT_EQ(a.M.a10, b.M.a10);
+    EXPECT_EQ(a.M.a11, b.M.a11);
+    EXPECT_EQ(a.Cdq[0], b.Cdq[0]);
+    EXPECT_EQ(a.Cdq[1], b.Cdq[1]);
+    // Gravity takes cos(theta + phi) from the addition theorem: a few ulp
+    // of the 9.8 N m scale (sin_cos is within 3e-7; four products).
+    for (int j = 0; j < 2; ++j) {
+      const double d = std::fabs(static_cast<double>(a.G[j]) - static_cast<double>(b.G[j]));
+      worst = std::max(worst, d);
+      EXPECT_LE(d, 1e-5) << "q = " << q[0] << ", " << q[1];
+    }
+  }
+  std::printf("gravity, law vs model.hpp: max |diff| %.3g N m\n", worst);
 }
 
 TEST(LawTest, ArmRefusesBadInputsAndStaysDisarmed) {
@@ -300,9 +399,10 @@ TEST(LawTest, BumplessLayerMatchesSaturationAcrossTf) {
   ASSERT_EQ(after.phase, Phase::kNtsmc);
   EXPECT_NEAR(before.sat_s[0], after.sat_s[0], 1e-3f);
   EXPECT_NEAR(before.sat_s[1], after.sat_s[1], 1e-3f);
-  // The paper's equal layers differ by a factor ~n there.
+  // The paper's equal layers differ by a factor ~n there (alpha's
+  // coefficients do not depend on the layer: the same arming state).
   p.ntsmc_layer = NtsmcLayer::kSameAsTvsmc;
-  const Command paper_after = step(p, s, t1, at(r1, e, {}), r1);
+  const Command paper_after = step(p, armed(p), t1, at(r1, e, {}), r1);
   EXPECT_GT(std::fabs(before.sat_s[0] - paper_after.sat_s[0]), 0.2f);
 }
 

@@ -11,6 +11,7 @@
 
 #include <cstdint>
 
+#include "ftsmc/fastmath.hpp"
 #include "ftsmc/math.hpp"
 #include "ftsmc/model.hpp"
 #include "ftsmc/reference.hpp"
@@ -168,6 +169,7 @@ enum class Fault : uint8_t {
   kErrorOutOfRange = 7,        // |q - q_d| > max_abs_error_rad
   kVelocityOutOfRange = 8,     // |dq| > max_abs_velocity_radps
   kNonFiniteTorque = 9,        // the computed torque was not finite
+  kParamsChangedSinceArming = 10,  // valid params, but not the ones arm() latched: re-arm
 };
 
 const char* to_string(Fault f);
@@ -177,14 +179,51 @@ struct Measurement {
   Vec2 dq_radps;
 };
 
+// The nominal model's constant products, computed once by arm() from
+// Params::nominal (model.hpp's inertia/coriolis/gravity, same operations
+// and order, so the same bits for the same cosines; law_test checks them
+// against model.hpp).
+struct NominalConstants {
+  float m11_0 = 0.0f;   // (m1 + m2) l1^2 + m2 l2^2
+  float m11_c2 = 0.0f;  // 2 m2 l1 l2 (times cos phi)
+  float m22 = 0.0f;     // m2 l2^2 (also m12 without cos phi)
+  float m2l1l2 = 0.0f;  // m2 l1 l2 (m12's cos phi factor, h / sin phi)
+  float g1 = 0.0f;      // (m1 + m2) l1 (times cos theta, times g)
+  float g2 = 0.0f;      // m2 l2 (times cos(theta + phi), times g)
+  float g = 0.0f;
+};
+
 // Latched by arm() at t = 0 (paper-notes 10): alpha(t) = A t^2 + B t + D with
 // D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
+//
+// arm() also latches the validated parameters and what step() derives from
+// them. step() does not re-validate: it runs only if its Params equal the
+// latched copy field by field (bit patterns: 19 words, about 60 instructions
+// instead of validate()'s 200), so what it computes with has passed
+// validate(). A different valid Params faults kParamsChangedSinceArming, an
+// invalid one kInvalidParams, as before. If the State itself is corrupted,
+// the final finiteness check still turns any NaN/Inf into a fault with zero
+// torque.
 struct State {
   bool armed = false;
   Vec2 A;
   Vec2 B;
   Vec2 D;
+  Params params;                 // the Params arm() validated
+  NominalConstants nominal;      // from params.nominal
+  float beta = 0.0f;             // p1 / p2
+  float inv_k_beta = 0.0f;       // 1 / (K beta)
+  float ntsmc_eps = 0.0f;        // the NTSMC boundary layer (eps or eps / n)
+  RatioExponent two_minus_beta;  // (2 p2 - p1) / p2, in (0, 1)
 };
+
+// True if a and b hold the same bits in every field (so -0 != +0; NaN
+// equals the same NaN). What step() checks against State::params.
+bool same_params(const Params& a, const Params& b);
+
+// M0(q), C0(q, dq) dq and G0(q) of the latched nominal model, with two
+// sin_cos calls (theta, phi; cos(theta + phi) by the addition theorem).
+DynamicsTerms nominal_terms(const State& s, const Vec2& q_rad, const Vec2& dq_radps);
 
 struct Command {
   Vec2 torque_Nm;      // zero whenever fault != kNone
