@@ -6,6 +6,13 @@
 #     -singlestep, instructions between marker functions
 #  2. min/mean/max per phase over the full 10 s closed-loop run: SysTick
 #     under -icount (deterministic instruction clock), checked against 1.
+# Besides the tables, one line per phase for scripts:
+#   step <phase> <instructions>                         (1., net of the bracket)
+#   step_closed_loop <phase> <steps> <min> <mean> <max> (2.)
+# with <phase> one of tvsmc_alpha (t <= T), tvsmc (T < t <= tf), ntsmc (t > tf),
+# e.g. `toolchain/bench-insns.sh | awk '$1 == "step" {print $2, $3}'`.
+# The budget (toolchain/budgets.txt step_insns_max) is enforced by
+# `ctest -L mcu` (mcu.step_trace, mcu.step_insns_closed_loop), not here.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build/cortex-m4f}

@@ -31,7 +31,9 @@ target_include_directories(ftsmc-mcu-scenario-host-ulp PRIVATE ${_target})
 target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host-ulp PRIVATE -ffp-contract=off)
 target_link_options(ftsmc-mcu-scenario-host-ulp PRIVATE
-  -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf)
+  -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf
+  -Wl,--wrap=_ZN5ftsmc5exp_fEf,--wrap=_ZN5ftsmc9pow_ratioEfRKNS_13RatioExponentE
+  -Wl,--wrap=_ZN5ftsmc7sin_cosEf)
 
 set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
   --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
@@ -39,8 +41,14 @@ set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
 set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
 set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
 
+# The scenario calls no libm (trig, e^x and the NTSMC power are ftsmc's own
+# float code) and both sides build with -ffp-contract=off: every field must
+# be bit-identical, a stricter check than the ulp-derived tolerances, which
+# still apply to an FMA-contracted cross build (FTSMC_MCU_FP_CONTRACT=fast,
+# checked by hand without the flag: docs/mcu.md).
+set(_bit_identical --require-bit-identical)
 add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
-  --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host>)
+  --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host> ${_bit_identical})
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
@@ -49,11 +57,15 @@ add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
   --lib ${_lib} --lib ${_fwlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
 add_test(NAME mcu.step_trace COMMAND ${_checks} trace
-  --image ${_tc}/ftsmc-mcu-bench-trace.elf)
+  --image ${_tc}/ftsmc-mcu-bench-trace.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt)
+# Every step of the 10 s closed loop, maximum per phase against the same
+# budget (QEMU -icount: a deterministic instruction count, not a timing).
+add_test(NAME mcu.step_insns_closed_loop COMMAND ${_checks} bench
+  --image ${_tc}/ftsmc-mcu-bench.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt)
 add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
   --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
 set_tests_properties(mcu.scenario_host_vs_target mcu.exit_status_propagates mcu.symbols
-  mcu.budgets mcu.step_trace mcu.m7_library_symbols
+  mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

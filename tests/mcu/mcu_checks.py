@@ -126,6 +126,10 @@ def cmd_scenario(args):
     for k, h, t, d, tol in rows:
         print("%-32s %16.9g %16.9g %10.3g %10.3g" % (k, h, t, d, tol))
     print("bit-identical fields: %d of %d" % (ident, n))
+    if args.require_bit_identical and ident != n:
+        fails.append("%d of %d fields differ; with -ffp-contract=off on both sides and no libm in "
+                     "the scenario, host and target must agree bit for bit (--require-bit-identical)"
+                     % (n - ident, n))
     if rc_t != 0:
         fails.append("target exit status %d (expected 0: bounded-v case without fault)" % rc_t)
     if rc_h != 0:
@@ -434,18 +438,44 @@ def cmd_trace(args):
     print("\ninstructions between the markers (QEMU -singlestep exec trace):")
     empty = counts.get(0, 0)
     for i in sorted(counts):
-        top = ", ".join("%s %d" % (s, c) for s, c in funcs[i].most_common(6))
+        top = ", ".join("%s %d" % (s, c) for s, c in funcs[i].most_common(8))
         print("  %-26s %6d  (net of bracket %d: %d)   %s" %
               (names[i] if i < len(names) else str(i), counts[i], empty, counts[i] - empty, top))
     bad = [s for s in ("__errno", "malloc", "_malloc_r", "_sbrk", "__cxa_pure_virtual") if executed[s]]
     if len(counts) < 5:
         print("FAIL: expected 5 marker brackets, found %d" % len(counts))
         return 1
-    if bad:
-        print("FAIL: executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad))
-        return 1
-    print("__errno executed: 0 times")
-    return 0
+    # One parseable line per phase: "step <phase> <instructions>", net of the bracket.
+    print("\nnet instructions, one synthetic call (key phase instructions):")
+    steps = {}
+    for i, key in ((1, "tvsmc_alpha"), (2, "tvsmc"), (3, "ntsmc")):
+        steps[key] = counts[i] - empty
+        print("step %s %d" % (key, steps[key]))
+    print("reference %d" % (counts[4] - empty))
+    fails = ["executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad)] if bad else []
+    if not bad:
+        print("__errno executed: 0 times")
+    fails += check_step_budget(args, steps, "synthetic call")
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
+def check_step_budget(args, steps, what):
+    """steps: phase -> instructions. Fails against step_insns_max of --budgets."""
+    if not args.budgets:
+        return []
+    bud = read_budgets(args.budgets).get("step_insns_max")
+    if bud is None:
+        return ["%s has no step_insns_max" % args.budgets]
+    fails = []
+    for k, v in steps.items():
+        if v > bud:
+            fails.append("step %s: %d instructions (%s) exceed the budget %d (%s)" %
+                         (k, v, what, bud, args.budgets))
+    print("budget: step_insns_max %d per step, every phase (%s): %s" %
+          (bud, what, "exceeded" if fails else "met"))
+    return fails
 
 
 def cmd_bench(args):
@@ -471,18 +501,34 @@ def cmd_bench(args):
           (shift, ticks_per_insn))
     print("instructions per call over the whole closed-loop run (bounded-v case, 10 s at 1 kHz)")
     print("%-28s %7s %9s %9s %9s" % ("phase", "steps", "min", "mean", "max"))
-    for name, key in (("TVSMC, alpha active (t<=T)", "run_tvsmc_reaching"), ("TVSMC, T<t<=tf", "run_tvsmc"),
-                      ("NTSMC, t>tf", "run_ntsmc"), ("PaperReference::sample", "run_reference")):
+    maxima, fails = {}, []
+    for name, key, short in (("TVSMC, alpha active (t<=T)", "run_tvsmc_reaching", "tvsmc_alpha"),
+                             ("TVSMC, T<t<=tf", "run_tvsmc", "tvsmc"),
+                             ("NTSMC, t>tf", "run_ntsmc", "ntsmc"),
+                             ("PaperReference::sample", "run_reference", None)):
         n = vals[key + "_n"]
         if n == 0:
             print("%-28s %7d %9s %9s %9s" % (name, 0, "-", "-", "-"))
+            if short:
+                fails.append("no closed-loop step in phase %s" % short)
             continue
         tot = vals[key + "_sum_ticks_lo"] + (vals[key + "_sum_ticks_hi"] << 32)
         conv = lambda t: t / ticks_per_insn - over
         print("%-28s %7d %9.0f %9.0f %9.0f" % (name, n, conv(vals[key + "_min_ticks"]),
                                                 conv(tot / n), conv(vals[key + "_max_ticks"])))
+        if short:
+            maxima[short] = (n, conv(vals[key + "_min_ticks"]), conv(tot / n),
+                             conv(vals[key + "_max_ticks"]))
     print("(measurement overhead of %.0f instructions subtracted)" % over)
-    return 0
+    # One parseable line per phase: "step_closed_loop <phase> <steps> <min> <mean> <max>".
+    print("\nclosed loop, per phase (key phase steps min mean max):")
+    for k, (n, lo, mean, hi) in maxima.items():
+        print("step_closed_loop %s %d %.0f %.0f %.0f" % (k, n, lo, mean, hi))
+    fails += check_step_budget(args, {k: round(v[3]) for k, v in maxima.items()},
+                               "closed-loop maximum")
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
 
 
 def main():
@@ -493,6 +539,9 @@ def main():
     s = sub.add_parser("scenario")
     s.add_argument("--image", required=True)
     s.add_argument("--host", required=True)
+    s.add_argument("--require-bit-identical", action="store_true",
+                   help="fail unless every field is bit-identical (the law and the scenario call no "
+                        "libm; off for an FMA-contracted build, where the tolerances apply)")
     s = sub.add_parser("exitcode")
     s.add_argument("--image", required=True)
     s.add_argument("--expect", type=int, default=3)
@@ -512,8 +561,10 @@ def main():
     s.add_argument("--ci-dir", required=True)
     s = sub.add_parser("trace")
     s.add_argument("--image", required=True)
+    s.add_argument("--budgets", help="fail if a phase exceeds step_insns_max of this file")
     s = sub.add_parser("bench")
     s.add_argument("--image", required=True)
+    s.add_argument("--budgets", help="fail if a phase's maximum exceeds step_insns_max")
     s.add_argument("--shift", type=int, default=10)
     args = ap.parse_args()
     return {"scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,

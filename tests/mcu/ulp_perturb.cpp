@@ -1,19 +1,31 @@
-// Host-only: wraps the float libm calls of the scenario (linked with
-// -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf) and moves each
-// result by one ulp up or down, pseudo-randomly (seed from FTSMC_ULP_SEED).
-// A libm that differs from glibc by up to one ulp, as newlib's does, moves
-// the closed-loop summary by about as much as this does: the spread over a
-// few seeds is the yardstick for the host-vs-target tolerance
-// (mcu_checks.py scenario, docs/mcu.md).
+// Host-only: wraps the elementary functions of the scenario and moves each
+// result by one ulp up or down, pseudo-randomly (seed from FTSMC_ULP_SEED;
+// 0 = unperturbed). Linked with
+//   -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf   (libm, if called)
+//   -Wl,--wrap=<mangled ftsmc::exp_f, ftsmc::pow_ratio, ftsmc::sin_cos>
+// The law once called libm's expf/powf, where glibc and newlib differ by up
+// to one ulp; it now calls the project's own exp_f/pow_ratio/sin_cos (the
+// same bits on both ISAs), so the libm wraps see no calls and the ftsmc
+// wraps perturb those functions instead: an implementation one ulp
+// different (another libm, an FMA-contracted build) moves the closed-loop
+// summary by about as much as this does. The spread over a few seeds is the
+// yardstick for the host-vs-target tolerance (mcu_checks.py scenario,
+// docs/mcu.md).
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+
+#include "ftsmc/fastmath.hpp"
+#include "ftsmc/math.hpp"
 
 extern "C" {
 float __real_sinf(float);
 float __real_cosf(float);
 float __real_expf(float);
 float __real_powf(float, float);
+float __real__ZN5ftsmc5exp_fEf(float);
+float __real__ZN5ftsmc9pow_ratioEfRKNS_13RatioExponentE(float, const ftsmc::RatioExponent&);
+ftsmc::SinCos __real__ZN5ftsmc7sin_cosEf(float);
 }
 
 namespace {
@@ -42,4 +54,12 @@ float __wrap_sinf(float x) { return nudge(__real_sinf(x)); }
 float __wrap_cosf(float x) { return nudge(__real_cosf(x)); }
 float __wrap_expf(float x) { return nudge(__real_expf(x)); }
 float __wrap_powf(float x, float y) { return nudge(__real_powf(x, y)); }
+float __wrap__ZN5ftsmc5exp_fEf(float x) { return nudge(__real__ZN5ftsmc5exp_fEf(x)); }
+float __wrap__ZN5ftsmc9pow_ratioEfRKNS_13RatioExponentE(float a, const ftsmc::RatioExponent& x) {
+  return nudge(__real__ZN5ftsmc9pow_ratioEfRKNS_13RatioExponentE(a, x));
+}
+ftsmc::SinCos __wrap__ZN5ftsmc7sin_cosEf(float x) {
+  const ftsmc::SinCos r = __real__ZN5ftsmc7sin_cosEf(x);
+  return {nudge(r.sin), nudge(r.cos)};
+}
 }
