@@ -68,13 +68,15 @@ def parse_summary(text):
 
 
 # Tolerances (docs/mcu.md, "Host vs target"). The same float code runs on
-# both ISAs with -ffp-contract=off; what differs is libm (glibc against
-# newlib's fdlibm ports, each within about one ulp): expf and powf in the law,
-# sinf in the scenario's plant (trig in the law is ftsmc::sin_cos). The
-# yardstick is the host run with every libm result moved by +-1 ulp
-# (ftsmc-mcu-scenario-host-ulp). The tolerances below were set for an earlier
-# chattering case (v = 20, paper layers) and are much wider than the spread
-# of the current cases; measured figures in docs/mcu.md, "Host vs target".
+# both ISAs with -ffp-contract=off, and neither the law nor the scenario
+# calls libm any more (trig, e^x and the NTSMC power are ftsmc::sin_cos,
+# exp_f, pow_ratio), so the ctest entry also demands bit-identical fields
+# (--require-bit-identical). The tolerances remain for builds that differ on
+# purpose (FMA contraction). The yardstick is the host run with every result
+# of those elementary functions moved by +-1 ulp (ftsmc-mcu-scenario-host-ulp).
+# The tolerances below were set for an earlier chattering case (v = 20, paper
+# layers) and are much wider than the spread of the current cases; measured
+# figures in docs/mcu.md, "Host vs target".
 EXACT = ("steps", "fault", "fault_name", "fault_step", "plant_ok", "exit_status",
          "t_final_s", "v", "ftsmc_mcu_summary")
 TOL = [  # (key regex, absolute, relative)
@@ -161,9 +163,10 @@ FORBIDDEN = [
     (r"_ZTI.*|_ZTS.*|__dynamic_cast", "RTTI"),
     (r"printf|_printf_r|_vfprintf_r|puts|_write|_write_r", "stdio"),
 ]
-# __errno: referenced only by newlib's libm wrappers on their error branches
-# (expf: x > 88.72 or x < -103.97; powf: domain/overflow); the law keeps
-# |q~| <= 10 so those branches are cold. Any other referrer fails.
+# __errno: may be referenced only by newlib's libm wrappers on their error
+# branches (expf: x > 88.72 or x < -103.97; powf: domain/overflow). The law
+# no longer calls them (the images have no __errno at all); any other
+# referrer fails.
 ERRNO_ALLOWED_CALLERS = {"expf", "powf", "sinf", "cosf", "__math_err", "__math_oflowf",
                          "__math_uflowf", "__math_invalidf", "__math_divzerof"}
 

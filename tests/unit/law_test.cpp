@@ -179,8 +179,11 @@ TEST(LawTest, NtsmcPowersMatchDoublePrecisionOverTwelveDecades) {
         ASSERT_EQ(c.fault, Fault::kNone);
         const double a = std::fabs(static_cast<double>(def));
         const double s2 = static_cast<double>(p.K) * std::pow(a, beta) * sg;
-        // Float exponent (rounded to 3e-8) costs 3e-8 |ln a| relative; the
-        // powf, a*a, division and K product about 4 ulp (2.4e-7) more.
+        // The bound was set for powf with a float exponent (rounded by 3e-8,
+        // costing 3e-8 |ln a| relative) plus about 4 ulp (2.4e-7) for powf,
+        // a*a, division and K product. pow_ratio takes the exponent
+        // (2 p2 - p1)/p2 exactly and is within 3.5 ulp (fastmath_test); the
+        // bound is kept as it was.
         const double rel = 3e-8 * std::fabs(std::log(a)) + 2.4e-7;
         EXPECT_NEAR(c.s[0], s2, rel * std::fabs(s2)) << "dq~ = " << def;
         // F_0 from the torque: (u - C0 dq - G0) = M0 F, joint 2's F is qdd_d.

@@ -198,8 +198,9 @@ struct NominalConstants {
 //
 // arm() also latches the validated parameters and what step() derives from
 // them. step() does not re-validate: it runs only if its Params equal the
-// latched copy field by field (bit patterns: 19 words, about 60 instructions
-// instead of validate()'s 200), so what it computes with has passed
+// latched copy field by field (bit patterns of 18 fields: 75 instructions on
+// the M4F, less than what it replaces, validate() inline plus
+// model_is_valid with 55 alone), so what it computes with has passed
 // validate(). A different valid Params faults kParamsChangedSinceArming, an
 // invalid one kInvalidParams, as before. If the State itself is corrupted,
 // the final finiteness check still turns any NaN/Inf into a fault with zero
