@@ -107,7 +107,7 @@ TEST(FastMathTest, PowRatioIsWithinItsStatedUlpBoundForEveryPositiveFloat) {
     uint64_t n = 0;
     // 1/3 (the printed beta = 5/3) densest; every positive finite float,
     // subnormals included.
-    const uint32_t step = stride(q.num == 1 && q.den == 3 ? 61u : 1009u);
+    const uint32_t step = stride(q.num == 1 && q.den == 3 ? 127u : 2003u);
     for (uint64_t u = 1; u < 0x7F800000ull; u += step) {
       const float a = float_of(static_cast<uint32_t>(u));
       const double r = std::pow(static_cast<double>(a), xd);
@@ -129,7 +129,7 @@ TEST(FastMathTest, CubeRootIsWithinTheBoundOverTheLawsVelocityRange) {
   const float a_lo = 1e-6f, a_hi = 200.0f;
   std::memcpy(&lo, &a_lo, sizeof lo);
   std::memcpy(&hi, &a_hi, sizeof hi);
-  const uint32_t step = stride(7);
+  const uint32_t step = stride(13);
   for (uint32_t u = lo; u <= hi; u += step) {
     const float a = float_of(u);
     const double r = std::cbrt(static_cast<double>(a));

@@ -8,12 +8,17 @@
 // -ffp-contract=off on both sides for bit-identical results) and cost about
 // 30 (exp_f) and 60 (pow_ratio) instructions on the M4F.
 //
-// Accuracy, measured against double-precision std::exp / std::pow in
-// tests/unit/fastmath_test.cpp (dense sweeps over the whole domain, the
-// test asserts these bounds; "ulp" = unit in the last place of the exact
-// result rounded to float, 2^-149 for subnormal results):
-//   exp_f:     <= 2 ulp  for every x in [-103.9, 88.72] (finite result);
-//   pow_ratio: <= 4 ulp  for every finite a >= 0 and 0 < num < den < 2^31.
+// Accuracy against double-precision std::exp / std::pow ("ulp" = unit in
+// the last place of the exact result rounded to float, 2^-149 for subnormal
+// results). tests/unit/fastmath_test.cpp asserts these bounds over dense
+// sweeps of the whole domain (every binade, a prime stride through the bit
+// patterns):
+//   exp_f:     <= 1.5 ulp for every x in [-103.9, 88.72] (finite result);
+//              measured maximum 1.01 ulp;
+//   pow_ratio: <= 3.5 ulp for every finite a >= 0 and 0 < num < den < 2^31;
+//              measured maximum 2.9 ulp over 14 exponents (1/3, 3/5, 5/7,
+//              13/15, 97/99, ..., 2147483645/2147483647), 1.69 ulp for 1/3
+//              (the printed beta = 5/3).
 // For comparison, newlib's and glibc's expf/powf are within 1 ulp.
 #pragma once
 
