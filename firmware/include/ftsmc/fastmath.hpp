@@ -14,11 +14,14 @@
 // sweeps of the whole domain (every binade, a prime stride through the bit
 // patterns):
 //   exp_f:     <= 1.5 ulp for every x in [-103.9, 88.72] (finite result);
-//              measured maximum 1.01 ulp;
+//              measured maximum 1.025 ulp, exhaustively over all 2.24e9
+//              floats of that range (a one-off run, docs/mcu.md; the test
+//              does the same with FTSMC_FASTMATH_EXHAUSTIVE=1);
 //   pow_ratio: <= 3.5 ulp for every finite a >= 0 and 0 < num < den < 2^31;
 //              measured maximum 2.9 ulp over 14 exponents (1/3, 3/5, 5/7,
-//              13/15, 97/99, ..., 2147483645/2147483647), 1.69 ulp for 1/3
-//              (the printed beta = 5/3).
+//              13/15, 97/99, ..., 2147483645/2147483647) in the sweeps;
+//              1.686 ulp for 1/3 (the printed beta = 5/3) exhaustively over
+//              all 2.14e9 positive finite floats.
 // For comparison, newlib's and glibc's expf/powf are within 1 ulp.
 #pragma once
 
