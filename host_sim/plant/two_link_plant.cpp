@@ -47,7 +47,8 @@ TwoLinkPlant::Terms TwoLinkPlant::terms(const Vec2d& q, const Vec2d& dq) const {
 
 Vec2d TwoLinkPlant::disturbance(double t_s) const {
   if (!p_.disturbance) return {0.0, 0.0};
-  return {0.3 * std::sin(t_s + kPi / 6.0), 0.2 * std::sin(t_s + kPi / 3.0)};
+  return {p_.ud_amp_Nm[0] * std::sin(t_s + p_.ud_phase_rad[0]),
+          p_.ud_amp_Nm[1] * std::sin(t_s + p_.ud_phase_rad[1])};
 }
 
 Vec2d TwoLinkPlant::acceleration(double t_s, const Vec2d& q, const Vec2d& dq,

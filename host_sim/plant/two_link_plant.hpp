@@ -28,6 +28,10 @@ class TwoLinkPlant {
     uint32_t substeps = 10;       // RK4 steps per step() call
     // Viscous friction at each joint [N m s/rad]; 0 in the paper.
     double friction_Nms = 0.0;
+    // u_d(t)_i = ud_amp_Nm[i] sin(t + ud_phase_rad[i]); the paper's values.
+    // The study (host_sim/study) draws both per Monte Carlo run.
+    double ud_amp_Nm[2] = {0.3, 0.2};
+    double ud_phase_rad[2] = {3.14159265358979323846 / 6.0, 3.14159265358979323846 / 3.0};
 
     static Params from(const TwoLinkParams& p, bool disturbance = true);
   };
@@ -59,7 +63,8 @@ class TwoLinkPlant {
   };
   Terms terms(const Vec2d& q, const Vec2d& dq) const;
 
-  // The paper's disturbance u_d(t) = [0.3 sin(t + pi/6), 0.2 sin(t + pi/3)];
+  // The disturbance u_d(t) = [A1 sin(t + p1), A2 sin(t + p2)], the paper's
+  // [0.3 sin(t + pi/6), 0.2 sin(t + pi/3)] by default (Params::ud_*);
   // zero when Params::disturbance is false.
   Vec2d disturbance(double t_s) const;
 

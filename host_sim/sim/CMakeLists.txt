@@ -1,7 +1,7 @@
 add_library(ftsmc_simcore STATIC closed_loop.cpp cli.cpp trajectory.cpp)
 add_library(ftsmc::simcore ALIAS ftsmc_simcore)
 target_include_directories(ftsmc_simcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(ftsmc_simcore PUBLIC ftsmc::plant ftsmc::firmware)
+target_link_libraries(ftsmc_simcore PUBLIC ftsmc::plant ftsmc::firmware ftsmc::baselines)
 target_compile_options(ftsmc_simcore PRIVATE -Wall -Wextra -Werror)
 
 add_executable(ftsmc-sim main.cpp)

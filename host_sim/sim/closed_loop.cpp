@@ -7,13 +7,22 @@
 
 #include "drive_io.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
+#include "cli.hpp"
+#include "rng.hpp"
 
 namespace ftsmc::sim {
 
 namespace {
 
-// What the controller receives at sample k.
-law::Measurement sense(const Config& c, const plant::TwoLinkPlant::State& x) {
+// What the controller receives at sample k. Noise (if any) is added to the
+// true values first, then quantized as the sensor/bus would.
+law::Measurement sense(const Config& c, plant::TwoLinkPlant::State x, Rng* noise) {
+  if (noise) {
+    for (int i = 0; i < 2; ++i) {
+      x.q_rad[i] += c.noise_q_rad * noise->normal();
+      x.dq_radps[i] += c.noise_dq_radps * noise->normal();
+    }
+  }
   law::Measurement m;
   for (int i = 0; i < 2; ++i) {
     if (c.wire) {
@@ -47,11 +56,80 @@ plant::Vec2d actuate(const Config& c, const Vec2& u) {
     } else {
       out[i] = static_cast<double>(u[i]);
     }
+    if (c.torque_limit_Nm > 0.0) out[i] = std::clamp(out[i], -c.torque_limit_Nm, c.torque_limit_Nm);
   }
   return out;
 }
 
 }  // namespace
+
+baselines::CtcPdParams ctc_params(const Config& c) {
+  baselines::CtcPdParams p = c.ctc;
+  p.nominal = c.law.nominal;
+  p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
+  p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
+  return p;
+}
+
+baselines::BlSmcParams bl_params(const Config& c) {
+  baselines::BlSmcParams p = c.bl;
+  p.nominal = c.law.nominal;
+  p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
+  p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
+  return p;
+}
+
+baselines::NtsmcParams ntsmc_params(const Config& c) {
+  baselines::NtsmcParams p;
+  p.beta_p1 = c.law.beta_p1;
+  p.beta_p2 = c.law.beta_p2;
+  p.K = c.law.K;
+  p.eps = c.law.eps;
+  p.v = c.law.v;
+  p.nominal = c.law.nominal;
+  p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
+  p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
+  return p;
+}
+
+double switching_gain(const Config& c) {
+  switch (c.controller) {
+    case baselines::Kind::kFtsmc:
+    case baselines::Kind::kNtsmc: return static_cast<double>(c.law.v);
+    case baselines::Kind::kBlSmc: return static_cast<double>(c.bl.k_radps2);
+    case baselines::Kind::kCtcPd: return 0.0;
+  }
+  return 0.0;
+}
+
+std::string validate_controller(const Config& c, std::string& flag) {
+  flag.clear();
+  // The law's parameters carry the shared nominal model and limits (and
+  // NTSMC's gains): they must be valid whichever controller runs.
+  const law::ParamStatus st = law::validate(c.law);
+  if (st != law::ParamStatus::kOk) {
+    flag = cli::flag_for(st);
+    return law::to_string(st);
+  }
+  baselines::ParamStatus b = baselines::ParamStatus::kOk;
+  switch (c.controller) {
+    case baselines::Kind::kFtsmc: break;
+    case baselines::Kind::kCtcPd:
+      b = baselines::validate(ctc_params(c));
+      flag = b == baselines::ParamStatus::kZetaNotPositive ? "--ctc-zeta" : "--ctc-wn";
+      break;
+    case baselines::Kind::kBlSmc:
+      b = baselines::validate(bl_params(c));
+      flag = b == baselines::ParamStatus::kKNotPositive     ? "--bl-k"
+             : b == baselines::ParamStatus::kPhiNotPositive ? "--bl-phi"
+                                                            : "--bl-lambda";
+      break;
+    case baselines::Kind::kNtsmc: b = baselines::validate(ntsmc_params(c)); flag = "--law ntsmc"; break;
+  }
+  if (b != baselines::ParamStatus::kOk) return baselines::to_string(b);
+  flag.clear();
+  return "";
+}
 
 Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample) {
   Summary sum;
@@ -67,21 +145,32 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   const double T = static_cast<double>(c.law.T_s);
   std::deque<Vec2> pending;  // commands not yet applied (the delay line)
   TrackingStats tracking(c.law, c.rate_hz);
+  const bool noisy = c.noise_q_rad > 0.0 || c.noise_dq_radps > 0.0;
+  Rng noise_rng(c.noise_seed);
+  const baselines::CtcPdParams ctc = ctc_params(c);
+  const baselines::BlSmcParams bl = bl_params(c);
+  const baselines::NtsmcParams nt = ntsmc_params(c);
 
   for (uint32_t k = 0; k < n_samples; ++k) {
     const plant::TwoLinkPlant::State x = plant.state();
     const double t = static_cast<double>(k) * dt;
     const float t_f = static_cast<float>(k) * dt_f;
-    const law::Measurement y = sense(c, x);
+    const law::Measurement y = sense(c, x, noisy ? &noise_rng : nullptr);
     const RefSample r = ref.sample(t_f);
-    if (k == 0) {
+    if (k == 0 && c.controller == baselines::Kind::kFtsmc) {
       const law::Fault f = law::arm(c.law, st, y, r);
       if (f != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
         sum.first_fault = f;
         sum.first_fault_sample = 0;
       }
     }
-    const law::Command cmd = law::step(c.law, st, t_f, y, r);
+    law::Command cmd;
+    switch (c.controller) {
+      case baselines::Kind::kFtsmc: cmd = law::step(c.law, st, t_f, y, r); break;
+      case baselines::Kind::kCtcPd: cmd = baselines::step(ctc, y, r); break;
+      case baselines::Kind::kBlSmc: cmd = baselines::step(bl, y, r); break;
+      case baselines::Kind::kNtsmc: cmd = baselines::step(nt, y, r); break;
+    }
     if (cmd.fault != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
       sum.first_fault = cmd.fault;
       sum.first_fault_sample = k;
@@ -121,8 +210,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   }
   static_cast<Tracking&>(sum) = tracking.result();
   sum.samples = n_samples;
-  sum.sliding_bound_ok =
-      static_cast<double>(c.law.v) > std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
+  sum.sliding_bound_ok = switching_gain(c) > std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
   return sum;
 }
 
@@ -146,6 +234,30 @@ VPick pick_v(const Config& c, double margin, int max_iter) {
   return r;
 }
 
+namespace {
+// The controller line of the summary; empty for the paper's law so that its
+// summary is byte-for-byte what it was (the HIL rig compares summaries).
+std::string controller_json(const Config& c) {
+  char buf[512];
+  switch (c.controller) {
+    case baselines::Kind::kFtsmc: return "";
+    case baselines::Kind::kCtcPd:
+      std::snprintf(buf, sizeof buf, "  \"law\": \"ctc-pd\", \"ctc\": {\"wn\": %.9g, \"zeta\": %.9g},\n",
+                    static_cast<double>(c.ctc.wn_radps), static_cast<double>(c.ctc.zeta));
+      return buf;
+    case baselines::Kind::kBlSmc:
+      std::snprintf(buf, sizeof buf,
+                    "  \"law\": \"bl-smc\", \"bl\": {\"lambda\": %.9g, \"k\": %.9g, \"phi\": %.9g},\n",
+                    static_cast<double>(c.bl.lambda_radps), static_cast<double>(c.bl.k_radps2),
+                    static_cast<double>(c.bl.phi_radps));
+      return buf;
+    case baselines::Kind::kNtsmc:
+      return "  \"law\": \"ntsmc\", \"ntsmc\": \"K, beta, eps, v of params, from t = 0\",\n";
+  }
+  return "";
+}
+}  // namespace
+
 std::string summary_json(const Config& c, const Summary& s) {
   char buf[4096];
   const auto& p = c.law;
@@ -159,6 +271,7 @@ std::string summary_json(const Config& c, const Summary& s) {
       "\"encoder_cpr\": %u,\n"
       "  \"samples\": %u,\n"
       "%s"
+      "%s"
       "  \"max_minv_d\": [%.9e, %.9e],\n"
       "  \"max_minv_d_after_T\": [%.9e, %.9e],\n"
       "  \"sliding_bound_ok\": %s,\n"
@@ -171,7 +284,7 @@ std::string summary_json(const Config& c, const Summary& s) {
       static_cast<double>(p.layer_dt_s),
       p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", c.rate_hz, c.delay_samples,
       c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples,
-      tracking_json(s).c_str(), s.max_minv_d[0], s.max_minv_d[1], s.max_minv_d_after_T[0],
+      controller_json(c).c_str(), tracking_json(s).c_str(), s.max_minv_d[0], s.max_minv_d[1], s.max_minv_d_after_T[0],
       s.max_minv_d_after_T[1], s.sliding_bound_ok ? "true" : "false",
       law::to_string(s.first_fault), s.first_fault_sample);
   return buf;

@@ -15,6 +15,7 @@
 #include <functional>
 #include <string>
 
+#include "ftsmc/baselines.hpp"
 #include "ftsmc/law.hpp"
 #include "ftsmc/wire_units.hpp"
 #include "trajectory.hpp"
@@ -32,7 +33,36 @@ struct Config {
   bool wire = false;               // quantize feedback and torque as the bus does
   WireUnits wire_units = kDefaultWireUnits;
   uint32_t encoder_cpr = 0;        // >0: quantize position like an encoder (without --wire)
+
+  // Which controller runs (ftsmc-sim --law). The baselines take their
+  // nominal model and error limit from `law` (one source: the same M0 for
+  // every controller; run() copies law.nominal and law.max_abs_error_rad
+  // into them), NTSMC also K, beta, eps and v.
+  baselines::Kind controller = baselines::Kind::kFtsmc;
+  baselines::CtcPdParams ctc = baselines::kDefaultCtcPd;
+  baselines::BlSmcParams bl = baselines::kDefaultBlSmc;
+
+  // Actuator saturation: the plant sees clamp(u, -limit, limit) per joint;
+  // 0 = none. The same for every controller (a fair comparison).
+  double torque_limit_Nm = 0.0;
+  // Gaussian measurement noise added to the true q and dq before any
+  // quantization (standard deviations; 0 = none), from its own seeded stream.
+  double noise_q_rad = 0.0;
+  double noise_dq_radps = 0.0;
+  uint64_t noise_seed = 1;
 };
+
+// The baseline parameters a Config runs with (nominal model, error limit
+// and, for NTSMC, K, beta, eps and v taken from c.law).
+baselines::CtcPdParams ctc_params(const Config& c);
+baselines::BlSmcParams bl_params(const Config& c);
+baselines::NtsmcParams ntsmc_params(const Config& c);
+// The switching gain of the controller (v, or BL-SMC's k); 0 for CTC-PD,
+// which has none (its sliding_bound_ok is false).
+double switching_gain(const Config& c);
+// validate() of the controller that c runs, as a message ("" when valid)
+// and the flag to blame.
+std::string validate_controller(const Config& c, std::string& flag);
 
 struct Sample {
   double t_s;

@@ -3,6 +3,7 @@
 // 1 if the controller faulted, 2 on bad flags or parameters (nothing is
 // written then).
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -17,7 +18,21 @@ const char* kUsage =
     "Runs the paper's two-link scenario in closed loop and reports the result.\n"
     "Controller parameters:\n"
     "%s"
+    "Controller (the baselines share --nominal-m1/-m2 and --max-error; ntsmc uses --K --beta-p1\n"
+    "--beta-p2 --eps --v):\n"
+    "  --law NAME        ftsmc | ctc-pd | bl-smc | ntsmc                  [ftsmc]\n"
+    "  --ctc-wn X        CTC-PD natural frequency [rad/s]                  [8]\n"
+    "  --ctc-zeta X      CTC-PD damping ratio                              [1]\n"
+    "  --bl-lambda X     BL-SMC surface slope [rad/s]                      [4]\n"
+    "  --bl-k X          BL-SMC switching gain [rad/s^2]                   [19.5]\n"
+    "  --bl-phi X        BL-SMC boundary layer [rad/s]                     [0.5]\n"
     "Simulation:\n"
+    "  --torque-limit X  actuator saturation per joint [N m] (0: none)     [0]\n"
+    "  --noise-q X       Gaussian noise on q, standard deviation [rad]     [0]\n"
+    "  --noise-dq X      Gaussian noise on dq, standard deviation [rad/s]  [0]\n"
+    "  --noise-seed N    seed of the noise stream                          [1]\n"
+    "  --ud-amp1 X, --ud-amp2 X      disturbance amplitudes [N m]          [0.3, 0.2]\n"
+    "  --ud-phase1 X, --ud-phase2 X  disturbance phases [rad]              [pi/6, pi/3]\n"
     "  --duration X      simulated time [s]                                [10]\n"
     "  --rate-hz X       controller sample rate [Hz]                       [1000]\n"
     "  --delay-samples N samples between measurement and applied torque    [0]\n"
@@ -85,6 +100,36 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0))
         return fail(flag + ": must be a mass > 0 kg");
       (flag == "--true-m1" ? cfg.plant.m1_kg : cfg.plant.m2_kg) = d;
+    } else if (flag == "--law") {
+      if (!baselines::kind_from_string(value, cfg.controller))
+        return fail("--law: '" + std::string(value) + "' is not ftsmc, ctc-pd, bl-smc or ntsmc");
+    } else if (flag == "--ctc-wn" || flag == "--ctc-zeta" || flag == "--bl-lambda" || flag == "--bl-k" ||
+               flag == "--bl-phi") {
+      float f = 0;
+      if (!cli::parse_float(value, f)) return fail(flag + ": '" + value + "' is not a finite number");
+      if (flag == "--ctc-wn") cfg.ctc.wn_radps = f;
+      if (flag == "--ctc-zeta") cfg.ctc.zeta = f;
+      if (flag == "--bl-lambda") cfg.bl.lambda_radps = f;
+      if (flag == "--bl-k") cfg.bl.k_radps2 = f;
+      if (flag == "--bl-phi") cfg.bl.phi_radps = f;
+    } else if (flag == "--torque-limit") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0)) return fail("--torque-limit: must be a number >= 0 N m");
+      cfg.torque_limit_Nm = d;
+    } else if (flag == "--noise-q" || flag == "--noise-dq") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0) || d > 1.0)
+        return fail(flag + ": must be a standard deviation in [0, 1]");
+      (flag == "--noise-q" ? cfg.noise_q_rad : cfg.noise_dq_radps) = d;
+    } else if (flag == "--noise-seed") {
+      if (!cli::parse_int(value, n) || n < 0) return fail("--noise-seed: must be an integer >= 0");
+      cfg.noise_seed = static_cast<uint64_t>(n);
+    } else if (flag == "--ud-amp1" || flag == "--ud-amp2") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0) || d > 1000.0)
+        return fail(flag + ": must be an amplitude in [0, 1000] N m");
+      cfg.plant.ud_amp_Nm[flag == "--ud-amp1" ? 0 : 1] = d;
+    } else if (flag == "--ud-phase1" || flag == "--ud-phase2") {
+      if (!cli::parse_double(value, d) || std::fabs(d) > 100.0)
+        return fail(flag + ": must be a phase in [-100, 100] rad");
+      cfg.plant.ud_phase_rad[flag == "--ud-phase1" ? 0 : 1] = d;
     } else if (flag == "--pick-v") {
       if (!cli::parse_double(value, d) || !(d >= 1.0) || d > 10.0)
         return fail("--pick-v: margin must be a number in [1, 10]");
@@ -97,11 +142,14 @@ int main(int argc, char** argv) {
       return fail("unknown flag '" + flag + "' (see --help)");
     }
   }
-  const law::ParamStatus st = law::validate(cfg.law);
-  if (st != law::ParamStatus::kOk) {
-    return fail(std::string(cli::flag_for(st)) + ": " + law::to_string(st));
-  }
+  std::string bad_flag;
+  const std::string bad = sim::validate_controller(cfg, bad_flag);
+  if (!bad.empty()) return fail(bad_flag + ": " + bad);
 
+  if (pick_margin > 0.0 && cfg.controller != baselines::Kind::kFtsmc &&
+      cfg.controller != baselines::Kind::kNtsmc) {
+    return fail("--pick-v: picks v, which only --law ftsmc and ntsmc have");
+  }
   if (pick_margin > 0.0) {
     const sim::VPick pk = sim::pick_v(cfg, pick_margin);
     std::fprintf(stderr, "ftsmc-sim: picked v = %.9g after %d runs (max |M0^-1 d| = %.4g, margin %.3g)%s\n",
