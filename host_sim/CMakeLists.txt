@@ -4,7 +4,7 @@ target_include_directories(ftsmc_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plant 
 target_link_libraries(ftsmc_plant PUBLIC ftsmc::law)
 target_compile_options(ftsmc_plant PRIVATE -Wall -Wextra -Werror)
 
-foreach(room sim drive_sim controller)
+foreach(room sim study drive_sim controller)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
     add_subdirectory(${room})
   endif()

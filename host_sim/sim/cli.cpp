@@ -94,6 +94,30 @@ int parse_law_flag(const std::string& flag, const char* value, law::Params& p, s
   return 0;
 }
 
+int parse_controller_flag(const std::string& flag, const char* value, baselines::Kind& kind,
+                          baselines::CtcPdParams& ctc, baselines::BlSmcParams& bl, std::string& err) {
+  const std::string v = value ? value : "";
+  if (flag == "--law") {
+    if (!baselines::kind_from_string(v.c_str(), kind)) {
+      err = "--law: '" + v + "' is not ftsmc, ctc-pd, bl-smc or ntsmc";
+      return -1;
+    }
+    return 1;
+  }
+  float* field = flag == "--ctc-wn"      ? &ctc.wn_radps
+                 : flag == "--ctc-zeta"  ? &ctc.zeta
+                 : flag == "--bl-lambda" ? &bl.lambda_radps
+                 : flag == "--bl-k"      ? &bl.k_radps2
+                 : flag == "--bl-phi"    ? &bl.phi_radps
+                                         : nullptr;
+  if (field == nullptr) return 0;
+  if (!parse_float(value, *field)) {
+    err = flag + ": '" + v + "' is not a finite number";
+    return -1;
+  }
+  return 1;
+}
+
 const char* flag_for(law::ParamStatus s) {
   using S = law::ParamStatus;
   switch (s) {

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "ftsmc/baselines.hpp"
 #include "ftsmc/law.hpp"
 
 namespace ftsmc::cli {
@@ -20,6 +21,11 @@ bool parse_int(const char* s, int64_t& out);
 // `p` and returns 1; returns 0 if the flag is not a law flag; returns -1 and
 // fills `err` if the value does not parse.
 int parse_law_flag(const std::string& flag, const char* value, law::Params& p, std::string& err);
+
+// The controller choice and the baselines' gains: --law NAME, --ctc-wn,
+// --ctc-zeta, --bl-lambda, --bl-k, --bl-phi. Returns as parse_law_flag.
+int parse_controller_flag(const std::string& flag, const char* value, baselines::Kind& kind,
+                          baselines::CtcPdParams& ctc, baselines::BlSmcParams& bl, std::string& err);
 
 // The flag to blame for a validation status, e.g. "--n" for kNNotAboveOne.
 const char* flag_for(law::ParamStatus s);

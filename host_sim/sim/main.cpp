@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
     const int r = cli::parse_law_flag(flag, value, cfg.law, err);
     if (r < 0) return fail(err);
     if (r > 0) continue;
+    const int rc = cli::parse_controller_flag(flag, value, cfg.controller, cfg.ctc, cfg.bl, err);
+    if (rc < 0) return fail(err);
+    if (rc > 0) continue;
     double d = 0;
     int64_t n = 0;
     if (flag == "--duration") {
@@ -100,18 +103,6 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0))
         return fail(flag + ": must be a mass > 0 kg");
       (flag == "--true-m1" ? cfg.plant.m1_kg : cfg.plant.m2_kg) = d;
-    } else if (flag == "--law") {
-      if (!baselines::kind_from_string(value, cfg.controller))
-        return fail("--law: '" + std::string(value) + "' is not ftsmc, ctc-pd, bl-smc or ntsmc");
-    } else if (flag == "--ctc-wn" || flag == "--ctc-zeta" || flag == "--bl-lambda" || flag == "--bl-k" ||
-               flag == "--bl-phi") {
-      float f = 0;
-      if (!cli::parse_float(value, f)) return fail(flag + ": '" + value + "' is not a finite number");
-      if (flag == "--ctc-wn") cfg.ctc.wn_radps = f;
-      if (flag == "--ctc-zeta") cfg.ctc.zeta = f;
-      if (flag == "--bl-lambda") cfg.bl.lambda_radps = f;
-      if (flag == "--bl-k") cfg.bl.k_radps2 = f;
-      if (flag == "--bl-phi") cfg.bl.phi_radps = f;
     } else if (flag == "--torque-limit") {
       if (!cli::parse_double(value, d) || !(d >= 0.0)) return fail("--torque-limit: must be a number >= 0 N m");
       cfg.torque_limit_Nm = d;
