@@ -68,27 +68,34 @@ RunResult run_one(const Scenario& s, uint64_t seed, uint64_t index) {
   const sim::Config c = config_for_run(s, seed, index, r);
   const double tf = static_cast<double>(c.law.tf_s);
   const double dt = 1.0 / c.rate_hz;
-  double sum_u2 = 0.0, tv = 0.0, last_out = -1.0, t_end = 0.0;
-  Vec2 u_prev;
-  uint64_t n = 0;
+  double sum_u2 = 0.0, tv = 0.0, last_out = -1.0, t_end = 0.0, u_prev[2] = {0.0, 0.0};
+  const double lim = c.torque_limit_Nm;
+  uint64_t n = 0, n_sat = 0;
   const sim::Summary sum = sim::run(c, [&](const sim::Sample& x) {
     double e = 0.0;
+    bool sat = false;
     for (int i = 0; i < 2; ++i) {
       e = std::max(e, std::fabs(x.q_rad[i] - static_cast<double>(x.qd_rad[i])));
-      const double u = static_cast<double>(x.u_cmd_Nm[i]);
+      double u = static_cast<double>(x.u_applied_Nm[i]);
+      if (lim > 0.0 && std::fabs(u) >= lim) {
+        u = std::clamp(u, -lim, lim);  // as the loop's actuator does
+        sat = true;
+      }
       sum_u2 += u * u;
       r.peak_u = std::max(r.peak_u, std::fabs(u));
-      if (n > 0) tv += std::fabs(static_cast<double>(x.u_cmd_Nm[i] - u_prev[i]));
+      if (n > 0) tv += std::fabs(u - u_prev[i]);
+      u_prev[i] = u;
     }
+    n_sat += sat ? 1 : 0;
     if (!(e <= s.band_rad)) last_out = x.t_s;
     if (x.t_s > tf) r.max_e_after_tf = std::max(r.max_e_after_tf, e);
-    u_prev = x.u_cmd_Nm;
     t_end = x.t_s;
     ++n;
   });
   r.e_tf = std::max(std::fabs(sum.e_tf[0]), std::fabs(sum.e_tf[1]));
   r.rms_u = n ? std::sqrt(sum_u2 / (2.0 * static_cast<double>(n))) : 0.0;
   r.chatter = t_end > 0.0 ? tv / t_end : 0.0;
+  r.sat_frac = n ? static_cast<double>(n_sat) / static_cast<double>(n) : 0.0;
   r.t_converge = last_out < 0.0 ? 0.0 : std::min(last_out + dt, t_end);
   r.max_minv_d = std::max(sum.max_minv_d[0], sum.max_minv_d[1]);
   r.sliding_bound_ok = sum.sliding_bound_ok;
@@ -145,18 +152,18 @@ std::vector<RunResult> run_all(const Scenario& s, uint64_t seed, uint64_t n, uns
 const char* const kCsvHeader =
     "scenario,law,index,seed,m1,m2,ud_amp1,ud_amp2,ud_phase1,ud_phase2,q01,q02,dq01,dq02,"
     "noise_q,noise_dq,delay,rate_hz,gain,e_tf,max_e_after_tf,t_converge,rms_u,peak_u,chatter,"
-    "max_minv_d,sliding_bound_ok,converged,fault\n";
+    "sat_frac,max_minv_d,sliding_bound_ok,converged,fault\n";
 
 std::string csv_row(const RunResult& r, const char* law_name, const char* scenario) {
   char buf[1024];
   std::snprintf(buf, sizeof buf,
                 "%s,%s,%llu,%llu,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%u,%.9g,"
-                "%.9g,%.9e,%.9e,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%s\n",
+                "%.9g,%.9e,%.9e,%.9g,%.9g,%.9g,%.9g,%.9g,%.9g,%d,%d,%s\n",
                 scenario, law_name, static_cast<unsigned long long>(r.index),
                 static_cast<unsigned long long>(r.seed), r.m1, r.m2, r.ud_amp[0], r.ud_amp[1],
                 r.ud_phase[0], r.ud_phase[1], r.q0[0], r.q0[1], r.dq0[0], r.dq0[1], r.noise_q,
                 r.noise_dq, r.delay, r.rate_hz, r.gain, r.e_tf, r.max_e_after_tf, r.t_converge,
-                r.rms_u, r.peak_u, r.chatter, r.max_minv_d, r.sliding_bound_ok ? 1 : 0,
+                r.rms_u, r.peak_u, r.chatter, r.sat_frac, r.max_minv_d, r.sliding_bound_ok ? 1 : 0,
                 r.converged ? 1 : 0, law::to_string(r.fault));
   return buf;
 }

@@ -55,8 +55,11 @@ struct RunResult {
   double e_tf = 0;              // max over joints of |q~(tf)|
   double max_e_after_tf = 0;    // max |q~| over t > tf
   double t_converge = 0;        // into band_rad for good; duration if never
-  double rms_u = 0, peak_u = 0; // commanded torque [N m]
-  double chatter = 0;           // total variation of commanded torque per second, summed over joints [N m/s]
+  // Torque figures are of the torque the plant receives: the command after
+  // the delay line and the actuator saturation (Config::torque_limit_Nm).
+  double rms_u = 0, peak_u = 0; // [N m]
+  double chatter = 0;           // total variation of that torque per second, summed over joints [N m/s]
+  double sat_frac = 0;          // share of samples with a joint at the torque limit
   double max_minv_d = 0;        // max over the run and joints of |M0^-1 d|
   bool sliding_bound_ok = false;
   bool converged = false;

@@ -4,8 +4,10 @@ add_executable(ftsmc_unit_tests
   law_test.cpp
   validate_test.cpp
   closed_loop_test.cpp
-  law_robustness_test.cpp)
-target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore GTest::gtest_main)
+  law_robustness_test.cpp
+  baselines_test.cpp
+  study_test.cpp)
+target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore ftsmc::study GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The CLI refuses each invalid parameter with exit 2 and writes nothing.
