@@ -18,9 +18,21 @@ namespace {
 
 using baselines::Kind;
 
-sim::Config exact_undisturbed(Kind k) {
+// The loop takes NTSMC's K, eps and v from the law's parameters (the shared
+// flags); give it the baseline's defaults.
+sim::Config with_kind(Kind k) {
   sim::Config c;
   c.controller = k;
+  if (k == Kind::kNtsmc) {
+    c.law.K = baselines::kDefaultNtsmc.K;
+    c.law.eps = baselines::kDefaultNtsmc.eps;
+    c.law.v = baselines::kDefaultNtsmc.v;
+  }
+  return c;
+}
+
+sim::Config exact_undisturbed(Kind k) {
+  sim::Config c = with_kind(k);
   c.law.nominal = kPaperTrueModel;  // the controller's model is the plant
   c.plant.disturbance = false;
   return c;
@@ -37,14 +49,14 @@ double max_err_after(const sim::Config& c, double t0, law::Fault* fault = nullpt
 }
 
 // From the paper's initial state (errors 2.15 and 1.81 rad) each baseline,
-// with its default gains, must bring the error under 1e-3 rad and keep it
-// there. Why these bounds: CTC-PD (wn = 8, critically damped) has
-// |e(t)| <= (|e0| + (|de0| + wn |e0|) t) e^{-wn t} = 2e-11 rad at t = 4 s;
+// with its default gains, must bring the error under 1e-3 rad by t = 4 s
+// and keep it there. Why these bounds: CTC-PD (wn = 32, critically damped)
+// has |e(t)| <= (|e0| + (|de0| + wn |e0|) t) e^{-wn t}, 1e-52 rad at 4 s;
 // BL-SMC reaches s = 0 within |s0|/k ~ 1 s and then e decays as
-// e^{-lambda (t - 1)} = e^{-12} = 6e-6 by 4 s; NTSMC alone (K, eps of the
-// header) converges in finite time (docs/study.md, about 2 s at the tuned K
-// from these errors) and then sits inside its layer, |e| ~ eps = 1e-3 at
-// most. A baseline with a sign error or a wrong model term diverges,
+// e^{-lambda (t - 1)} = e^{-48}; NTSMC alone (K = 0.03) reaches S2 = 0 and
+// then |dq~| = (|q~|/K)^(1/beta), zero in about 0.4 s from 2 rad
+// (K^(1/beta) |q~0|^(1 - 1/beta) / (1 - 1/beta)); with d = 0 its layer
+// leaves no error. A baseline with a sign error or a wrong model term diverges,
 // faults, or keeps a steady error (gravity mismatch: g/kp ~ 0.1 rad).
 TEST(BaselinesTest, EachBaselineConvergesOnTheNominalUndisturbedPlant) {
   for (Kind k : {Kind::kCtcPd, Kind::kBlSmc, Kind::kNtsmc}) {
@@ -61,8 +73,7 @@ TEST(BaselinesTest, EachBaselineConvergesOnTheNominalUndisturbedPlant) {
 // still keep a bounded error (a loop that blows up faults here).
 TEST(BaselinesTest, BaselinesStayBoundedWithThePapersMassError) {
   for (Kind k : {Kind::kCtcPd, Kind::kBlSmc, Kind::kNtsmc}) {
-    sim::Config c;
-    c.controller = k;
+    const sim::Config c = with_kind(k);
     law::Fault f = law::Fault::kNone;
     const double e = max_err_after(c, 5.0, &f);
     EXPECT_EQ(f, law::Fault::kNone) << baselines::to_string(k);

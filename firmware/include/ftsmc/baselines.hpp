@@ -58,30 +58,39 @@ struct Limits {
 };
 
 struct CtcPdParams {
-  // Natural frequency and damping of the designed error dynamics. 8 rad/s,
-  // critically damped: the value the study's tuning picked (docs/study.md).
-  // Over one sample of delay at 1 kHz the phase lost at wn is
-  // wn dt = 0.5 deg, far from the limit.
-  float wn_radps = 8.0f;
+  // Natural frequency and damping of the designed error dynamics:
+  // critically damped, wn = 32 rad/s, the study's pick among 2-128 rad/s
+  // (docs/study.md, section 1: the best share of converged runs over
+  // +-50 % mass error with a 50 N m actuator). Lower wn leaves the gravity
+  // mismatch as a steady error (~g/wn^2); higher saturates the actuator
+  // and loses margin to delay (2 samples at 500 Hz: wn x 4 ms = 7.3 deg of phase).
+  float wn_radps = 32.0f;
   float zeta = 1.0f;
   TwoLinkParams nominal = kPaperNominalModel;
   Limits limits;
 };
 
 struct BlSmcParams {
-  float lambda_radps = 4.0f;  // surface slope: q~ decays as e^{-lambda t} on s = 0
-  float k_radps2 = 19.5f;     // switching gain; like the paper's v, > ||M0^-1 d||
-  float phi_radps = 0.5f;     // boundary layer of s [rad/s]
+  // The study's picks (docs/study.md, section 1): lambda x phi over
+  // {2, 4, 8, 16} x {0.05, 0.2, 0.8}, k = the designed v for +-50 % mass
+  // error and |u_d| <= (0.6, 0.4) N m (ftsmc-study design, margin 1.2).
+  float lambda_radps = 16.0f;  // surface slope: q~ decays as e^{-lambda t} on s = 0
+  float k_radps2 = 38.5f;      // switching gain; like the paper's v, > ||M0^-1 d||
+  float phi_radps = 0.2f;      // boundary layer of s [rad/s]
   TwoLinkParams nominal = kPaperNominalModel;
   Limits limits;
 };
 
 struct NtsmcParams {
+  // beta as the paper's; K x eps picked by the study over
+  // {0.03, 0.1, 0.3} x {0.003, 0.01, 0.03, 0.1} (the paper's K = 10 takes
+  // ~13 s from its 2 rad initial error: on S2 = 0, |dq~| = (|q~|/K)^(1/beta));
+  // v = the designed v, as BL-SMC's k.
   int32_t beta_p1 = 5;  // beta = p1/p2, both positive odd, p2 < p1 < 2 p2
   int32_t beta_p2 = 3;
-  float K = 10.0f;
-  float eps = 1e-3f;
-  float v = 19.5f;
+  float K = 0.03f;
+  float eps = 3e-3f;
+  float v = 38.5f;
   TwoLinkParams nominal = kPaperNominalModel;
   Limits limits;
 };
