@@ -19,6 +19,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 
 STUDY, DOCS, RAW = sys.argv[1], sys.argv[2], sys.argv[3]
 FIG = os.path.join(DOCS, "study")
@@ -68,8 +69,8 @@ def run(args, check=True):
              "cpu": t1.children_user + t1.children_system - t0.children_user - t0.children_system}
         os.makedirs(os.path.dirname(cache), exist_ok=True)
         json.dump(d, open(cache, "w"))
-    COST[0] += d["wall"]
-    COST[1] += d["cpu"]
+    COST[0] += d.get("wall", 0.0)
+    COST[1] += d.get("cpu", 0.0)
     if check and p.returncode != 0:
         sys.stderr.write(p.stderr)
         raise SystemExit(f"report.py: {' '.join(cmd)} exited {p.returncode}")
@@ -129,7 +130,7 @@ V = d_eval["v"]
 # ---- 2. Tuning: the same effort for every controller ----------------------
 # 12 candidates each, scored on RUNS_TUNE runs of the robust evaluation
 # distribution, with a seed the evaluation does not use: the largest success rate, then the
-# smallest median error after tf. Switching gains (v, k) = the designed V.
+# smallest median error after tf (2 digits), then the smallest median chattering. Switching gains (v, k) = the designed V.
 TUNE_SCEN = ROBUST
 # The sweeps: the robust distribution at the bus's conditions.
 SWEEP_SCEN = ["--m1", M1, "--m2", M2, "--ud-scale", UD, "--q0-spread", "0.2", "--dq0-spread", "0.3",
@@ -149,7 +150,8 @@ for law, cs in cands.items():
     best, table = None, []
     for c in cs:
         rows = mc("tune", c, RUNS_TUNE, SEED_TUNE, TUNE_SCEN)
-        score = (frac(rows, "converged"), -med(rows, "max_e_after_tf"))
+        # Errors compared to two significant digits: closer is noise.
+        score = (frac(rows, "converged"), -float(f"{med(rows, 'max_e_after_tf'):.2g}"), -med(rows, "chatter"))
         table.append((c, score, med(rows, "peak_u"), med(rows, "chatter")))
         if best is None or score > best[1]:
             best = (c, score)
@@ -239,6 +241,7 @@ for d, ax in enumerate(axs):
     ax.semilogy(rates, [med([r for r in rows if r["delay"] == d and r["rate_hz"] == f], "e_tf") for f in rates],
                 "s--", color=COLORS["ftsmc"], label="ftsmc |e(tf)|")
     ax.set_xscale("log")
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
     ax.set_xticks(rates)
     ax.set_xticklabels(["500", "1k", "2k"])
     ax.set_title(f"delay {d} samples")
@@ -292,6 +295,7 @@ def row_stats(rows):
         "ea": med(rows, "max_e_after_tf"), "ea95": pct(rows, "max_e_after_tf", 0.95),
         "tc": med(rows, "t_converge"), "rms": med(rows, "rms_u"), "peak95": pct(rows, "peak_u", 0.95),
         "peak": med(rows, "peak_u"),
+        "tcspread": pct(rows, "t_converge", 0.95) - pct(rows, "t_converge", 0.05),
         "chat": med(rows, "chatter"), "bound": 100 * frac(rows, "sliding_bound_ok"),
         "sat": 100 * st.mean(r["sat_frac"] for r in rows),
         "faults": sum(1 for r in rows if r["fault"] != "none"),
@@ -326,18 +330,25 @@ paper_ft = S[("paper", "ftsmc")]
 rob = {law: S[("robust", law)] for law in LAWS}
 nod = {law: S[("no-delay", law)] for law in LAWS}
 w("## Verdict\n")
-best_other = max((law for law in LAWS if law != "ftsmc"), key=lambda l: rob[l]["succ"])
-w(f"- **Where the paper's law wins:** it is the only law with a convergence time that holds by design: "
-  f"median |e(tf)| {g(nod['ftsmc']['e_tf'])} rad without delay at tf = 5 s for every initial state, and "
-  f"{g(nod['ftsmc']['succ'])} % of {RUNS} runs converged over the ±50 % mass interval without delay "
-  f"(CTC-PD {g(nod['ctc-pd']['succ'])} %, BL-SMC {g(nod['bl-smc']['succ'])} %, NTSMC alone "
-  f"{g(nod['ntsmc']['succ'])} %), with a median peak torque of {g(nod['ftsmc']['peak'])} N m against "
-  f"{g(nod['ctc-pd']['peak'])} / {g(nod['bl-smc']['peak'])} / {g(nod['ntsmc']['peak'])} N m.")
-w(f"- **Where it does not:** with 0-2 samples of delay and 500-2000 Hz (robust scenario) it converges in "
-  f"{g(rob['ftsmc']['succ'])} % of runs against {g(rob[best_other]['succ'])} % for {best_other}; "
-  f"its chattering index is {g(rob['ftsmc']['chat'])} N m/s (median) against "
-  f"{g(rob['ctc-pd']['chat'])} for CTC-PD and {g(rob['bl-smc']['chat'])} for BL-SMC, and two samples of "
-  f"delay cost it most (figure 2).")
+# Per metric and scenario: is the paper's law the best of the four? (The
+# verdict is computed, not typed: it names the winner and both numbers.)
+METRICS = [("succ", "converged runs", "%", True), ("e_tf", "median |e(tf)|", "rad", False),
+           ("ea", "median max |e| after tf", "rad", False), ("tcspread", "spread of t_conv (p95 - p5)", "s", False),
+           ("peak", "median peak torque", "N m", False), ("sat", "time at the torque limit", "%", False),
+           ("rms", "median RMS torque", "N m", False), ("chat", "median chattering", "N m/s", False)]
+wins, losses = [], []
+for sname in ("no-delay", "robust"):
+    for key, label, unit, higher in METRICS:
+        vals = {law: S[(sname, law)][key] for law in LAWS}
+        best = max(vals, key=vals.get) if higher else min(vals, key=vals.get)
+        if best == "ftsmc":
+            runner = (max if higher else min)((v for l, v in vals.items() if l != "ftsmc"))
+            other = [l for l in LAWS if l != "ftsmc" and vals[l] == runner][0]
+            wins.append(f"{label} {g(vals['ftsmc'])} {unit} vs {g(runner)} ({other}) [{sname}]")
+        else:
+            losses.append(f"{label} {g(vals['ftsmc'])} {unit} vs {g(vals[best])} ({best}) [{sname}]")
+w("- **Where the paper's law is the best of the four:** " + ("; ".join(wins) if wins else "nowhere") + ".")
+w("- **Where it is not:** " + ("; ".join(losses) if losses else "nowhere") + ".")
 w(f"- **Gain design:** over m1 ∈ [{M1.replace(':', ', ')}] kg, m2 ∈ [{M2.replace(':', ', ')}] kg and "
   f"|u_d| ≤ (0.6, 0.4) N m the design needs v > {g(d_eval['v_bound'], 4)} rad/s²; margin 1.2 gives "
   f"v = {g(V, 4)}. For the paper's masses alone it gives v_bound = {g(d_paper['v_bound'], 4)}, "
@@ -351,7 +362,7 @@ w(f"(±{LIMIT:g} N m per joint at the plant; the torque figures are of the torqu
 w("sampling, delay, measurement noise and initial states (run i of every law draws the same plant and")
 w("loop from the seed). The baselines are in `firmware/include/ftsmc/baselines.hpp` (float, no heap,")
 w("validated parameters, zero torque on any fault) and in `ftsmc-sim --law ctc-pd|bl-smc|ntsmc`.\n")
-w("| law | law | tuned parameters |")
+w("| law | form | tuned parameters |")
 w("|---|---|---|")
 desc = {
     "ftsmc": "TVSMC (31)/(32) to tf = 5 s, then NTSMC; bumpless NTSMC layer",
@@ -365,7 +376,8 @@ w("")
 w(f"**Tuning effort, the same for each:** 12 candidates per law (ftsmc: eps × layer-dt; CTC-PD: ωn, ζ = 1;")
 w(f"BL-SMC: λ × φ; NTSMC: K × eps), each scored on {RUNS_TUNE} runs of the distribution of the")
 w(f"robust scenario below (delay 0-2, 500-2000 Hz, noise), seed {SEED_TUNE} (the evaluation uses {SEED_EVAL}).")
-w("Score: the largest share of converged runs, then the smallest median error after tf. The switching")
+w("Score: the largest share of converged runs, then the smallest median error after tf (to two")
+w("significant digits), then the smallest median chattering. The switching")
 w(f"gains of the three sliding-mode laws (v, k) are the designed v = {g(V, 4)} (section 2), so none gets a")
 w("larger gain than the design gives. n, T, tf stay the paper's (3, 1 s, 5 s): they are the specification.")
 w("Candidates and scores:\n")
@@ -399,7 +411,7 @@ w("the ideal motion (boundary layer, delay, noise: the measured d includes the c
 w("and initial states other than x0 (the motion is nonlinear in x0; the design also evaluates the 16")
 w("corners of the x0 box, which is not a proof). That is what the margin is for, and what the Monte Carlo")
 w("measures.\n")
-w("| interval | |u_d| bound [N m] | bound per joint [rad/s²] | v_bound | v (margin 1.2) | worst at | peak ideal torque [N m] |")
+w("| interval | \\|u_d\\| bound [N m] | bound per joint [rad/s²] | v_bound | v (margin 1.2) | worst at | peak ideal torque [N m] |")
 w("|---|---|---|---|---|---|---|")
 for name, d in (("evaluation: m ±50 %, x0 box", d_eval), ("paper's masses (0.5, 0.8)", d_paper),
                 ("paper's masses ±20 %", d_paper_box)):
