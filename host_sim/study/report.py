@@ -252,8 +252,10 @@ save(fig, "error_vs_rate_delay.png")
 
 fig, axs = plt.subplots(1, 2, figsize=(8, 3.2))
 for law in ("ftsmc", "ntsmc"):
-    axs[0].loglog(eps_vals, [med(rs, "peak_u") for _, rs in eps_rows[law]], "o-", color=COLORS[law], label=law)
+    axs[0].semilogx(eps_vals, [med(rs, "peak_u") for _, rs in eps_rows[law]], "o-", color=COLORS[law], label=law)
     axs[1].loglog(eps_vals, [med(rs, "chatter") for _, rs in eps_rows[law]], "o-", color=COLORS[law], label=law)
+axs[0].axhline(LIMIT, color="gray", lw=0.8, ls=":", label="torque limit")
+axs[0].set_ylim(0, LIMIT * 1.1)
 axs[0].set_ylabel("median peak |u| [N m]")
 axs[1].set_ylabel("median chattering [N m/s]")
 for ax in axs:
