@@ -23,3 +23,9 @@ set_tests_properties(FirmwareSourcesAreFloatOnlyAndHeapFree PROPERTIES LABELS un
 add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
+
+# ftsmc-study: reproducible CSV bytes across thread counts, the design's
+# --check-v verdict both ways, bad flags refused.
+add_test(NAME StudyCliIsReproducibleAndChecksV
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_cli.sh $<TARGET_FILE:ftsmc-study>)
+set_tests_properties(StudyCliIsReproducibleAndChecksV PROPERTIES LABELS unit)
