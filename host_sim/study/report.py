@@ -317,8 +317,8 @@ def header_defaults():
     src = open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../firmware/include/ftsmc/baselines.hpp")).read()
     get = lambda name: float(re.search(r"float " + name + r" = ([0-9.e+-]+)f;", src).group(1))
     return {"ctc-pd": {"--ctc-wn": get("wn_radps"), "--ctc-zeta": get("zeta")},
-            "bl-smc": {"--bl-lambda": get("lambda_radps"), "--bl-phi": get("phi_radps")},
-            "ntsmc": {"--K": get("K"), "--eps": get("eps")}}
+            "bl-smc": {"--bl-lambda": get("lambda_radps"), "--bl-phi": get("phi_radps"), "--bl-k": get("k_radps2")},
+            "ntsmc": {"--K": get("K"), "--eps": get("eps"), "--v": get("v")}}
 wall, cpu_children = COST
 L = []
 w = L.append
