@@ -5,8 +5,10 @@ add_executable(ftsmc_unit_tests
   law_test.cpp
   validate_test.cpp
   closed_loop_test.cpp
-  law_robustness_test.cpp)
-target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore GTest::gtest_main)
+  law_robustness_test.cpp
+  baselines_test.cpp
+  study_test.cpp)
+target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore ftsmc::study GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The CLI refuses each invalid parameter with exit 2 and writes nothing.
@@ -32,3 +34,9 @@ target_link_libraries(ftsmc_hal_unit_tests PRIVATE ftsmc::fdcan ftsmc::firmware 
   ftsmc::drive_core Threads::Threads GTest::gtest_main)
 target_compile_options(ftsmc_hal_unit_tests PRIVATE -Wall -Wextra -Werror)
 gtest_discover_tests(ftsmc_hal_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# ftsmc-study: reproducible CSV bytes across thread counts, the design's
+# --check-v verdict both ways, bad flags refused.
+add_test(NAME StudyCliIsReproducibleAndChecksV
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_cli.sh $<TARGET_FILE:ftsmc-study>)
+set_tests_properties(StudyCliIsReproducibleAndChecksV PROPERTIES LABELS unit)
