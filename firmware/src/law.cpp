@@ -151,7 +151,8 @@ NominalConstants nominal_constants(const TwoLinkParams& p) {
 // with sin_cos(theta) and sin_cos(phi) computed once each (model.cpp takes
 // four sin_cos calls, 81 instructions each on the M4F) and
 // cos(theta + phi) = cos theta cos phi - sin theta sin phi.
-DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q, const Vec2& dq) {
+__attribute__((always_inline)) inline DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q,
+                                                          const Vec2& dq) {
   const SinCos t1 = sin_cos(q[0]);
   const SinCos t2 = sin_cos(q[1]);
   const float m12 = k.m22 + k.m2l1l2 * t2.cos;
@@ -161,6 +162,16 @@ DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q, const Vec2& dq)
   return {Mat2{k.m11_0 + k.m11_c2 * t2.cos, m12, m12, k.m22},
           Vec2{-h * dq[1] * dq[0] + -h * (dq[0] + dq[1]) * dq[1], h * dq[0] * dq[0]},
           Vec2{k.g1 * t1.cos * k.g + g2, g2}};
+}
+
+// M0(q) b + C0(q, dq) dq + G0(q): the torque for the bracket b, with the
+// same operations as dynamics() (and bit-identical to it). Kept out of line
+// so that the DynamicsTerms temporaries live in this small frame, not in
+// step()'s (the control cycle's stack budget, 512 B, includes step()).
+__attribute__((noinline)) Vec2 nominal_torque(const NominalConstants& k, const Vec2& q,
+                                              const Vec2& dq, const Vec2& b) {
+  const DynamicsTerms d = dynamics(k, q, dq);
+  return d.M * b + d.Cdq + d.G;
 }
 
 }  // namespace
@@ -286,8 +297,7 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
   }
   const Vec2 sat_s = sat(sv, eps);
   // M0 (accel - v sat(S)) + C0 dq + G0.
-  const DynamicsTerms d = dynamics(s.nominal, m.q_rad, m.dq_radps);
-  const Vec2 torque = d.M * (accel - sat_s * p.v) + d.Cdq + d.G;
+  const Vec2 torque = nominal_torque(s.nominal, m.q_rad, m.dq_radps, accel - sat_s * p.v);
   // Built in the caller's slot (a prvalue: no copy, no memset of a
   // default-constructed Command).
   if (!is_finite(torque) || !is_finite(sv)) {
