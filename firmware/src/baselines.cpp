@@ -1,5 +1,7 @@
 #include "ftsmc/baselines.hpp"
 
+#include "ftsmc/fastmath.hpp"
+
 #include <cmath>
 #include <cstring>
 
@@ -90,8 +92,8 @@ law::Command begin(bool params_ok, const Limits& l, const law::Measurement& m,
 // u = M0 accel + C0 dq + G0, with the final non-finite guard of law::step.
 void finish(law::Command& c, const TwoLinkParams& nominal, const law::Measurement& m,
             const Vec2& accel) {
-  c.torque_Nm = inertia(nominal, m.q_rad) * accel +
-                coriolis(nominal, m.q_rad, m.dq_radps) * m.dq_radps + gravity(nominal, m.q_rad);
+  // The law's nominal-model torque (law.hpp): the same M0, C0, G0 bits as ftsmc.
+  c.torque_Nm = law::nominal_torque(law::nominal_constants(nominal), m.q_rad, m.dq_radps, accel);
   if (!is_finite(c.torque_Nm) || !is_finite(c.s) || !is_finite(c.sat_s)) {
     c.fault = law::Fault::kNonFiniteTorque;
     c.phase = law::Phase::kDisarmed;
@@ -143,14 +145,14 @@ law::Command step(const NtsmcParams& p, const law::Measurement& m, const RefSamp
   // The arithmetic of law::step's NTSMC branch, operation for operation, so
   // that the two agree bit for bit (BaselinesTest.NtsmcMatchesThePaperLawAfterTf).
   const float beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
-  const float two_minus_beta =
-      static_cast<float>(2 * p.beta_p2 - p.beta_p1) / static_cast<float>(p.beta_p2);
+  // 2 - beta = (2 p2 - p1) / p2 as the law's exact rational exponent.
+  const RatioExponent two_minus_beta = make_ratio_exponent(p.beta_p2 - (p.beta_p1 - p.beta_p2), p.beta_p2);
   const float inv_k_beta = 1.0f / (p.K * beta);
   Vec2 accel;
   for (int i = 0; i < 2; ++i) {
     const float a = abs_f(c.derror_radps[i]);
     const float sg = sign_f(c.derror_radps[i]);
-    const float a_2mb = a > 0.0f ? std::pow(a, two_minus_beta) : 0.0f;
+    const float a_2mb = a > 0.0f ? pow_ratio(a, two_minus_beta) : 0.0f;
     const float a_b = a > 0.0f ? (a * a) / a_2mb : 0.0f;
     c.s[i] = c.error_rad[i] + p.K * a_b * sg;
     accel[i] = ref.ddq_radps2[i] - sg * a_2mb * inv_k_beta;

@@ -134,6 +134,8 @@ Vec2 sat(const Vec2& s, float eps) {
   return {s[0] / (abs_f(s[0]) + eps), s[1] / (abs_f(s[1]) + eps)};
 }
 
+}  // namespace
+
 NominalConstants nominal_constants(const TwoLinkParams& p) {
   // The products of model.cpp, in its order of operations.
   NominalConstants k;
@@ -146,6 +148,8 @@ NominalConstants nominal_constants(const TwoLinkParams& p) {
   k.g = p.g_mps2;
   return k;
 }
+
+namespace {
 
 // model.hpp's inertia(), coriolis() * dq and gravity() from the constants,
 // with sin_cos(theta) and sin_cos(phi) computed once each (model.cpp takes
@@ -168,13 +172,13 @@ __attribute__((always_inline)) inline DynamicsTerms dynamics(const NominalConsta
 // same operations as dynamics() (and bit-identical to it). Kept out of line
 // so that the DynamicsTerms temporaries live in this small frame, not in
 // step()'s (the control cycle's stack budget, 512 B, includes step()).
+}  // namespace
+
 __attribute__((noinline)) Vec2 nominal_torque(const NominalConstants& k, const Vec2& q,
                                               const Vec2& dq, const Vec2& b) {
   const DynamicsTerms d = dynamics(k, q, dq);
   return d.M * b + d.Cdq + d.G;
 }
-
-}  // namespace
 
 bool same_params(const Params& a, const Params& b) {
   const uint32_t d =

@@ -192,6 +192,11 @@ struct NominalConstants {
   float g2 = 0.0f;      // m2 l2 (times cos(theta + phi), times g)
   float g = 0.0f;
 };
+NominalConstants nominal_constants(const TwoLinkParams& p);
+// M0(q) b + C0(q, dq) dq + G0(q) from the constants: the law's nominal
+// model torque for the bracket b (two sin_cos). The baselines use it too,
+// so every controller computes its torque through the same model.
+Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, const Vec2& b);
 
 // Latched by arm() at t = 0 (paper-notes 10): alpha(t) = A t^2 + B t + D with
 // D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
