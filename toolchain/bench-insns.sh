@@ -6,9 +6,13 @@
 #     -singlestep, instructions between marker functions
 #  2. min/mean/max per phase over the full 10 s closed-loop run: SysTick
 #     under -icount (deterministic instruction clock), checked against 1.
+#  3. the whole firmware per control cycle: the control-task image
+#     (ControlTask + CANopen + law on SysTick) over its 10 s run, per phase,
+#     min/mean/max (the mean's budget is enforced by ctest -L mcu).
 # Besides the tables, one line per phase for scripts:
 #   step <phase> <instructions>                         (1., net of the bracket)
 #   step_closed_loop <phase> <steps> <min> <mean> <max> (2.)
+#   cycle <phase> <mean instructions per whole cycle>   (3.)
 # with <phase> one of tvsmc_alpha (t <= T), tvsmc (T < t <= tf), ntsmc (t > tf),
 # e.g. `toolchain/bench-insns.sh | awk '$1 == "step" {print $2, $3}'`.
 # The budget (toolchain/budgets.txt step_insns_max) is enforced by
@@ -24,3 +28,7 @@ $py "$checks" --mcu-build "$build" trace --image "$build/toolchain/ftsmc-mcu-ben
 echo
 echo "== 2. closed loop, every step (SysTick + -icount) =="
 $py "$checks" --mcu-build "$build" bench --image "$build/toolchain/ftsmc-mcu-bench.elf"
+echo
+echo "== 3. the whole firmware per control cycle (control-task image, SysTick + -icount) =="
+echo "(SYNC sent; both TPDO1 decoded and checked; law step; both RPDO1 encoded; heartbeats when due)"
+$py "$checks" --mcu-build "$build" cycles --image "$build/toolchain/ftsmc-mcu-task-image.elf"

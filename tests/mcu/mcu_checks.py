@@ -572,6 +572,28 @@ def task_cycle_figures(target, shift):
     return rows
 
 
+def cmd_cycles(args):
+    """Instructions per whole control cycle per phase (the control-task image
+    under -icount), for toolchain/bench-insns.sh: one `cycle <phase> <mean>`
+    line per phase. A figure; the budget is enforced by the `task` check."""
+    need_cross(args, args.image)
+    need_qemu(args)
+    rc, out = run_qemu(args, args.image, ["-icount", "shift=%d,sleep=off" % TASK_SHIFT])
+    target = parse_summary(out)
+    if rc != 0 or "cycle_tvsmc.n" not in target:
+        print(out)
+        print("FAIL: control-task image exit status %d" % rc)
+        return 1
+    names = {"cycle_tvsmc_reaching": "tvsmc_alpha", "cycle_tvsmc": "tvsmc", "cycle_ntsmc": "ntsmc"}
+    print("%-12s %6s %8s %8s %8s" % ("phase", "cycles", "min", "mean", "max"))
+    rows = task_cycle_figures(target, TASK_SHIFT)
+    for name, (n, mn, mean, mx) in rows.items():
+        print("%-12s %6d %8.0f %8.0f %8.0f" % (names[name], n, mn, mean, mx))
+    for name, (n, mn, mean, mx) in rows.items():
+        print("cycle %s %.0f" % (names[name], mean))
+    return 0
+
+
 def deepest_from(args, image, ci_dirs, root_rx):
     ci_frames, ci_edges = parse_ci(ci_dirs)
     od_frames, od_calls, indirect = objdump_graph(args.objdump, image)
@@ -770,8 +792,10 @@ def main():
     s.add_argument("--size", default="arm-none-eabi-size")
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
+    s = sub.add_parser("cycles")
+    s.add_argument("--image", required=True)
     args = ap.parse_args()
-    return {"footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
+    return {"cycles": cmd_cycles, "footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
 
 
