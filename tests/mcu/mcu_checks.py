@@ -68,13 +68,15 @@ def parse_summary(text):
 
 
 # Tolerances (docs/mcu.md, "Host vs target"). The same float code runs on
-# both ISAs with -ffp-contract=off; what differs is libm (glibc against
-# newlib's fdlibm ports, each within about one ulp): expf and powf in the law,
-# sinf in the scenario's plant (trig in the law is ftsmc::sin_cos). The
-# yardstick is the host run with every libm result moved by +-1 ulp
-# (ftsmc-mcu-scenario-host-ulp). The tolerances below were set for an earlier
-# chattering case (v = 20, paper layers) and are much wider than the spread
-# of the current cases; measured figures in docs/mcu.md, "Host vs target".
+# both ISAs with -ffp-contract=off, and neither the law nor the scenario
+# calls libm any more (trig, e^x and the NTSMC power are ftsmc::sin_cos,
+# exp_f, pow_ratio), so the ctest entry also demands bit-identical fields
+# (--require-bit-identical). The tolerances remain for builds that differ on
+# purpose (FMA contraction). The yardstick is the host run with every result
+# of those elementary functions moved by +-1 ulp (ftsmc-mcu-scenario-host-ulp).
+# The tolerances below were set for an earlier chattering case (v = 20, paper
+# layers) and are much wider than the spread of the current cases; measured
+# figures in docs/mcu.md, "Host vs target".
 EXACT = ("steps", "fault", "fault_name", "fault_step", "plant_ok", "exit_status",
          "t_final_s", "v", "ftsmc_mcu_summary")
 TOL = [  # (key regex, absolute, relative)
@@ -85,7 +87,9 @@ TOL = [  # (key regex, absolute, relative)
 ]
 
 
-def compare(host, target):
+def compare(host, target, quantum=lambda base: 0.0):
+    """`quantum(base key)`: an absolute allowance added to the tolerance for
+    fields that are measured through an integer wire unit."""
     fails, rows, identical = [], [], 0
     keys = sorted(set(host) | set(target))
     for k in keys:
@@ -102,7 +106,7 @@ def compare(host, target):
         identical += 1 if h == t else 0
         for rx, atol, rtol in TOL:
             if re.fullmatch(rx, base):
-                tol = max(atol, rtol * abs(h))
+                tol = max(atol, rtol * abs(h)) + quantum(base)
                 d = abs(t - h)
                 rows.append((k, h, t, d, tol))
                 if d > tol:
@@ -126,6 +130,10 @@ def cmd_scenario(args):
     for k, h, t, d, tol in rows:
         print("%-32s %16.9g %16.9g %10.3g %10.3g" % (k, h, t, d, tol))
     print("bit-identical fields: %d of %d" % (ident, n))
+    if args.require_bit_identical and ident != n:
+        fails.append("%d of %d fields differ; with -ffp-contract=off on both sides and no libm in "
+                     "the scenario, host and target must agree bit for bit (--require-bit-identical)"
+                     % (n - ident, n))
     if rc_t != 0:
         fails.append("target exit status %d (expected 0: bounded-v case without fault)" % rc_t)
     if rc_h != 0:
@@ -157,9 +165,10 @@ FORBIDDEN = [
     (r"_ZTI.*|_ZTS.*|__dynamic_cast", "RTTI"),
     (r"printf|_printf_r|_vfprintf_r|puts|_write|_write_r", "stdio"),
 ]
-# __errno: referenced only by newlib's libm wrappers on their error branches
-# (expf: x > 88.72 or x < -103.97; powf: domain/overflow); the law keeps
-# |q~| <= 10 so those branches are cold. Any other referrer fails.
+# __errno: may be referenced only by newlib's libm wrappers on their error
+# branches (expf: x > 88.72 or x < -103.97; powf: domain/overflow). The law
+# no longer calls them (the images have no __errno at all); any other
+# referrer fails.
 ERRNO_ALLOWED_CALLERS = {"expf", "powf", "sinf", "cosf", "__math_err", "__math_oflowf",
                          "__math_uflowf", "__math_invalidf", "__math_divzerof"}
 
@@ -434,18 +443,44 @@ def cmd_trace(args):
     print("\ninstructions between the markers (QEMU -singlestep exec trace):")
     empty = counts.get(0, 0)
     for i in sorted(counts):
-        top = ", ".join("%s %d" % (s, c) for s, c in funcs[i].most_common(6))
+        top = ", ".join("%s %d" % (s, c) for s, c in funcs[i].most_common(8))
         print("  %-26s %6d  (net of bracket %d: %d)   %s" %
               (names[i] if i < len(names) else str(i), counts[i], empty, counts[i] - empty, top))
     bad = [s for s in ("__errno", "malloc", "_malloc_r", "_sbrk", "__cxa_pure_virtual") if executed[s]]
     if len(counts) < 5:
         print("FAIL: expected 5 marker brackets, found %d" % len(counts))
         return 1
-    if bad:
-        print("FAIL: executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad))
-        return 1
-    print("__errno executed: 0 times")
-    return 0
+    # One parseable line per phase: "step <phase> <instructions>", net of the bracket.
+    print("\nnet instructions, one synthetic call (key phase instructions):")
+    steps = {}
+    for i, key in ((1, "tvsmc_alpha"), (2, "tvsmc"), (3, "ntsmc")):
+        steps[key] = counts[i] - empty
+        print("step %s %d" % (key, steps[key]))
+    print("reference %d" % (counts[4] - empty))
+    fails = ["executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad)] if bad else []
+    if not bad:
+        print("__errno executed: 0 times")
+    fails += check_step_budget(args, steps, "synthetic call")
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
+def check_step_budget(args, steps, what):
+    """steps: phase -> instructions. Fails against step_insns_max of --budgets."""
+    if not args.budgets:
+        return []
+    bud = read_budgets(args.budgets).get("step_insns_max")
+    if bud is None:
+        return ["%s has no step_insns_max" % args.budgets]
+    fails = []
+    for k, v in steps.items():
+        if v > bud:
+            fails.append("step %s: %d instructions (%s) exceed the budget %d (%s)" %
+                         (k, v, what, bud, args.budgets))
+    print("budget: step_insns_max %d per step, every phase (%s): %s" %
+          (bud, what, "exceeded" if fails else "met"))
+    return fails
 
 
 def cmd_bench(args):
@@ -471,18 +506,242 @@ def cmd_bench(args):
           (shift, ticks_per_insn))
     print("instructions per call over the whole closed-loop run (bounded-v case, 10 s at 1 kHz)")
     print("%-28s %7s %9s %9s %9s" % ("phase", "steps", "min", "mean", "max"))
-    for name, key in (("TVSMC, alpha active (t<=T)", "run_tvsmc_reaching"), ("TVSMC, T<t<=tf", "run_tvsmc"),
-                      ("NTSMC, t>tf", "run_ntsmc"), ("PaperReference::sample", "run_reference")):
+    maxima, fails = {}, []
+    for name, key, short in (("TVSMC, alpha active (t<=T)", "run_tvsmc_reaching", "tvsmc_alpha"),
+                             ("TVSMC, T<t<=tf", "run_tvsmc", "tvsmc"),
+                             ("NTSMC, t>tf", "run_ntsmc", "ntsmc"),
+                             ("PaperReference::sample", "run_reference", None)):
         n = vals[key + "_n"]
         if n == 0:
             print("%-28s %7d %9s %9s %9s" % (name, 0, "-", "-", "-"))
+            if short:
+                fails.append("no closed-loop step in phase %s" % short)
             continue
         tot = vals[key + "_sum_ticks_lo"] + (vals[key + "_sum_ticks_hi"] << 32)
         conv = lambda t: t / ticks_per_insn - over
         print("%-28s %7d %9.0f %9.0f %9.0f" % (name, n, conv(vals[key + "_min_ticks"]),
                                                 conv(tot / n), conv(vals[key + "_max_ticks"])))
+        if short:
+            maxima[short] = (n, conv(vals[key + "_min_ticks"]), conv(tot / n),
+                             conv(vals[key + "_max_ticks"]))
     print("(measurement overhead of %.0f instructions subtracted)" % over)
+    # One parseable line per phase: "step_closed_loop <phase> <steps> <min> <mean> <max>".
+    print("\nclosed loop, per phase (key phase steps min mean max):")
+    for k, (n, lo, mean, hi) in maxima.items():
+        print("step_closed_loop %s %d %.0f %.0f %.0f" % (k, n, lo, mean, hi))
+    fails += check_step_budget(args, {k: round(v[3]) for k, v in maxima.items()},
+                               "closed-loop maximum")
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
+# ---------- the control task on the target ----------
+
+# The task's summaries are the controller's view: measured through the
+# wire's integer units (ftsmc/wire_units.hpp). A libm difference of an ulp
+# in the state can move a sample across a rounding boundary: one LSB, and
+# never more, is added to the host-vs-target tolerance of those fields.
+WIRE_POSITION_LSB_RAD = 2.0 * 3.14159265358979 / 65536  # 0x6064, 2^16 counts/rev
+WIRE_VELOCITY_LSB_RADPS = 1e-4                           # 0x606C
+
+
+def task_quantum(base):
+    if re.fullmatch(r"de_tf_\d", base):
+        return WIRE_VELOCITY_LSB_RADPS
+    if re.fullmatch(r"(e_tf|e_final|q_final|max_abs_e_after_tf)_\d", base):
+        return WIRE_POSITION_LSB_RAD
+    return 0.0
+
+
+TASK_SHIFT = 3  # -icount: 8 ns per instruction, 125 000 instructions per 1 ms period
+
+
+def task_cycle_figures(target, shift):
+    """Instructions per whole control cycle, per phase, from the image's
+    SysTick readings under -icount (ticks * 40 ns / 2^shift ns)."""
+    per_tick = 40.0 / (1 << shift)
+    overhead = 2 * int(target.get("meter.empty_bracket_ticks", "0"))  # two working polls per cycle
+    rows = {}
+    for name in ("cycle_tvsmc_reaching", "cycle_tvsmc", "cycle_ntsmc"):
+        n = int(target[name + ".n"])
+        tot = int(target[name + ".sum_ticks_lo"]) + (int(target[name + ".sum_ticks_hi"]) << 32)
+        conv = lambda t: max(0.0, (t - overhead) * per_tick)
+        rows[name] = (n, conv(int(target[name + ".min_ticks"])), conv(tot / n) if n else 0.0,
+                      conv(int(target[name + ".max_ticks"])))
+    return rows
+
+
+def cmd_cycles(args):
+    """Instructions per whole control cycle per phase (the control-task image
+    under -icount), for toolchain/bench-insns.sh: one `cycle <phase> <mean>`
+    line per phase. A figure; the budget is enforced by the `task` check."""
+    need_cross(args, args.image)
+    need_qemu(args)
+    rc, out = run_qemu(args, args.image, ["-icount", "shift=%d,sleep=off" % TASK_SHIFT])
+    target = parse_summary(out)
+    if rc != 0 or "cycle_tvsmc.n" not in target:
+        print(out)
+        print("FAIL: control-task image exit status %d" % rc)
+        return 1
+    names = {"cycle_tvsmc_reaching": "tvsmc_alpha", "cycle_tvsmc": "tvsmc", "cycle_ntsmc": "ntsmc"}
+    print("%-12s %6s %8s %8s %8s" % ("phase", "cycles", "min", "mean", "max"))
+    rows = task_cycle_figures(target, TASK_SHIFT)
+    for name, (n, mn, mean, mx) in rows.items():
+        print("%-12s %6d %8.0f %8.0f %8.0f" % (names[name], n, mn, mean, mx))
+    for name, (n, mn, mean, mx) in rows.items():
+        print("cycle %s %.0f" % (names[name], mean))
     return 0
+
+
+def deepest_from(args, image, ci_dirs, root_rx):
+    ci_frames, ci_edges = parse_ci(ci_dirs)
+    od_frames, od_calls, indirect = objdump_graph(args.objdump, image)
+    roots = [f for f in od_frames if re.fullmatch(root_rx, f)]
+    if len(roots) != 1:
+        raise RuntimeError("expected one function matching %s in %s, found %r" % (root_rx, image, roots))
+
+    def frame(f):
+        return ci_frames[f][0] if f in ci_frames else od_frames.get(f, 0)
+
+    def callees(f):
+        return (od_calls.get(f, set()) | ci_edges.get(f, set())) & (set(od_frames) | set(ci_frames))
+
+    total, path = deepest(roots[0], frame, callees)
+    reach, todo = set(), [roots[0]]
+    while todo:
+        f = todo.pop()
+        if f not in reach:
+            reach.add(f)
+            todo.extend(callees(f))
+    return total, [(f, frame(f)) for f in path], sorted(reach & indirect), reach
+
+
+# Software 64-bit division (libgcc): ~100+ cycles a call on Cortex-M; the
+# cycle must not need it (hal::div_u64_by_small).
+SOFT_DIV64 = ("__aeabi_uldivmod", "__aeabi_ldivmod", "__udivmoddi4", "__divmoddi4")
+
+
+def cmd_task(args):
+    """The control-task image under QEMU against its host build: summaries
+    within the host-vs-target tolerance, the printed case's fault at the same
+    cycle, and the whole firmware's cost per cycle against the budgets."""
+    need_cross(args, args.image)
+    need_qemu(args)
+    extra = ["-icount", "shift=%d,sleep=off" % TASK_SHIFT]
+    if args.machine:
+        extra = ["-M", args.machine] + extra  # a later -M wins over QEMU_ARGS' mps2-an386
+    rc_t, out_t = run_qemu(args, args.image, extra)
+    print("machine: %s" % (args.machine or "mps2-an386"))
+    p = subprocess.run([args.host], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    rc_h, out_h = p.returncode, p.stdout.decode()
+    target_all, host = parse_summary(out_t), parse_summary(out_h)
+    target = {k: v for k, v in target_all.items() if not k.startswith(("cycle_", "meter.", "sizeof."))}
+    print("target exit status %d, host exit status %d" % (rc_t, rc_h))
+    fails, rows, ident, n = compare(host, target, task_quantum)
+    print("%-36s %16s %16s %10s %10s" % ("key", "host", "target", "|diff|", "tol"))
+    for k, h, t, d, tol in rows:
+        print("%-36s %16.9g %16.9g %10.3g %10.3g" % (k, h, t, d, tol))
+    print("bit-identical fields: %d of %d" % (ident, n))
+    if rc_t != 0 or rc_h != 0:
+        fails.append("exit status target %d host %d (expected 0: the bus case runs all its cycles)" % (rc_t, rc_h))
+    if target.get("task_paper.fault_name") != "law_fault" or target.get("task_paper.fault_detail") != "7":
+        fails.append("paper case: expected law_fault / error_out_of_range (7), got %r / %r"
+                     % (target.get("task_paper.fault_name"), target.get("task_paper.fault_detail")))
+    for case in ("task_paper", "task_bus"):
+        for k in ("tick_misses", "skipped_syncs", "drive_send_failures"):
+            if target.get(case + "." + k) != "0":
+                fails.append("%s.%s = %r: the target did not keep the 1 kHz period" % (case, k, target.get(case + "." + k)))
+    budgets = read_budgets(args.budgets)
+    if "cycle_tvsmc.n" in target_all:
+        cyc = task_cycle_figures(target_all, TASK_SHIFT)
+        print("\ninstructions per whole control cycle (SYNC sent; both TPDO1 decoded and checked; law step;")
+        print("both RPDO1 encoded; heartbeats when due), Cortex-M4F, QEMU -icount shift=%d:" % TASK_SHIFT)
+        print("%-22s %6s %8s %8s %8s %8s" % ("phase", "cycles", "min", "mean", "max", "budget"))
+        bud = budgets.get("cycle_insns_mean_max")
+        for name, (cnt, mn, mean, mx) in cyc.items():
+            print("%-22s %6d %8.0f %8.0f %8.0f %8s" % (name[6:], cnt, mn, mean, mx, bud))
+            if bud is not None and mean > bud:
+                fails.append("%s: mean %.0f instructions per cycle exceeds the budget %d" % (name, mean, bud))
+    else:
+        fails.append("the image printed no cycle figures")
+    try:
+        total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir,
+                                                    r"_ZN5ftsmc11ControlTask.*4pollEv")
+        div64 = sorted(reach & set(SOFT_DIV64))
+        print("software 64-bit division reachable from ControlTask::poll: %s" % (", ".join(div64) or "none"))
+        if div64:
+            fails.append("ControlTask::poll reaches %s" % ", ".join(div64))
+        print("\nworst-case stack of one poll() (a whole cycle's work), deepest path: %d B" % total)
+        for f, fr in path:
+            print("  %5d  %s" % (fr, f))
+        if indirect:
+            fails.append("indirect calls below ControlTask::poll: stack bound incomplete (%s)" % ", ".join(indirect))
+        b = budgets.get("cycle_stack_max")
+        if b is not None and total > b:
+            fails.append("cycle stack %d B exceeds the budget %d B" % (total, b))
+    except RuntimeError as e:
+        fails.append(str(e))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
+def section_sizes(size_tool, image):
+    p = subprocess.run([size_tool, "-A", image], stdout=subprocess.PIPE, check=True)
+    out = {}
+    for line in p.stdout.decode().splitlines():
+        f = line.split()
+        if len(f) >= 2 and f[0].startswith(".") and f[1].isdigit():
+            out[f[0]] = int(f[1])
+    return out
+
+
+# Cortex-M4F exception entry with the FP context (lazy stacking reserves it):
+# 8 core + 18 FP words (ARMv7-M ARM B1.5.7).
+EXCEPTION_FRAME_FP_BYTES = 104
+
+
+def cmd_footprint(args):
+    """The whole firmware as a board links it (footprint_main.cpp: ControlTask
+    + FDCAN driver + SysTick clock): flash, RAM, stack of a cycle and of the
+    interrupts on top, against toolchain/budgets.txt."""
+    need_cross(args, args.image)
+    budgets = read_budgets(args.budgets)
+    sec = section_sizes(args.size, args.image)
+    flash = sec.get(".isr_vector", 0) + sec.get(".text", 0) + sec.get(".data", 0)
+    ram = sec.get(".data", 0) + sec.get(".bss", 0)
+    fails = []
+    total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir, r"_ZN5ftsmc11ControlTask.*4pollEv")
+    isr = {}
+    for name in ("FDCAN1_IT0_IRQHandler", "SysTick_Handler"):
+        isr[name] = deepest_from(args, args.image, args.ci_dir, re.escape(name))[0]
+    worst_isr = max(isr.values())
+    figures = [
+        ("firmware_flash", flash, "text+rodata+data of %s (vectors and startup included)" % os.path.basename(args.image)),
+        ("firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
+        ("cycle_stack", total, "deepest stack below ControlTask::poll() (one poll does a cycle's work)"),
+    ]
+    print("%-16s %8s %8s  %s" % ("figure", "bytes", "budget", "what"))
+    for key, val, what in figures:
+        bud = budgets.get(key + "_max")
+        print("%-16s %8d %8s  %s" % (key, val, bud if bud is not None else "-", what))
+        if bud is not None and val > bud:
+            fails.append("%s = %d B exceeds the budget %d B" % (key, val, bud))
+    print("interrupts: " + ", ".join("%s %d B" % kv for kv in sorted(isr.items())) +
+          "; a cycle preempted by the deepest: %d + %d (FP exception frame) + %d = %d B"
+          % (total, EXCEPTION_FRAME_FP_BYTES, worst_isr, total + EXCEPTION_FRAME_FP_BYTES + worst_isr))
+    print("deepest path below poll():")
+    for f, fr in path:
+        print("  %5d  %s" % (fr, f))
+    if indirect:
+        fails.append("indirect calls below ControlTask::poll: %s" % ", ".join(indirect))
+    div64 = sorted(reach & set(SOFT_DIV64))
+    if div64:
+        fails.append("ControlTask::poll reaches %s" % ", ".join(div64))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
 
 
 def main():
@@ -493,6 +752,9 @@ def main():
     s = sub.add_parser("scenario")
     s.add_argument("--image", required=True)
     s.add_argument("--host", required=True)
+    s.add_argument("--require-bit-identical", action="store_true",
+                   help="fail unless every field is bit-identical (the law and the scenario call no "
+                        "libm; off for an FMA-contracted build, where the tolerances apply)")
     s = sub.add_parser("exitcode")
     s.add_argument("--image", required=True)
     s.add_argument("--expect", type=int, default=3)
@@ -512,11 +774,28 @@ def main():
     s.add_argument("--ci-dir", required=True)
     s = sub.add_parser("trace")
     s.add_argument("--image", required=True)
+    s.add_argument("--budgets", help="fail if a phase exceeds step_insns_max of this file")
     s = sub.add_parser("bench")
     s.add_argument("--image", required=True)
+    s.add_argument("--budgets", help="fail if a phase's maximum exceeds step_insns_max")
     s.add_argument("--shift", type=int, default=10)
+    s = sub.add_parser("task")
+    s.add_argument("--image", required=True)
+    s.add_argument("--host", required=True)
+    s.add_argument("--budgets", required=True)
+    s.add_argument("--objdump", default="arm-none-eabi-objdump")
+    s.add_argument("--ci-dir", action="append", required=True)
+    s.add_argument("--machine", default="", help="QEMU machine (default mps2-an386; mps2-an500 for Cortex-M7)")
+    s = sub.add_parser("footprint")
+    s.add_argument("--image", required=True)
+    s.add_argument("--budgets", required=True)
+    s.add_argument("--size", default="arm-none-eabi-size")
+    s.add_argument("--objdump", default="arm-none-eabi-objdump")
+    s.add_argument("--ci-dir", action="append", required=True)
+    s = sub.add_parser("cycles")
+    s.add_argument("--image", required=True)
     args = ap.parse_args()
-    return {"scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
+    return {"cycles": cmd_cycles, "footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
 
 

@@ -1,11 +1,14 @@
 add_executable(ftsmc_unit_tests
   math_test.cpp
+  fastmath_test.cpp
   model_test.cpp
   law_test.cpp
   validate_test.cpp
   closed_loop_test.cpp
-  law_robustness_test.cpp)
-target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore GTest::gtest_main)
+  law_robustness_test.cpp
+  baselines_test.cpp
+  study_test.cpp)
+target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore ftsmc::study GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The CLI refuses each invalid parameter with exit 2 and writes nothing.
@@ -16,8 +19,24 @@ set_tests_properties(CliRejectsEachInvalidParameter PROPERTIES LABELS unit)
 # firmware/ is float-only and heap-free, checked in its sources (the
 # compiler flags -Wdouble-promotion -Werror catch implicit promotions).
 add_test(NAME FirmwareSourcesAreFloatOnlyAndHeapFree
-  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh ${PROJECT_SOURCE_DIR}/firmware ${PROJECT_SOURCE_DIR}/hal/include)
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh ${PROJECT_SOURCE_DIR}/firmware ${PROJECT_SOURCE_DIR}/hal/include ${PROJECT_SOURCE_DIR}/hal/stm32g4)
 set_tests_properties(FirmwareSourcesAreFloatOnlyAndHeapFree PROPERTIES LABELS unit)
 add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
+
+# hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
+# against a register block and message RAM in memory (docs/fdcan.md).
+find_package(Threads REQUIRED)
+add_executable(ftsmc_hal_unit_tests spsc_ring_test.cpp board_test.cpp fdcan_test.cpp
+  fdcan_control_task_test.cpp)
+target_link_libraries(ftsmc_hal_unit_tests PRIVATE ftsmc::fdcan ftsmc::firmware ftsmc::hal
+  ftsmc::drive_core Threads::Threads GTest::gtest_main)
+target_compile_options(ftsmc_hal_unit_tests PRIVATE -Wall -Wextra -Werror)
+gtest_discover_tests(ftsmc_hal_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# ftsmc-study: reproducible CSV bytes across thread counts, the design's
+# --check-v verdict both ways, bad flags refused.
+add_test(NAME StudyCliIsReproducibleAndChecksV
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_cli.sh $<TARGET_FILE:ftsmc-study>)
+set_tests_properties(StudyCliIsReproducibleAndChecksV PROPERTIES LABELS unit)
