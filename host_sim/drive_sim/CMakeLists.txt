@@ -1,7 +1,7 @@
 # ftsmc-drive-sim: two CiA 402 joint drives + the true plant on one CAN
 # interface. The drive logic (drive_core) is a library so that the protocol
 # unit tests can run it over an in-memory bus.
-add_library(ftsmc_drive_core STATIC drive_core.cpp)
+add_library(ftsmc_drive_core STATIC drive_core.cpp inject.cpp)
 add_library(ftsmc::drive_core ALIAS ftsmc_drive_core)
 target_include_directories(ftsmc_drive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ftsmc_drive_core PUBLIC ftsmc::firmware ftsmc::plant)

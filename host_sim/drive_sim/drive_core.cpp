@@ -17,6 +17,7 @@ constexpr uint8_t kReasonHeartbeat = 3;
 constexpr uint8_t kReasonPosition = 4;
 constexpr uint8_t kReasonVelocity = 5;
 constexpr uint8_t kReasonNmt = 6;
+constexpr uint8_t kReasonSyncLost = 7;
 constexpr uint32_t kDeviceType = 0x00020192;  // CiA 402, servo drive
 constexpr uint32_t kRatedTorque_mNm = 10000;  // 0x6076: 10 N m
 }  // namespace
@@ -80,6 +81,34 @@ void DriveSim::reset_application(uint64_t now_us) {
     d.fault_reported = false;
   }
   (void)now_us;
+}
+
+uint64_t DriveSim::sync_watchdog_us() const {
+  // Only a real-time drive knows when the next SYNC is due; in lockstep SYNC
+  // comes as fast as the controller computes, with no period.
+  if (cfg_.lockstep || cfg_.sync_period_us == 0 || cfg_.sync_timeout_periods == 0) return 0;
+  return uint64_t{cfg_.sync_period_us} * cfg_.sync_timeout_periods;
+}
+
+void DriveSim::inject_reboot(int i) {
+  // One drive power-cycles: its 402 machine restarts (torque off), it
+  // forgets mode and target, and it announces itself with a boot-up frame.
+  Drive& d = d_[i];
+  d.cia402.reset();
+  d.cia402.power_up();
+  d.mode = 0;
+  d.rpdo_pending = false;
+  d.applied_Nm = 0.0;
+  d.target_raw = 0;
+  d.error_register = 0;
+  d.fault_reported = false;
+  log("node " + std::to_string(d.node) + ": injected reboot");
+  boot_up(i);
+}
+
+void DriveSim::inject_nmt(int i, NmtCommand c, uint64_t now_us) {
+  log("node " + std::to_string(d_[i].node) + ": injected local NMT command");
+  on_nmt(c, d_[i].node, now_us);
 }
 
 void DriveSim::emcy(int i, uint16_t code, uint8_t reason) {
@@ -186,6 +215,10 @@ void DriveSim::on_nmt(NmtCommand c, uint8_t target, uint64_t now_us) {
         boot_up(i);
         break;
       case NmtCommand::kResetCommunication:
+        // A drive that leaves operational must not keep its power stage on
+        // with nobody commanding it (issue 7: the arm fell 0.13 rad in 0.2 s):
+        // quick stop, as for NMT stop and pre-operational.
+        quick_stop(i, kEmcyCommunication, kReasonNmt, "NMT reset communication");
         d.rpdo_pending = false;
         boot_up(i);
         break;
@@ -272,7 +305,9 @@ void DriveSim::service(uint64_t now_us) {
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
     if (!d.cia402.torque_enabled()) continue;
-    if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
+    if (sync_watchdog_us() > 0 && started_ && now_us - last_sync_us_ > sync_watchdog_us()) {
+      quick_stop(i, kEmcyCommunication, kReasonSyncLost, "SYNC lost (no SYNC for the 0x1006 watchdog)");
+    } else if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
         now_us - last_ctrl_hb_us_ > uint64_t{cfg_.controller_heartbeat_timeout_ms} * 1000u) {
       quick_stop(i, kEmcyHeartbeatLost, kReasonHeartbeat, "controller heartbeat lost");
     } else if (cfg_.watchdog_ms > 0 && started_ &&

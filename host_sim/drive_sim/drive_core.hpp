@@ -43,6 +43,13 @@ struct DriveConfig {
   // ... or this long without an RPDO1 while enabled (catches a dead SYNC
   // producer, which the SYNC count cannot); 0 disables.
   uint32_t watchdog_ms = 500;
+  // SYNC watchdog (real time only): CiA 301 0x1006 communication cycle
+  // period [us] (0 = unknown: off) and how many periods without a SYNC make
+  // the drive quick-stop (EMCY 0x8100, reason 7). A dead controller stops
+  // its SYNCs with everything else, so this is what bounds the time its last
+  // torque stays applied: 5 periods = 5 ms at 1 kHz, instead of watchdog_ms.
+  uint32_t sync_period_us = 0;
+  uint32_t sync_timeout_periods = 5;
   double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
   double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
   double velocity_limit_radps = 50.0;  // |dq| beyond -> fault + EMCY
@@ -70,6 +77,12 @@ class DriveSim {
   uint64_t syncs() const { return syncs_; }
   uint64_t steps() const { return steps_; }
   uint32_t emcy_sent() const { return emcy_sent_; }
+  // Fault injection (inject.hpp): one drive power-cycles (boot-up, NMT
+  // pre-operational, torque off); or acts on a local NMT command as if it had
+  // come over the bus.
+  void inject_reboot(int i);
+  void inject_nmt(int i, canopen::NmtCommand c, uint64_t now_us);
+  int index_of_node(uint8_t node) const { return index_of(node); }
   // Applied torque over the current period.
   double applied_Nm(int i) const { return d_[i].applied_Nm; }
 
@@ -96,6 +109,7 @@ class DriveSim {
   void on_nmt(canopen::NmtCommand c, uint8_t target, uint64_t now_us);
   void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);
   void emcy(int i, uint16_t code, uint8_t reason);
+  uint64_t sync_watchdog_us() const;
   void quick_stop(int i, uint16_t code, uint8_t reason, const char* why);
   void fault(int i, uint16_t code, uint8_t reason, const char* why);
   void boot_up(int i);

@@ -6,10 +6,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <cmath>
 #include <string>
+#include <vector>
 
 #include "cli.hpp"
 #include "drive_core.hpp"
+#include "inject.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
 
 namespace {
@@ -28,12 +31,20 @@ const char* kUsage =
     "  --hb-timeout-ms N         controller heartbeat timeout, 0 = off [1000]\n"
     "  --watchdog-syncs N        SYNCs without RPDO before quick stop [10]\n"
     "  --watchdog-ms N           time without RPDO before quick stop, 0 = off [500]\n"
+    "  --sync-period-us N        CiA 301 0x1006 communication cycle period, 0 = off [1e6/rate-hz]\n"
+    "  --sync-timeout-periods N  real time: periods without SYNC before quick stop, 0 = off [5]\n"
     "  --torque-limit NM         drive torque limit [300]\n"
     "  --position-limit RAD      |q| limit -> fault + EMCY [6]\n"
     "  --velocity-limit RADPS    |dq| limit -> fault + EMCY [50]\n"
     "  --no-disturbance          plant without the paper's u_d(t)\n"
     "  --max-runtime S           exit after S seconds (safety net for tests) [0 = never]\n"
-    "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n";
+    "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n"
+    "  --inject NODE:CYCLE:KIND[:ARG]  fault injection on the TX path (repeatable; host_sim/drive_sim/inject.hpp):\n"
+    "                            drop[:N] delay:D dup dlc:L garbage jump:COUNTS cobid:NODE hbstop emcy:CODE\n"
+    "                            reboot preop sdo-silent exit; CYCLE = index of the node's TPDO1\n"
+    "  --seed N                  seed of the injected garbage bytes [1]\n"
+    "exit status: 0 stopped by SIGINT/SIGTERM or --max-runtime, 1 CAN interface unusable, 2 usage,\n"
+    "             3 --exit-on-stop, 4 injected exit\n";
 
 bool parse_u32(const char* s, uint32_t& out) {
   int64_t v = 0;
@@ -58,6 +69,9 @@ int main(int argc, char** argv) {
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   double max_runtime_s = 0.0;
   bool exit_on_stop = false;
+  bool sync_period_set = false;
+  std::vector<drive::FaultSpec> faults;
+  uint32_t seed = 1;
   for (int i = 1; i < argc; ++i) {
     const std::string f = argv[i];
     auto need = [&](const char* what) -> const char* {
@@ -112,6 +126,28 @@ int main(int argc, char** argv) {
       const char* v = need("ms");
       if (!parse_u32(v, u)) bad(v);
       cfg.watchdog_ms = u;
+    } else if (f == "--sync-period-us") {
+      const char* v = need("us");
+      if (!parse_u32(v, u) || u > 1000000) bad(v);
+      cfg.sync_period_us = u;
+      sync_period_set = true;
+    } else if (f == "--sync-timeout-periods") {
+      const char* v = need("a count");
+      if (!parse_u32(v, u) || u > 100000) bad(v);
+      cfg.sync_timeout_periods = u;
+    } else if (f == "--inject") {
+      const char* v = need("NODE:CYCLE:KIND[:ARG]");
+      drive::FaultSpec s;
+      std::string err;
+      if (!drive::parse_fault(v, s, err)) {
+        std::fprintf(stderr, "ftsmc-drive-sim: --inject %s\n", err.c_str());
+        std::exit(2);
+      }
+      faults.push_back(s);
+    } else if (f == "--seed") {
+      const char* v = need("a number");
+      if (!parse_u32(v, u)) bad(v);
+      seed = u;
     } else if (f == "--torque-limit") {
       const char* v = need("N m");
       if (!parse_pos_double(v, d) || d > 327.67) bad(v);
@@ -138,6 +174,15 @@ int main(int argc, char** argv) {
     }
   }
 
+  if (!sync_period_set) cfg.sync_period_us = static_cast<uint32_t>(std::lround(1e6 / cfg.rate_hz));
+  for (const drive::FaultSpec& s : faults) {
+    if (s.node != cfg.node_id[0] && s.node != cfg.node_id[1]) {
+      std::fprintf(stderr, "ftsmc-drive-sim: --inject: node %u is not one of --nodes %u,%u\n", s.node,
+                   cfg.node_id[0], cfg.node_id[1]);
+      return 2;
+    }
+  }
+
   hal::SocketCanPort port;
   // NMT, SYNC, the controller's heartbeat, and per node RPDO1 + SDO request.
   port.add_filter(canopen::kCobNmt);
@@ -159,7 +204,9 @@ int main(int argc, char** argv) {
     std::printf("[drive-sim %10.6f] %s\n", static_cast<double>(clock.now_us() - t0) * 1e-6, s.c_str());
     std::fflush(stdout);
   };
-  drive::DriveSim sim(port, cfg, log);
+  drive::InjectingPort inj(port, faults, seed, log);
+  drive::DriveSim sim(inj, cfg, log);
+  inj.attach(&sim);
   log(std::string("on ") + iface + (cfg.lockstep ? ", lockstep" : ", real time"));
   sim.power_on(clock.now_us());
   bool was_running = false;
@@ -171,6 +218,11 @@ int main(int argc, char** argv) {
       break;
     }
     sim.poll(now);
+    inj.service(now);
+    if (inj.exit_requested()) {
+      log("injected exit: the drive process dies now (no further frame)");
+      std::_Exit(4);
+    }
     const bool running = sim.state(0) == canopen::DriveState::kOperationEnabled &&
                          sim.state(1) == canopen::DriveState::kOperationEnabled && sim.steps() > 0;
     if (running) was_running = true;

@@ -77,11 +77,14 @@ def parse_summary(text):
 # of the current cases; measured figures in docs/mcu.md, "Host vs target".
 EXACT = ("steps", "fault", "fault_name", "fault_step", "plant_ok", "exit_status",
          "t_final_s", "v", "ftsmc_mcu_summary")
+# max |u| takes the libm-derived tolerance of the errors and states:
+# max(5e-5, 1e-4 |host|), about 25x the 8-seed ulp spread (4.2e-6 rel.) and
+# 60x the measured target difference (1.8e-6 rel.); the former 10 % would have
+# passed a 2 N m error in a 22 N m peak.
 TOL = [  # (key regex, absolute, relative)
-    (r"max_abs_u_\d", 0.0, 0.10),
-    (r"sum_sq_u_\d", 0.0, 0.06),
-    (r"(e_tf|de_tf|e_final|q_final|dq_final|max_abs_e_after_tf|max_abs_de_after_tf)_\d",
+    (r"(max_abs_u|e_tf|de_tf|e_final|q_final|dq_final|max_abs_e_after_tf|max_abs_de_after_tf)_\d",
      5e-5, 1e-4),
+    (r"sum_sq_u_\d", 0.0, 0.06),
 ]
 
 

@@ -383,16 +383,41 @@ TEST(ControlTask, NonFiniteTorqueLimitIsAnInvalidConfiguration) {
 }
 
 TEST(ControlTask, TorqueIsClampedToTheLimitBeforeTheWire) {
+  // The paper's start asks for up to ~22 N m; a 1 N m limit must engage:
+  // the law's command exceeds it, the wire carries exactly +-1 N m (raw
+  // +-100), and below the limit the command passes unchanged. An all-zero or
+  // unclamped output fails.
   ControlConfig c = lockstep_config(50);
   c.torque_limit_Nm = 1.0f;
   Rig r(c);
   ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  ASSERT_EQ(r.obs.cycles.size(), 50u);
+  int clamped = 0;
   for (const CycleRecord& k : r.obs.cycles) {
     for (int i = 0; i < 2; ++i) {
-      EXPECT_LE(std::fabs(k.torque_Nm[i]), 1.0f);
-      EXPECT_LE(std::abs(k.torque_raw[i]), 100);
+      const float want = k.cmd.torque_Nm[i];
+      if (std::fabs(want) > 1.0f) {
+        ++clamped;
+        EXPECT_EQ(k.torque_Nm[i], want > 0.0f ? 1.0f : -1.0f) << "k=" << k.k;
+        EXPECT_EQ(k.torque_raw[i], want > 0.0f ? 100 : -100) << "k=" << k.k;
+      } else {
+        EXPECT_EQ(k.torque_Nm[i], want) << "k=" << k.k;
+      }
     }
   }
+  EXPECT_GT(clamped, 50) << "the limit never engaged: the test proves nothing";
+  // And the drives received the clamped value (0.01 N m per LSB).
+  CommandPdo p;
+  ASSERT_TRUE(r.last_rpdo(1, p));
+  bool saw_limit_on_wire = false;
+  for (const hal::CanFrame& f : r.tapped) {
+    if (decode_rpdo1(f, 1, p) == DecodeStatus::kOk || decode_rpdo1(f, 2, p) == DecodeStatus::kOk) {
+      EXPECT_LE(std::abs(p.torque_raw), 100);
+      if (std::abs(p.torque_raw) == 100) saw_limit_on_wire = true;
+    }
+  }
+  EXPECT_TRUE(saw_limit_on_wire);
 }
 
 TEST(ControlTask, StopRequestQuickStopsTheDrives) {
@@ -442,19 +467,143 @@ TEST(DriveSim, ControllerThatGoesSilentMakesTheDrivesQuickStopWithEmcy) {
 }
 
 TEST(DriveSim, CommandWatchdogCountsSyncsWithoutRpdo) {
+  // Bounded from both sides: with watchdog_syncs = 5 the drives stay enabled
+  // through SYNC 1..4 without RPDO and quick-stop exactly at the 5th, with
+  // EMCY 0x8250 (RPDO timeout) and reason byte 1 (SYNC count) from each node.
   drive::DriveConfig d;
   d.watchdog_syncs = 5;
   d.watchdog_ms = 0;
   Rig r(lockstep_config(0), d);
   ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 5'000'000));
-  // From now on only SYNCs reach the drives: RPDOs are swallowed by a
-  // controller that we replace with bare SYNCs from the tap.
+  // From now on only SYNCs reach the drives: the controller is gone and the
+  // tap sends bare SYNCs.
   r.task.reset();
-  for (int k = 0; k < 6; ++k) {
+  r.drives->poll(r.clock.now_us());  // whatever the controller sent last
+  r.tapped.clear();
+  hal::CanFrame f;
+  while (r.bus.port(2).receive(f) == hal::CanStatus::kOk) {}
+  for (int k = 1; k <= 5; ++k) {
+    r.inject(encode_sync());
+    r.drives->poll(r.clock.now_us());
+    r.clock.advance_us(1000);
+    const bool enabled0 = r.drives->state(0) == DriveState::kOperationEnabled;
+    const bool enabled1 = r.drives->state(1) == DriveState::kOperationEnabled;
+    if (k < 5) {
+      ASSERT_TRUE(enabled0 && enabled1) << "tripped early, at SYNC " << k;
+    } else {
+      EXPECT_FALSE(enabled0) << "node 1 still enabled after 5 SYNCs";
+      EXPECT_FALSE(enabled1) << "node 2 still enabled after 5 SYNCs";
+    }
+  }
+  EXPECT_EQ(r.drives->applied_Nm(0), 0.0);
+  EXPECT_EQ(r.drives->applied_Nm(1), 0.0);
+  int emcys[2] = {0, 0};
+  while (r.bus.port(2).receive(f) == hal::CanStatus::kOk) {
+    uint8_t node = 0;
+    Emcy e;
+    if (decode_emcy(f, node, e) != DecodeStatus::kOk) continue;
+    ASSERT_TRUE(node == 1 || node == 2);
+    EXPECT_EQ(e.error_code, kEmcyRpdoTimeout) << "node " << int(node);
+    EXPECT_EQ(e.manufacturer[1], 1) << "reason byte: SYNC count";
+    ++emcys[node - 1];
+  }
+  EXPECT_EQ(emcys[0], 1);
+  EXPECT_EQ(emcys[1], 1);
+}
+
+namespace {
+// Drains the tap; returns the EMCYs (node, frame) seen.
+std::vector<std::pair<uint8_t, Emcy>> drain_emcys(Rig& r) {
+  std::vector<std::pair<uint8_t, Emcy>> out;
+  hal::CanFrame f;
+  while (r.bus.port(2).receive(f) == hal::CanStatus::kOk) {
+    r.tapped.push_back(f);
+    uint8_t node = 0;
+    Emcy e;
+    if (decode_emcy(f, node, e) == DecodeStatus::kOk) out.emplace_back(node, e);
+  }
+  return out;
+}
+}  // namespace
+
+TEST(DriveSim, NmtResetCommunicationQuickStopsLikeStopAndPreOperational) {
+  // Before the fix the drives went back to pre-operational with their 402
+  // machine still in operation enabled (brakes released, zero torque).
+  Rig r(realtime_config(0));
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 2'000'000));
+  r.task.reset();
+  drain_emcys(r);
+  ASSERT_EQ(r.drives->state(0), DriveState::kOperationEnabled);
+  r.inject(encode_nmt(NmtCommand::kResetCommunication, 0));
+  r.drives->poll(r.clock.now_us());
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+  EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+  EXPECT_EQ(r.drives->nmt(0), NmtState::kPreOperational);
+  EXPECT_EQ(r.drives->applied_Nm(0), 0.0);
+  EXPECT_EQ(r.drives->applied_Nm(1), 0.0);
+  const auto emcys = drain_emcys(r);
+  ASSERT_EQ(emcys.size(), 2u);
+  for (const auto& e : emcys) {
+    EXPECT_EQ(e.second.error_code, kEmcyCommunication);
+    EXPECT_EQ(e.second.manufacturer[1], 6) << "reason byte: NMT";
+  }
+  // The arm is held: no plant step while not enabled.
+  const uint64_t steps = r.drives->steps();
+  for (int k = 0; k < 5; ++k) {
     r.inject(encode_sync());
     r.drives->poll(r.clock.now_us());
     r.clock.advance_us(1000);
   }
-  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
-  EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+  EXPECT_EQ(r.drives->steps(), steps);
+}
+
+TEST(DriveSim, SyncWatchdogQuickStopsAfterItsPeriodsWithoutSync) {
+  // 0x1006 = 1000 us, 5 periods: a controller that dies (SYNC, RPDO and
+  // heartbeat stop together) is answered after 5 ms, not after the 500 ms
+  // time watchdog. Bounded from both sides; EMCY 0x8100 reason 7.
+  drive::DriveConfig d;
+  d.sync_period_us = 1000;
+  d.sync_timeout_periods = 5;
+  Rig r(realtime_config(0), d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 2'000'000));
+  // Kill the controller right after a SYNC went out.
+  const uint64_t last_sync = r.obs.cycles.back().sync_us;
+  r.task.reset();
+  drain_emcys(r);
+  uint64_t stopped_at = 0;
+  while (r.clock.now_us() < last_sync + 100'000) {
+    r.drives->poll(r.clock.now_us());
+    if (r.drives->state(0) != DriveState::kOperationEnabled &&
+        r.drives->state(1) != DriveState::kOperationEnabled) {
+      stopped_at = r.clock.now_us();
+      break;
+    }
+    ASSERT_EQ(r.drives->state(0), DriveState::kOperationEnabled);
+    r.clock.advance_us(10);
+  }
+  ASSERT_NE(stopped_at, 0u) << "no quick stop within 100 ms";
+  EXPECT_GT(stopped_at - last_sync, 5'000u);
+  EXPECT_LE(stopped_at - last_sync, 5'100u);
+  const auto emcys = drain_emcys(r);
+  ASSERT_EQ(emcys.size(), 2u);
+  for (const auto& e : emcys) {
+    EXPECT_EQ(e.second.error_code, kEmcyCommunication);
+    EXPECT_EQ(e.second.manufacturer[1], 7) << "reason byte: SYNC lost";
+  }
+}
+
+TEST(DriveSim, SyncWatchdogIsOffInLockstep) {
+  // Lockstep SYNCs come as fast as the controller computes: no period.
+  drive::DriveConfig d;
+  d.sync_period_us = 1000;
+  d.sync_timeout_periods = 5;
+  d.watchdog_ms = 0;
+  Rig r(lockstep_config(0), d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 5'000'000));
+  r.task.reset();
+  for (int n = 0; n < 1000; ++n) {
+    r.drives->poll(r.clock.now_us());
+    r.clock.advance_us(100);
+  }
+  EXPECT_EQ(r.drives->state(0), DriveState::kOperationEnabled);
 }
