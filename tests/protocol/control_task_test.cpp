@@ -10,6 +10,7 @@
 
 #include "closed_loop.hpp"
 #include "drive_core.hpp"
+#include "inject.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
 
@@ -41,13 +42,17 @@ struct Recorder {
 using Task = ControlTask<Bus::Port, hal::ManualClock, Recorder>;
 
 struct Rig {
-  explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true) : cfg(c) {
+  explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true,
+               std::vector<drive::FaultSpec> faults = {})
+      : cfg(c) {
     d.lockstep = c.lockstep;
     d.rate_hz = c.rate_hz;
     task = std::make_unique<Task>(bus.port(0), clock, cfg, ref, obs);
     if (with_drive) {
       drive_port = std::make_unique<Adapter>(bus.port(1));
-      drives = std::make_unique<drive::DriveSim>(*drive_port, d);
+      injector = std::make_unique<drive::InjectingPort>(*drive_port, std::move(faults), 1u);
+      drives = std::make_unique<drive::DriveSim>(*injector, d);
+      injector->attach(drives.get());
       drives->power_on(clock.now_us());
     }
     task->start();
@@ -60,7 +65,10 @@ struct Rig {
       tapped.push_back(f);
       if (on_tap) on_tap(f);
     }
-    if (drives && drives_alive) drives->poll(clock.now_us());
+    if (drives && drives_alive) {
+      drives->poll(clock.now_us());
+      injector->service(clock.now_us());
+    }
     clock.advance_us(us);
   }
   bool run_until(const std::function<bool()>& pred, uint64_t max_us) {
@@ -95,6 +103,7 @@ struct Rig {
   Recorder obs;
   std::unique_ptr<Task> task;
   std::unique_ptr<Adapter> drive_port;
+  std::unique_ptr<drive::InjectingPort> injector;
   std::unique_ptr<drive::DriveSim> drives;
   bool drives_alive = true;
   std::vector<hal::CanFrame> tapped;
@@ -183,7 +192,7 @@ TEST(ControlTask, RealTimeModeOnASlowHostSkipsSyncsButKeepsTheTimeGrid) {
   ASSERT_GE(r.obs.cycles.size(), 20u);
   EXPECT_EQ(r.obs.cycles[0].k, 0u);
   EXPECT_EQ(r.obs.cycles[0].t_s, 0.0f);
-  EXPECT_GT(r.task->skipped_syncs() + r.task->tick_misses(), 0u);
+  EXPECT_GT(r.task->incomplete_cycles() + r.task->tick_misses(), 0u);
   for (size_t i = 1; i < r.obs.cycles.size(); ++i) {
     EXPECT_GT(r.obs.cycles[i].k, r.obs.cycles[i - 1].k);  // law time follows the tick grid
   }
@@ -257,17 +266,143 @@ TEST(ControlTask, DriveThatStopsAnsweringFaultsAfterTheMissLimitWithZeroTorque) 
   r.expect_zero_torque_quick_stop();
 }
 
-TEST(ControlTask, LockstepDriveThatStopsAnsweringFaultsAfterTheFeedbackTimeout) {
+TEST(ControlTask, LockstepDriveThatStopsAnsweringFaultsAfterMissLimitFeedbackTimeouts) {
+  // Lockstep: each cycle waits 10 ms, then counts as missed and the next
+  // SYNC goes out; 20 missed cycles in a row latch the fault: 200 ms.
   ControlConfig c = lockstep_config(0);
-  c.lockstep_feedback_timeout_ms = 200;
+  c.lockstep_feedback_timeout_ms = 10;
+  c.feedback_miss_limit = 20;
   Rig r(c);
   ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 100; }, 5'000'000));
   r.drives_alive = false;
   const uint64_t t_kill = r.clock.now_us();
   ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing);
+  EXPECT_EQ(r.task->fault().detail, 20u);
+  EXPECT_GE(r.clock.now_us() - t_kill, 200'000u);
   EXPECT_LE(r.clock.now_us() - t_kill, 201'000u);
   r.expect_zero_torque_quick_stop();
+}
+
+namespace {
+// SYNCs on the tap from index `from` on (0 = the first one seen).
+std::vector<size_t> sync_positions(const std::vector<hal::CanFrame>& tapped) {
+  std::vector<size_t> out;
+  for (size_t n = 0; n < tapped.size(); ++n)
+    if (decode_sync(tapped[n]) == DecodeStatus::kOk) out.push_back(n);
+  return out;
+}
+}  // namespace
+
+TEST(ControlTask, RealTimeOneLostTpdoIsMadeUpByTheNextSyncWithTheTorqueHeld) {
+  // Before the fix a tick that found the cycle open sent no SYNC, and the
+  // drive answers only a SYNC: one lost TPDO1 led to feedback_missing.
+  ControlConfig c = realtime_config(300);
+  Rig r(c, {}, true, {drive::FaultSpec{1, 100, drive::FaultKind::kDrop, 1}});
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+  EXPECT_EQ(r.task->incomplete_cycles(), 1u);
+  EXPECT_EQ(r.obs.cycles.size(), 299u);
+  // The hold: between SYNC 100 and SYNC 101 each drive got the RPDO1 of
+  // cycle 99 again.
+  const CycleRecord* c99 = nullptr;
+  for (const CycleRecord& k : r.obs.cycles)
+    if (k.k == 99) c99 = &k;
+  ASSERT_NE(c99, nullptr);
+  const std::vector<size_t> syncs = sync_positions(r.tapped);
+  ASSERT_GT(syncs.size(), 102u);
+  // The first cyclic SYNC: the first after the boot's SDO traffic; find
+  // SYNC k = 100 as the 101st SYNC of the run (boot sends none).
+  int held = 0;
+  for (size_t n = syncs[100]; n < syncs[101]; ++n) {
+    for (int i = 0; i < 2; ++i) {
+      CommandPdo p;
+      if (decode_rpdo1(r.tapped[n], static_cast<uint8_t>(i + 1), p) == DecodeStatus::kOk) {
+        EXPECT_EQ(p.torque_raw, c99->torque_raw[i]) << "node " << i + 1;
+        EXPECT_EQ(p.controlword, kCwEnableOperation);
+        ++held;
+      }
+    }
+  }
+  EXPECT_EQ(held, 2);
+  // No cycle 100 record; 101 follows 99.
+  for (const CycleRecord& k : r.obs.cycles) EXPECT_NE(k.k, 100u);
+}
+
+TEST(ControlTask, RealTimeMissLimitCountsConsecutiveCyclesExactly) {
+  // limit - 1 lost TPDO1s in a row are held through; the limit-th latches
+  // feedback_missing for that node with the count, after exactly `limit`
+  // SYNCs without its feedback.
+  for (uint32_t lost : {19u, 20u}) {
+    ControlConfig c = realtime_config(400);
+    c.feedback_miss_limit = 20;
+    Rig r(c, {}, true, {drive::FaultSpec{2, 100, drive::FaultKind::kDrop, lost}});
+    ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+    if (lost == 19) {
+      EXPECT_EQ(r.task->fault().fault, TaskFault::kNone) << lost;
+      EXPECT_EQ(r.task->incomplete_cycles(), 19u);
+      EXPECT_EQ(r.obs.cycles.size(), 400u - 19u);
+    } else {
+      EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing);
+      EXPECT_EQ(r.task->fault().node, 2);
+      EXPECT_EQ(r.task->fault().detail, 20u);
+      // Cycles 100..119 open without node 2; the tick of cycle 120 latches.
+      EXPECT_EQ(r.task->fault().cycle, 119u);
+      EXPECT_EQ(r.obs.cycles.size(), 100u);
+      r.expect_zero_torque_quick_stop();
+    }
+  }
+}
+
+TEST(ControlTask, LockstepOneLostTpdoIsToleratedAndTheRunKeepsItsLength) {
+  ControlConfig c = lockstep_config(300);
+  c.lockstep_feedback_timeout_ms = 5;
+  Rig r(c, {}, true, {drive::FaultSpec{1, 100, drive::FaultKind::kDrop, 1}});
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.task->incomplete_cycles(), 1u);
+  EXPECT_EQ(r.obs.cycles.size(), 299u);
+  EXPECT_EQ(r.obs.cycles.back().k, 299u);
+  EXPECT_EQ(r.drives->syncs(), 301u);  // 300 cycles + the stopping SYNC
+}
+
+TEST(ControlTask, DelayedAndDuplicatedTpdosNeverPairWithTheWrongSync) {
+  // A TPDO1 held back by 3 cycles arrives just before the on-time one of
+  // cycle k+3; a duplicate arrives right after the original. Every cycle
+  // must run on the feedback the drive sampled at that cycle's SYNC.
+  ControlConfig c = realtime_config(300);
+  Rig r(c, {}, true,
+        {drive::FaultSpec{1, 100, drive::FaultKind::kDelay, 3},
+         drive::FaultSpec{2, 150, drive::FaultKind::kDuplicate, 0}});
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.task->incomplete_cycles(), 1u);  // cycle 100 had no node-1 frame
+  // The late frame was replaced by the on-time one; node 2's duplicate came
+  // after its original had completed cycle 150 and was ignored.
+  EXPECT_EQ(r.task->replaced_feedback(), 1u);
+  // What the drive sampled at SYNC k: the last TPDO1 of each node before
+  // SYNC k+1 on the tap.
+  const std::vector<size_t> syncs = sync_positions(r.tapped);
+  size_t checked = 0;
+  for (const CycleRecord& rec : r.obs.cycles) {
+    ASSERT_LT(rec.k + 1, syncs.size());
+    for (int i = 0; i < 2; ++i) {
+      FeedbackPdo last{};
+      bool found = false;
+      for (size_t n = syncs[rec.k]; n < syncs[rec.k + 1]; ++n) {
+        FeedbackPdo p;
+        if (decode_tpdo1(r.tapped[n], static_cast<uint8_t>(i + 1), p) == DecodeStatus::kOk) {
+          last = p;
+          found = true;
+        }
+      }
+      ASSERT_TRUE(found) << "k=" << rec.k;
+      EXPECT_EQ(rec.m.q_rad[i], position_rad(last.position_counts, r.cfg.wire)) << "k=" << rec.k;
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, 299u);
 }
 
 TEST(ControlTask, LostDriveHeartbeatIsAFault) {
@@ -309,8 +444,9 @@ TEST(ControlTask, ShortFeedbackPdoIsAMalformedFeedbackFault) {
 }
 
 namespace {
-// Injects a forged TPDO1 of node 1 right after the controller's SYNC, before
-// the drive answers, so that it is the one the cycle uses.
+// From cycle `after_cycles` on, node 1's own TPDO1 is lost (injected drop)
+// and a forged one, injected right after the controller's SYNC, takes its
+// place: the cycle uses the forged values.
 void forge_after_sync(Rig& r, FeedbackPdo forged, size_t after_cycles) {
   r.on_tap = [&r, forged, after_cycles](const hal::CanFrame& f) {
     if (decode_sync(f) == DecodeStatus::kOk && r.obs.cycles.size() >= after_cycles) {
@@ -318,10 +454,13 @@ void forge_after_sync(Rig& r, FeedbackPdo forged, size_t after_cycles) {
     }
   };
 }
+std::vector<drive::FaultSpec> drop_node1_from(uint32_t cycle) {
+  return {drive::FaultSpec{1, cycle, drive::FaultKind::kDrop, 1000000}};
+}
 }  // namespace
 
 TEST(ControlTask, PositionJumpBetweenCyclesIsImplausibleFeedback) {
-  Rig r(lockstep_config(0));
+  Rig r(lockstep_config(0), {}, true, drop_node1_from(20));
   forge_after_sync(r, {1 << 20, 0}, 20);  // 16 revolutions in 1 ms
   ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kImplausibleFeedback);
@@ -331,7 +470,7 @@ TEST(ControlTask, PositionJumpBetweenCyclesIsImplausibleFeedback) {
 }
 
 TEST(ControlTask, ExtremeVelocityIsImplausibleFeedback) {
-  Rig r(lockstep_config(0));
+  Rig r(lockstep_config(0), {}, true, drop_node1_from(5));
   forge_after_sync(r, {0, INT32_MAX}, 5);
   ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kImplausibleFeedback);

@@ -245,15 +245,17 @@ TEST(DriveMonitor, AHeartbeatIsLostOnlyAfterTheConsumerTimeWithItsAge) {
 }
 
 // ---- CyclicExchange
-TEST(CyclicExchange, CompletesWhenBothDrivesAnsweredAndIgnoresDuplicatesAndLateOnes) {
+TEST(CyclicExchange, CompletesWhenBothDrivesAnsweredTheLatestFrameWinsAndLateOnesAreIgnored) {
   CyclicExchange c;
   c.reset();
   canopen::FeedbackPdo p{100, 5};
   EXPECT_EQ(c.on_feedback(0, p), CyclicExchange::Accept::kIgnored);  // no SYNC yet
   c.open(50);
   EXPECT_EQ(c.on_feedback(1, p), CyclicExchange::Accept::kStored);
-  EXPECT_EQ(c.on_feedback(1, canopen::FeedbackPdo{999, 9}), CyclicExchange::Accept::kIgnored);
-  EXPECT_EQ(c.feedback(1).position_counts, 100);
+  // A second frame of drive 1 in the open cycle: the first was the previous
+  // cycle's, late; the on-time one replaces it.
+  EXPECT_EQ(c.on_feedback(1, canopen::FeedbackPdo{999, 9}), CyclicExchange::Accept::kReplaced);
+  EXPECT_EQ(c.feedback(1).position_counts, 999);
   EXPECT_EQ(c.first_missing(), 0);
   EXPECT_EQ(c.on_feedback(0, p), CyclicExchange::Accept::kComplete);
   c.close();

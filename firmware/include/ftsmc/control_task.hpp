@@ -7,7 +7,10 @@
 // Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) -> decode ->
 //          validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
 //          drive (applied by the drive at SYNC k+1). The law is armed on the
-//          feedback of cycle 0.
+//          feedback of cycle 0. A cycle without both TPDO1s by the next SYNC
+//          (real time: the next tick; lockstep: the feedback timeout) holds
+//          the previous torque; feedback_miss_limit such cycles in a row for
+//          one drive latch feedback_missing.
 // Faults:  latched (first one wins) with a numbered code and the node; the
 //          task then commands zero torque with a quick-stop controlword.
 //
@@ -109,8 +112,12 @@ class ControlTask {
   uint32_t cycles_done() const { return cycles_done_; }
   uint64_t tick_misses() const { return tick_.missed(); }
   uint32_t late_cycles() const { return late_cycles_; }
-  // Real time: period ticks without a SYNC because the previous cycle was open.
-  uint32_t skipped_syncs() const { return skipped_syncs_; }
+  // Cycles that ended without both TPDO1s (the torque was held; see
+  // ControlConfig::feedback_miss_limit). SYNC is never skipped.
+  uint32_t incomplete_cycles() const { return incomplete_cycles_; }
+  // TPDO1s that replaced an earlier one of the same drive in the open cycle
+  // (a late frame of the previous cycle, or a CAN retransmission).
+  uint32_t replaced_feedback() const { return replaced_feedback_; }
   uint32_t error_frames() const { return error_frames_; }
   // Frames the TX queue dropped because it was full (all time).
   uint32_t tx_dropped() const { return tx_.dropped(); }
@@ -264,6 +271,7 @@ class ControlTask {
     cycle_ = 0;
     cycles_done_ = 0;
     cyc_.reset();
+    for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
     first_sync_ = true;
@@ -283,7 +291,11 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
+    switch (cyc_.on_feedback(i, p)) {
+      case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
+      case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
+      default: break;
+    }
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
@@ -326,6 +338,7 @@ class ControlTask {
       canopen::torque_to_raw(r.torque_Nm[i], cfg_.wire, r.torque_raw[i]);
       send(canopen::encode_rpdo1(cfg_.node_id[i],
                                  canopen::CommandPdo{r.torque_raw[i], canopen::kCwEnableOperation}));
+      last_raw_[i] = r.torque_raw[i];
     }
     r.command_us = clock_.now_us();
     if (r.command_us - r.sync_us > period_us_) ++late_cycles_;
@@ -333,9 +346,10 @@ class ControlTask {
     if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
     if (state_ != TaskState::kRunning) return;  // the observer may have stopped us
-    // Lockstep: `cycles` completed cycles. Real time: `cycles` periods of
-    // wall time (cycles skipped on a slow host do not lengthen the run).
-    const uint32_t progress = cfg_.lockstep ? cycles_done_ : cycle_ + 1u;
+    // Lockstep: `cycles` SYNCs (each advances the drives' plant by one
+    // period, missed or not). Real time: `cycles` periods of wall time
+    // (cycles lost on a slow host do not lengthen the run).
+    const uint32_t progress = cfg_.lockstep ? cycle_ : cycle_ + 1u;
     if (cfg_.cycles != 0 && progress >= cfg_.cycles) {
       quick_stop_drives();
       enter(TaskState::kStopped, now);
@@ -384,22 +398,23 @@ class ControlTask {
     }
     if (cfg_.lockstep) {
       if (cyc_.is_open() && now - cyc_.sync_us() > ms(cfg_.lockstep_feedback_timeout_ms)) {
-        latch(TaskFault::kFeedbackMissing, cfg_.node_id[cyc_.first_missing()], cycle_);
+        // The drives advanced their plant at this SYNC whether or not we
+        // heard from them: the next SYNC is the next cycle.
+        if (!end_incomplete_cycle()) return;
+        ++cycle_;
+        if (cfg_.cycles != 0 && cycle_ >= cfg_.cycles) {
+          quick_stop_drives();
+          enter(TaskState::kStopped, now);
+          return;
+        }
+        send_sync(now);
       }
       return;
     }
     if (!tick_.due(now)) return;
-    if (cyc_.is_open()) {
-      // The previous cycle is still waiting for feedback: skip this SYNC
-      // rather than pair a late TPDO with the wrong SYNC.
-      const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
-      if (i >= 0) {
-        latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
-        return;
-      }
-      ++skipped_syncs_;
-      return;
-    }
+    // SYNC goes out on every tick, also when the previous cycle is still
+    // open: a lost TPDO1 can only be made up by the next SYNC (issue 7).
+    if (cyc_.is_open() && !end_incomplete_cycle()) return;
     // Law time follows the period grid (t = k dt with k the tick index), so
     // skipped ticks do not slow the reference down. The first SYNC is cycle
     // 0 even when the first tick came late.
@@ -415,6 +430,24 @@ class ControlTask {
     }
     cycle_ = static_cast<uint32_t>(k);
     send_sync(now);
+  }
+
+  // The open cycle ends without both TPDO1s: one more miss for each drive
+  // that did not answer (fault at the limit); otherwise hold: the previous
+  // torque again, before the SYNC that applies it. False if faulted.
+  bool end_incomplete_cycle() {
+    const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
+    cyc_.close();
+    if (i >= 0) {
+      latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
+      return false;
+    }
+    ++incomplete_cycles_;
+    for (int d = 0; d < kDrives; ++d) {
+      send(canopen::encode_rpdo1(cfg_.node_id[d],
+                                 canopen::CommandPdo{last_raw_[d], canopen::kCwEnableOperation}));
+    }
+    return !done();
   }
 
   Port& port_;
@@ -445,7 +478,9 @@ class ControlTask {
   Vec2 last_q_;
   law::State law_state_;
   uint32_t late_cycles_ = 0;
-  uint32_t skipped_syncs_ = 0;
+  uint32_t incomplete_cycles_ = 0;
+  uint32_t replaced_feedback_ = 0;
+  int16_t last_raw_[kDrives] = {0, 0};
   uint32_t last_cycle_ = 0;
   bool first_sync_ = true;
   uint64_t tick_base_ = 0;

@@ -1,6 +1,17 @@
 // Bookkeeping of one SYNC cycle: which drives' TPDO1 has arrived for the
 // open cycle, and how many consecutive cycles each drive has missed.
-// Late or duplicate feedback belongs to no open cycle and is ignored.
+//
+// Pairing (issue 7): SYNC carries no counter and TPDO1 no timestamp, so a
+// TPDO1 that comes after the next SYNC cannot be told from that SYNC's own.
+// The rules: a new SYNC discards whatever the previous cycle had (a cycle
+// that did not complete is a miss for each drive that had not answered);
+// while a cycle is open, a second TPDO1 of the same drive replaces the first
+// (a late frame of the previous cycle is followed by the on-time one: the
+// drive answers SYNCs in order on one bus); once the cycle has completed,
+// further frames are ignored. What remains: if the other drive completes
+// the cycle between a late frame and the on-time one, that cycle runs on
+// feedback one period old (one extra sample of delay, once; the jump check
+// still bounds it).
 #pragma once
 
 #include <cstdint>
@@ -17,6 +28,7 @@ class CyclicExchange {
     kIgnored = 0,    // no open cycle, or this drive already answered it
     kStored = 1,     // stored; waiting for the other drive
     kComplete = 2,   // both drives have answered: the cycle can run
+    kReplaced = 3,   // a second TPDO1 of this drive in the open cycle replaced the first
   };
 
   void reset() {
@@ -36,7 +48,11 @@ class CyclicExchange {
   void close() { open_ = false; }
 
   Accept on_feedback(int i, const canopen::FeedbackPdo& p) {
-    if (!open_ || have_[i]) return Accept::kIgnored;
+    if (!open_) return Accept::kIgnored;
+    if (have_[i]) {
+      fb_[i] = p;
+      return Accept::kReplaced;
+    }
     fb_[i] = p;
     have_[i] = true;
     missed_[i] = 0;
@@ -46,9 +62,10 @@ class CyclicExchange {
     return Accept::kComplete;
   }
 
-  // A period tick found the cycle still open: each drive that has not
-  // answered misses one more cycle. Returns the first drive whose count
-  // reached `limit`, or -1.
+  // The cycle ends without having completed (a new SYNC is due, or the
+  // lockstep wait ran out): each drive that has not answered misses one
+  // more cycle in a row. Returns the first drive whose count reached
+  // `limit`, or -1.
   int count_misses(uint32_t limit) {
     for (int i = 0; i < kDrives; ++i) {
       if (!have_[i] && ++missed_[i] >= limit) return i;

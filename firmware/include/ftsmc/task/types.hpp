@@ -25,7 +25,7 @@ enum class TaskFault : uint8_t {
   kSdoAbort = 4,             // `node` aborted an SDO; detail: abort code
   kModeNotAccepted = 5,      // 0x6061 read back != 10; detail: value read
   kEnableTimeout = 6,        // `node` not operation enabled within enable_timeout_ms; detail: statusword
-  kFeedbackMissing = 7,      // no TPDO1 from `node` for feedback_miss_limit cycles (or the lockstep timeout)
+  kFeedbackMissing = 7,      // no TPDO1 from `node` for feedback_miss_limit cycles in a row; detail: count
   kHeartbeatLost = 8,        // no heartbeat from `node` within heartbeat_timeout_ms
   kEmcyReceived = 9,         // EMCY from `node`; detail: error code
   kMalformedFeedback = 10,   // TPDO1-id frame from `node` that does not decode; detail: DecodeStatus
@@ -77,10 +77,21 @@ struct ControlConfig {
   // Consumer: 10 producer periods of the drive (100 ms); generous because
   // the HIL rig runs under software emulation, about 10x slower.
   uint32_t heartbeat_timeout_ms = 1000;
-  // Real-time mode: consecutive cycles without a TPDO1 of a drive -> fault.
+  // Consecutive cycles without a TPDO1 of a drive -> fault (both modes).
+  // A cycle without both TPDO1s computes nothing: before the next SYNC the
+  // task sends both drives their previous torque again (hold), so that the
+  // drives' own RPDO watchdog does not count a controller that is alive.
+  // Hold, not zero: zero torque drops the arm under gravity (0.13 rad in
+  // 0.2 s, issue 7), while the last torque is at most one sample stale; as
+  // ODrive's watchdog and moteus' timeout mode, the last command stands until
+  // the limit, then the fault (zero torque, quick stop) latches. 20 cycles =
+  // 20 ms at 1 kHz: the hold covers lost frames and bus-off recovery, not a
+  // dead drive.
   uint32_t feedback_miss_limit = 20;
-  // Lockstep mode: SYNC without both TPDO1 for this long -> fault.
-  uint32_t lockstep_feedback_timeout_ms = 1000;
+  // Lockstep mode: how long a cycle waits for both TPDO1s before it counts as
+  // missed and the next SYNC goes out (lockstep has no period). 200 ms: the
+  // emulated guest's worst SYNC->RPDO latency was 66 ms.
+  uint32_t lockstep_feedback_timeout_ms = 200;
   // Output guard, applied after the law and before the wire. 300 N m is
   // below the int16 wire range (327.67 N m) and above what the paper's run
   // needs.
