@@ -238,12 +238,13 @@ int main(int argc, char** argv) {
   const uint32_t p50 = percentile(obs.latency_us, 50), p90 = percentile(obs.latency_us, 90),
                  p99 = percentile(obs.latency_us, 99), p999 = percentile(obs.latency_us, 99.9),
                  pmax = percentile(obs.latency_us, 100);
-  const uint64_t deadline_misses = task.late_cycles() + task.skipped_syncs() + task.tick_misses();
+  const uint64_t deadline_misses = task.late_cycles() + task.incomplete_cycles() + task.tick_misses();
   obs.log("%u cycles; latency SYNC->TPDOs->RPDO us p50 %u p90 %u p99 %u p99.9 %u max %u; "
-          "deadline misses %llu (late cycles %u, skipped SYNCs %u, missed ticks %llu)",
+          "deadline misses %llu (late cycles %u, incomplete cycles %u, missed ticks %llu); "
+          "replaced feedback %u",
           task.cycles_done(), p50, p90, p99, p999, pmax,
-          static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
-          static_cast<unsigned long long>(task.tick_misses()));
+          static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
+          static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback());
   int rc = 0;
   if (f.fault != TaskFault::kNone) rc = 3;
   if (!csv_path.empty() && !ftsmc::cli::write_file_atomic(csv_path, obs.csv)) {
@@ -263,7 +264,8 @@ int main(int argc, char** argv) {
         "\"state\": \"%s\"},\n"
         "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
-        "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"skipped_syncs\": %u, \"missed_ticks\": %llu,\n"
+        "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"incomplete_cycles\": %u, \"missed_ticks\": %llu,\n"
+        "  \"replaced_feedback\": %u,\n"
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
@@ -271,8 +273,8 @@ int main(int argc, char** argv) {
         ftsmc::sim::tracking_json(tracking.result()).c_str(), static_cast<unsigned>(f.fault),
         to_string(f.fault), f.node, f.detail, f.cycle, to_string(f.state), obs.latency_us.size(),
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
-        static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
-        static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
+        static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
+        static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm));
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
