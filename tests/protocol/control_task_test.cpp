@@ -330,6 +330,26 @@ TEST(ControlTask, RealTimeOneLostTpdoIsMadeUpByTheNextSyncWithTheTorqueHeld) {
   for (const CycleRecord& k : r.obs.cycles) EXPECT_NE(k.k, 100u);
 }
 
+TEST(ControlTask, UnansweredFirstSyncsDelayArmingInsteadOfFaulting) {
+  // The drives miss the first 3 SYNCs (seen in the VM: a slow first
+  // answer). The law arms on the first cycle that completes, which is then
+  // cycle 0 (t = 0); before, the jump check compared against a zero
+  // position and the law was never armed.
+  for (bool lockstep : {false, true}) {
+    ControlConfig c = lockstep ? lockstep_config(100) : realtime_config(100);
+    c.lockstep_feedback_timeout_ms = 5;
+    Rig r(c, {}, true, {drive::FaultSpec{1, 0, drive::FaultKind::kDrop, 3}});
+    ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+    EXPECT_EQ(r.task->fault().fault, TaskFault::kNone) << "lockstep " << lockstep;
+    EXPECT_EQ(r.task->incomplete_cycles(), 3u);
+    ASSERT_FALSE(r.obs.cycles.empty());
+    EXPECT_EQ(r.obs.cycles[0].k, 0u);
+    EXPECT_EQ(r.obs.cycles[0].t_s, 0.0f);
+    EXPECT_EQ(r.obs.cycles[0].cmd.phase, law::Phase::kTvsmcReaching);
+    EXPECT_EQ(r.obs.cycles.size(), 100u);
+  }
+}
+
 TEST(ControlTask, RealTimeMissLimitCountsConsecutiveCyclesExactly) {
   // limit - 1 lost TPDO1s in a row are held through; the limit-th latches
   // feedback_missing for that node with the count, after exactly `limit`

@@ -271,6 +271,7 @@ class ControlTask {
     cycle_ = 0;
     cycles_done_ = 0;
     cyc_.reset();
+    armed_ = false;
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
@@ -313,7 +314,7 @@ class ControlTask {
     }
     const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
                                    counts_lsb_rad(cfg_.wire.encoder_cpr)};
-    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, cycle_ > 0, cycle_ - last_cycle_, lim);
+    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, armed_, cycle_ - last_cycle_, lim);
     if (fc.verdict != task::FeedbackVerdict::kOk) {
       latch(TaskFault::kImplausibleFeedback, cfg_.node_id[fc.drive], static_cast<uint32_t>(fc.verdict));
       return;
@@ -321,12 +322,13 @@ class ControlTask {
     last_q_ = r.m.q_rad;
     last_cycle_ = cycle_;
     r.ref = ref_.sample(r.t_s);
-    if (cycle_ == 0) {
+    if (!armed_) {
       const law::Fault af = law::arm(cfg_.law, law_state_, r.m, r.ref);
       if (af != law::Fault::kNone) {
         latch(TaskFault::kLawFault, 0, static_cast<uint32_t>(af));
         return;
       }
+      armed_ = true;
     }
     r.cmd = law::step(cfg_.law, law_state_, r.t_s, r.m, r.ref);
     if (r.cmd.fault != law::Fault::kNone) {
@@ -401,7 +403,8 @@ class ControlTask {
         // The drives advanced their plant at this SYNC whether or not we
         // heard from them: the next SYNC is the next cycle.
         if (!end_incomplete_cycle()) return;
-        ++cycle_;
+        // Law time starts (t = 0, arming) at the first completed cycle.
+        if (armed_) ++cycle_;
         if (cfg_.cycles != 0 && cycle_ >= cfg_.cycles) {
           quick_stop_drives();
           enter(TaskState::kStopped, now);
@@ -416,9 +419,10 @@ class ControlTask {
     // open: a lost TPDO1 can only be made up by the next SYNC (issue 7).
     if (cyc_.is_open() && !end_incomplete_cycle()) return;
     // Law time follows the period grid (t = k dt with k the tick index), so
-    // skipped ticks do not slow the reference down. The first SYNC is cycle
-    // 0 even when the first tick came late.
-    if (first_sync_) {
+    // skipped ticks do not slow the reference down. Cycle 0 (t = 0, arming)
+    // is the first cycle that completes, even when the first tick came late
+    // or the first SYNCs went unanswered.
+    if (first_sync_ || !armed_) {
       tick_base_ = tick_.count() - 1u;
       first_sync_ = false;
     }
@@ -483,6 +487,7 @@ class ControlTask {
   int16_t last_raw_[kDrives] = {0, 0};
   uint32_t last_cycle_ = 0;
   bool first_sync_ = true;
+  bool armed_ = false;  // the law was armed on the first completed cycle
   uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
 };
