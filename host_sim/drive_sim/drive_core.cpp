@@ -285,6 +285,7 @@ void DriveSim::on_sync(uint64_t now_us) {
                ++d.syncs_without_rpdo >= cfg_.watchdog_syncs) {
       quick_stop(i, kEmcyRpdoTimeout, kReasonRpdoSyncs, "command watchdog (SYNCs without RPDO)");
     }
+    d.sync_armed = d.cia402.torque_enabled();
     if (d.cia402.torque_enabled()) {
       double u = plant::torque_from_raw(d.target_raw, cfg_.wire);
       const double lim = static_cast<double>(d.max_torque_permille) * 10.0 / 1000.0;
@@ -304,8 +305,11 @@ void DriveSim::service(uint64_t now_us) {
   }
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
-    if (!d.cia402.torque_enabled()) continue;
-    if (sync_watchdog_us() > 0 && started_ && now_us - last_sync_us_ > sync_watchdog_us()) {
+    if (!d.cia402.torque_enabled()) {
+      d.sync_armed = false;
+      continue;
+    }
+    if (sync_watchdog_us() > 0 && d.sync_armed && now_us - last_sync_us_ > sync_watchdog_us()) {
       quick_stop(i, kEmcyCommunication, kReasonSyncLost, "SYNC lost (no SYNC for the 0x1006 watchdog)");
     } else if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
         now_us - last_ctrl_hb_us_ > uint64_t{cfg_.controller_heartbeat_timeout_ms} * 1000u) {

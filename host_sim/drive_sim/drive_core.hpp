@@ -101,6 +101,9 @@ class DriveSim {
     uint16_t max_torque_permille = 30000;
     uint8_t error_register = 0;
     bool fault_reported = false;
+    // SYNC watchdog armed: a SYNC has come while this drive was enabled
+    // (enabling by SDO between runs must not trip on an old SYNC time).
+    bool sync_armed = false;
   };
 
   void send(const hal::CanFrame& f);

@@ -220,7 +220,8 @@ int main(int argc, char** argv) {
     sim.poll(now);
     inj.service(now);
     if (inj.exit_requested()) {
-      log("injected exit: the drive process dies now (no further frame)");
+      log("injected exit: the drive process dies now (no further frame); syncs=" +
+          std::to_string(sim.syncs()));
       std::_Exit(4);
     }
     const bool running = sim.state(0) == canopen::DriveState::kOperationEnabled &&

@@ -489,6 +489,29 @@ TEST(ControlTask, PositionJumpBetweenCyclesIsImplausibleFeedback) {
   r.expect_zero_torque_quick_stop();
 }
 
+TEST(ControlTask, AJumpInAFrameNoCycleUsesIsStillImplausibleFeedback) {
+  // Real time: after cycle 50 completed (its RPDOs are out) and before the
+  // next SYNC, a TPDO1 of node 1 with a 16-revolution jump arrives. No
+  // cycle would use it; it still shows a faulty drive.
+  Rig r(realtime_config(0));
+  bool sent = false;
+  r.on_tap = [&](const hal::CanFrame& f) {
+    CommandPdo p;
+    if (!sent && r.obs.cycles.size() >= 50 && decode_rpdo1(f, 2, p) == DecodeStatus::kOk) {
+      FeedbackPdo fb{};
+      fb.position_counts = 1 << 20;
+      r.inject(encode_tpdo1(1, fb));
+      sent = true;
+    }
+  };
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kImplausibleFeedback);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(r.task->fault().detail, 1u);
+  EXPECT_EQ(r.obs.cycles.size(), 50u);
+  r.expect_zero_torque_quick_stop();
+}
+
 TEST(ControlTask, ExtremeVelocityIsImplausibleFeedback) {
   Rig r(lockstep_config(0), {}, true, drop_node1_from(5));
   forge_after_sync(r, {0, INT32_MAX}, 5);
@@ -749,6 +772,27 @@ TEST(DriveSim, SyncWatchdogQuickStopsAfterItsPeriodsWithoutSync) {
     EXPECT_EQ(e.second.error_code, kEmcyCommunication);
     EXPECT_EQ(e.second.manufacturer[1], 7) << "reason byte: SYNC lost";
   }
+}
+
+TEST(DriveSim, SyncWatchdogDoesNotTripOnARestartedControllersEnable) {
+  // Seen in the VM: after a quick stop, a new controller re-enables the
+  // drives by SDO (no SYNC during configuration); the watchdog compared with
+  // the previous run's last SYNC and tripped at once. It arms on the first
+  // SYNC while enabled.
+  drive::DriveConfig d;
+  d.sync_period_us = 1000;
+  d.sync_timeout_periods = 5;
+  Rig r(realtime_config(50), d);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  r.clock.advance_us(100'000);  // the operator restarts 100 ms later
+  r.obs = Recorder{};
+  r.task = std::make_unique<Task>(r.bus.port(0), r.clock, r.cfg, r.ref, r.obs);
+  r.task->start();
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone)
+      << "fault " << to_string(r.task->fault().fault) << " detail " << r.task->fault().detail;
+  EXPECT_EQ(r.obs.cycles.size(), 50u);
 }
 
 TEST(DriveSim, SyncWatchdogIsOffInLockstep) {
