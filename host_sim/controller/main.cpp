@@ -33,8 +33,10 @@ const char* kUsage =
     "  --torque-limit NM       output clamp before the wire [300]\n"
     "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [3000]\n"
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
-    "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
-    "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
+    "  --sdo-timeout-ms N      wait for each SDO answer during configuration [500]\n"
+    "  --feedback-timeout-ms N lockstep: a cycle without both TPDOs this long is missed [200]\n"
+    "  --miss-limit N          cycles in a row without a drive's TPDO -> fault [20]; a missed\n"
+    "                          cycle holds the previous torque\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
@@ -158,12 +160,13 @@ int main(int argc, char** argv) {
       if (!cli::parse_float(value, fl) || !(fl > 0.0f) || fl > 327.0f)
         return fail("--torque-limit: must be in (0, 327] N m (int16 wire range)");
       cfg.torque_limit_Nm = fl;
-    } else if (flag == "--boot-timeout-ms" || flag == "--hb-timeout-ms" ||
+    } else if (flag == "--boot-timeout-ms" || flag == "--hb-timeout-ms" || flag == "--sdo-timeout-ms" ||
                flag == "--feedback-timeout-ms" || flag == "--miss-limit") {
       if (!cli::parse_int(value, n) || n < 1 || n > 600000) return fail(flag + ": must be in [1, 600000]");
       const uint32_t u = static_cast<uint32_t>(n);
       if (flag == "--boot-timeout-ms") cfg.boot_timeout_ms = cfg.enable_timeout_ms = u;
       if (flag == "--hb-timeout-ms") cfg.heartbeat_timeout_ms = u;
+      if (flag == "--sdo-timeout-ms") cfg.sdo_timeout_ms = u;
       if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
       if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
     } else if (flag == "--csv") {
@@ -265,7 +268,7 @@ int main(int argc, char** argv) {
         "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
         "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"incomplete_cycles\": %u, \"missed_ticks\": %llu,\n"
-        "  \"replaced_feedback\": %u,\n"
+        "  \"replaced_feedback\": %u, \"syncs_sent\": %u,\n"
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
@@ -274,7 +277,7 @@ int main(int argc, char** argv) {
         to_string(f.fault), f.node, f.detail, f.cycle, to_string(f.state), obs.latency_us.size(),
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
-        static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.error_frames(),
+        static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.syncs_sent(), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm));
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));

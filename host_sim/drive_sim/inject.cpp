@@ -130,8 +130,12 @@ InjectingPort::InjectingPort(hal::CanPortInterface& inner, std::vector<FaultSpec
                              uint32_t seed, DriveSim::Log log)
     : inner_(inner), faults_(std::move(faults)), rng_(seed == 0 ? 0x9E3779B9u : seed),
       log_(std::move(log)) {
-  for (const FaultSpec& s : faults_)
-    if (s.kind == FaultKind::kSdoSilent) sdo_silent_[s.node] = true;
+  for (const FaultSpec& s : faults_) {
+    if (s.kind == FaultKind::kSdoSilent) {
+      sdo_silent_[s.node] = true;
+      note(s, "(from power-on)");
+    }
+  }
 }
 
 uint32_t InjectingPort::next_random() {

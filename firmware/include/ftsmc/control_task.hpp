@@ -118,6 +118,8 @@ class ControlTask {
   // TPDO1s that replaced an earlier one of the same drive in the open cycle
   // (a late frame of the previous cycle, or a CAN retransmission).
   uint32_t replaced_feedback() const { return replaced_feedback_; }
+  // Cyclic SYNCs sent (the quick stop's SYNC not included).
+  uint32_t syncs_sent() const { return syncs_sent_; }
   uint32_t error_frames() const { return error_frames_; }
   // Frames the TX queue dropped because it was full (all time).
   uint32_t tx_dropped() const { return tx_.dropped(); }
@@ -280,6 +282,7 @@ class ControlTask {
   }
 
   void send_sync(uint64_t now) {
+    ++syncs_sent_;
     cyc_.open(now);
     send(canopen::encode_sync());
   }
@@ -502,6 +505,7 @@ class ControlTask {
   uint32_t late_cycles_ = 0;
   uint32_t incomplete_cycles_ = 0;
   uint32_t replaced_feedback_ = 0;
+  uint32_t syncs_sent_ = 0;
   int16_t last_raw_[kDrives] = {0, 0};
   uint32_t last_cycle_ = 0;
   bool first_sync_ = true;

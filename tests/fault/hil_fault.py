@@ -1,0 +1,559 @@
+#!/usr/bin/python3
+"""Fault matrix over real SocketCAN (label fault): one scenario per row of the
+README's fault table. Each scenario runs ftsmc-drive-sim with a seeded
+injection (host_sim/drive_sim/inject.hpp) against the real-time
+ftsmc-controller and asserts, from a `candump -L` capture:
+  - the reaction (zero torque + quick stop, or none for a tolerated fault)
+    within the stated number of SYNC cycles after the injection,
+  - that no RPDO1 ever carries a torque above the controller's limit (the
+    wire is int16, so "non-finite" cannot reach it; the limit check is the
+    one that can fail),
+  - the fault code (name, node, detail) from the controller's summary,
+  - where a reset is defined, that a new controller run re-arms the drives
+    and runs (the fault latches in the task; the reset is a restart).
+usage: hil_fault.py BIN_DIR OUT_DIR SCENARIO
+
+Margins: the tests run in a QEMU TCG guest on a shared 2-core host, where a
+process can stall for 100 ms and more. Scenarios that are not about a
+timeout use timeouts far above those stalls (miss limit 200, drive SYNC
+and RPDO watchdogs 3 s, heartbeat 3 s), so that only the injected fault can
+trip. Cycle counts are taken from the capture (SYNCs on the bus), which
+stalls do not distort; wall-clock bounds get a stated slack.
+"""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "hil"))
+import hil_common as h
+
+kTorqueLimitNm = 300.0
+kLawFlags = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
+kMissLimit = 200          # TCG margin (default 20)
+kHbTimeoutMs = 3000       # TCG margin (default 1000)
+kSdoTimeoutMs = 3000      # TCG margin (default 500)
+# Drive watchdogs 3 s: the loaded guest stalled the controller for 440 ms.
+kDriveTcgArgs = ["--sync-timeout-periods", "3000", "--watchdog-ms", "3000", "--max-runtime", "120"]
+kAt = 200                 # injection cycle (the drive's TPDO1 index): ~0.2 s into the run
+kSlackMs = 1500           # wall-clock slack under TCG
+
+SYNC, NMT = 0x080, 0x000
+TPDO = {1: 0x181, 2: 0x182}
+RPDO = {1: 0x201, 2: 0x202}
+EMCY = {1: 0x081, 2: 0x082}
+
+
+def le16(hexs, off):
+    v = int(hexs[off * 2 + 2:off * 2 + 4] + hexs[off * 2:off * 2 + 2], 16)
+    return v - 0x10000 if v >= 0x8000 else v
+
+
+class Run:
+    """One controller run against one drive-sim with injections."""
+
+    def __init__(self, tag, out, ifname, bins, drive_extra, ctrl_extra, duration=2.0,
+                 drive_args=None):
+        self.tag, self.out, self.ifname = tag, out, ifname
+        self.ctrl_bin, self.drive_bin = bins
+        self.drive_args = drive_args if drive_args is not None else kDriveTcgArgs
+        self.drive_extra, self.ctrl_extra, self.duration = drive_extra, ctrl_extra, duration
+        self.sdo_timeout_ms = kSdoTimeoutMs
+
+    def start_drive(self):
+        self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.ifname,
+                                                  *self.drive_args, *self.drive_extra], self.out)
+        h.check(self.drive.wait_for("boot-up sent", 30), "drive sim did not start")
+
+    def controller(self, name, extra=(), duration=None):
+        js = f"{self.out}/{name}.json"
+        args = [self.ctrl_bin, "--iface", self.ifname, "--duration", str(duration or self.duration),
+                "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
+                "--sdo-timeout-ms", str(self.sdo_timeout_ms),
+                *kLawFlags, "--summary-json", js, *self.ctrl_extra, *extra]
+        return h.Proc(name, args, self.out), js
+
+    def run(self, rearm=False, drive_died=False):
+        self.dump_path = f"{self.out}/{self.tag}-candump.log"
+        dump = capture(f"{self.tag}-candump", self.out, self.ifname)
+        self.rearm = None
+        try:
+            self.start_drive()
+            ctrl, js = self.controller(f"{self.tag}-controller")
+            self.rc = ctrl.wait(120)
+            self.clog = ctrl.text()
+            if rearm:
+                c2, js2 = self.controller(f"{self.tag}-rearm", duration=0.3)
+                rc2 = c2.wait(60)
+                self.rearm = (rc2, h.read_json(js2) if os.path.exists(js2) else None, c2.text())
+            time.sleep(0.3)
+        finally:
+            if getattr(self, "drive", None) is not None:
+                self.drive.stop()
+            dump.stop()
+        self.dlog = self.drive.text()
+        print(self.clog[-2500:])
+        h.check(os.path.exists(js), f"no summary (controller exit {self.rc})")
+        self.s = h.read_json(js)
+        self.frames = h.parse_candump(self.dump_path)
+        runs = [self.s] + ([self.rearm[1]] if self.rearm and self.rearm[1] else [])
+        self.check_capture_complete(runs)
+        self.check_injected()
+        self.check_torques()
+        return self
+
+    def check_capture_complete(self, summaries):
+        # Cycle counts come from the capture: it must hold every cyclic SYNC
+        # the controller sent (+1 quick-stop SYNC per run); candump can drop
+        # frames on a loaded guest.
+        want = sum(s["syncs_sent"] + 1 for s in summaries)
+        n = sum(1 for _, _, cid, d in self.frames if cid == SYNC and d == "")
+        h.check(n == want, f"capture incomplete: {n} SYNCs in it, the controller sent {want}")
+
+    def check_injected(self):
+        for n in range(0, len(self.drive_extra) - 1):
+            if self.drive_extra[n] == "--inject":
+                node, cyc = self.drive_extra[n + 1].split(":")[:2]
+                h.check(f"inject node {node} cycle {cyc}:" in self.dlog,
+                        f"injection {self.drive_extra[n + 1]} never happened (run too short?)")
+
+    # ---- capture analysis
+    def check_torques(self):
+        lim = int(round(kTorqueLimitNm * 100))
+        n = 0
+        for _, _, cid, d in self.frames:
+            if cid in RPDO.values():
+                h.check(len(d) == 8, f"RPDO 0x{cid:X} with {len(d) // 2} bytes")
+                raw = le16(d, 0)
+                h.check(abs(raw) <= lim, f"RPDO 0x{cid:X} torque {raw / 100} N m above the limit")
+                n += 1
+        h.check(n > 0, "no RPDO on the bus")
+
+    def syncs(self):
+        """Indices (into frames) of the cyclic SYNCs of the first run: from the
+        first SYNC on; the quick-stop SYNC is the last."""
+        return [n for n, (_, _, cid, d) in enumerate(self.frames) if cid == SYNC and d == ""]
+
+    def first_quick_stop(self):
+        for n, (t, _, cid, d) in enumerate(self.frames):
+            if cid in RPDO.values() and d.endswith("0200"):
+                return n
+        return None
+
+    def cycles_between(self, a, b):
+        """SYNCs strictly after frame a up to frame b."""
+        return sum(1 for n in range(a + 1, b) if self.frames[n][2] == SYNC)
+
+    def count(self, cid, upto=None):
+        return sum(1 for _, _, c, _ in self.frames[:upto] if c == cid)
+
+    def lag(self, node, upto):
+        """Largest number of SYNCs on the bus not yet answered by `node`'s
+        TPDO1 before frame `upto`: how far the drive process fell behind
+        (it answers every SYNC, in order, sometimes several at once)."""
+        syncs = tpdos = worst = 0
+        for _, _, cid, d in self.frames[:upto]:
+            if cid == SYNC and d == "":
+                syncs += 1
+            elif cid == TPDO[node]:
+                tpdos += 1
+            worst = max(worst, syncs - tpdos)
+        return worst
+
+    def frame_index(self, pred, what):
+        for n, (t, _, cid, d) in enumerate(self.frames):
+            if pred(cid, d):
+                return n
+        raise h.Fail(f"{what} not in the capture")
+
+    def reaction_after_frame(self, n):
+        qs = self.first_quick_stop()
+        h.check(qs is not None and qs > n, "no quick stop after the injected frame")
+        return self.cycles_between(n, qs)
+
+    def sync_index(self, k):
+        s = self.syncs()
+        h.check(len(s) > k, f"only {len(s)} SYNCs: the run never reached cycle {k}")
+        return s[k]
+
+    def expect_fault(self, name, node=None, detail=None):
+        f = self.s["fault"]
+        h.check(self.rc == 3, f"controller exit {self.rc}, expected 3 (fault {name})")
+        h.check(f["name"] == name, f"fault {f}, expected {name}")
+        if node is not None:
+            h.check(f["node"] == node, f"fault node {f['node']}, expected {node}")
+        if detail is not None:
+            h.check(f["detail"] == detail, f"fault detail {f['detail']}, expected {detail}")
+
+    def expect_no_fault(self):
+        h.check(self.rc == 0 and self.s["fault"]["name"] == "none",
+                f"controller exit {self.rc}, fault {self.s['fault']}: the fault was to be tolerated")
+        self.expect_zero_torque_quick_stop_last()  # the normal end quick-stops too
+
+    def reaction_cycles(self, k):
+        """SYNC cycles from the SYNC of cycle k to the quick stop."""
+        qs = self.first_quick_stop()
+        h.check(qs is not None, "no quick-stop RPDO on the bus")
+        a = self.sync_index(k)
+        h.check(qs > a, "quick stop before the injection")
+        return self.cycles_between(a, qs)
+
+    def expect_zero_torque_quick_stop_last(self):
+        last = {}
+        for _, _, cid, d in self.frames:
+            if cid in RPDO.values():
+                last[cid] = d
+        h.check(last.get(0x201) == "00000200" and last.get(0x202) == "00000200",
+                f"last RPDOs are not zero torque + quick stop: {last}")
+
+    def expect_rearm(self):
+        h.check(self.rearm is not None, "no re-arm run")
+        rc2, s2, text = self.rearm
+        h.check(rc2 == 0 and s2 is not None and s2["fault"]["name"] == "none",
+                f"re-arm run: exit {rc2}, {s2 and s2['fault']}:\n{text[-1500:]}")
+        h.check(s2["cycles_done"] > 0, "re-arm run completed no cycle")
+
+
+class Capture:
+    """candump -L into the guest's tmpfs, copied into OUT when stopped: on
+    the 9p share every line is a slow write and candump fell behind and lost
+    frames (its socket buffer, 16 MiB here, overflowed)."""
+
+    def __init__(self, name, out, ifname):
+        import tempfile
+        self.tmp = tempfile.NamedTemporaryFile(prefix=name, suffix=".log", delete=False)
+        self.dest = os.path.join(out, name + ".log")
+        self.p = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", str(16 << 20), ifname],
+                                  stdout=self.tmp, stderr=subprocess.STDOUT)
+        h.wait_can_socket_ready()
+
+    def stop(self):
+        if self.p.poll() is None:
+            self.p.send_signal(signal.SIGTERM)
+            try:
+                self.p.wait(10)
+            except subprocess.TimeoutExpired:
+                self.p.kill()
+                self.p.wait()
+        self.tmp.close()
+        shutil.copyfile(self.tmp.name, self.dest)
+        os.unlink(self.tmp.name)
+
+
+def capture(name, out, ifname):
+    return Capture(name, out, ifname)
+
+
+def inj(node, cycle, kind, arg=None):
+    return ["--inject", f"{node}:{cycle}:{kind}" + (f":{arg}" if arg is not None else "")]
+
+
+def report(row, text):
+    print(f"FAULT-ROW {row}: {text}")
+
+
+# ---- scenarios: one per fault-table row ------------------------------------
+
+def lost_tpdo(r):
+    r = r("lost1", inj(1, kAt, "drop", 1), [], duration=3.0).run()
+    r.expect_no_fault()
+    # The drive answered every SYNC but one: the loop went on (before the fix
+    # no SYNC followed an open cycle and this ended in feedback_missing).
+    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    h.check(n1 == n2 - 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected exactly one lost")
+    h.check(r.s["incomplete_cycles"] >= 1, "no incomplete cycle counted")
+    report("lost TPDO1", f"tolerated (torque held); incomplete cycles {r.s['incomplete_cycles']}, "
+           f"{r.s['cycles_done']} cycles done")
+
+
+def silent_window(r, node):
+    """SYNCs between the node's last TPDO1 and the quick stop. The controller
+    counts one miss per SYNC after the node's last frame (that frame answers
+    the cycle open when it arrives, whichever SYNC it was for), and latches at
+    the tick that closes the M-th missed cycle: M SYNCs, or M-1 if the last
+    frame raced the controller's tick."""
+    qs = r.first_quick_stop()
+    h.check(qs is not None, "no quick stop")
+    last = max(n for n in range(qs) if r.frames[n][2] == TPDO[node])
+    return r.cycles_between(last, qs)
+
+
+def lost_burst(r):
+    r = r("burst", inj(2, kAt, "drop", kMissLimit), [], duration=8.0).run(rearm=True)
+    r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
+    c = silent_window(r, 2)
+    h.check(kMissLimit - 1 <= c <= kMissLimit,
+            f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit}")
+    r.expect_zero_torque_quick_stop_last()
+    r.expect_rearm()
+    report("lost TPDO1 burst", f"feedback_missing after {c} SYNCs without node 2 (limit {kMissLimit})")
+
+
+def delayed(r):
+    r = r("delay", inj(1, kAt, "delay", 3), [], duration=3.0).run()
+    r.expect_no_fault()
+    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    h.check(n1 == n2, f"TPDO1s node 1 {n1}, node 2 {n2}: the held frame never came")
+    report("delayed TPDO1 (3 cycles)", f"tolerated; replaced {r.s['replaced_feedback']}, "
+           f"incomplete {r.s['incomplete_cycles']}")
+
+
+def duplicated(r):
+    r = r("dup", inj(1, kAt, "dup"), [], duration=3.0).run()
+    r.expect_no_fault()
+    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    h.check(n1 == n2 + 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected one duplicate")
+    report("duplicated TPDO1", "tolerated (replaces the original or is ignored)")
+
+
+def pos(d):
+    v = int(d[6:8] + d[4:6] + d[2:4] + d[0:2], 16)
+    return v - (1 << 32) if v >= 1 << 31 else v
+
+
+def corrupt(tag, node, kind, arg, fault, detail, row, find):
+    def f(r):
+        r = r(tag, inj(node, kAt, kind, arg), []).run(rearm=True)
+        r.expect_fault(fault, node=node, detail=detail)
+        n = find(r)
+        c = r.reaction_after_frame(n)
+        # The controller latches on the frame itself; one SYNC may precede
+        # the reaction when the frame waited behind a full receive batch.
+        h.check(c <= 1, f"reaction {c} cycles after the corrupt frame")
+        r.expect_zero_torque_quick_stop_last()
+        r.expect_rearm()
+        report(row, f"{fault} detail {r.s['fault']['detail']}, {c} cycles after the frame")
+    return f
+
+
+def find_dlc(r):
+    return r.frame_index(lambda cid, d: cid == TPDO[1] and len(d) != 16, "the short TPDO1")
+
+
+def find_jump(r):
+    last = None
+    for n, (_, _, cid, d) in enumerate(r.frames):
+        if cid == TPDO[1] and len(d) == 16:
+            if last is not None and abs(pos(d) - last) > 50000:
+                return n
+            last = pos(d)
+    raise h.Fail("no jump in the capture")
+
+
+def find_garbage(r):
+    import re
+    m = re.search(r"garbage ([0-9A-F]{16})", r.dlog)
+    h.check(m is not None, "the drive did not log the garbage bytes")
+    return r.frame_index(lambda cid, d: cid == TPDO[2] and d == m.group(1), "the garbage frame")
+
+
+def foreign(r):
+    # Node 1's frame on node 2's TPDO1 id. Normally node 2's own frame
+    # follows in the same cycle and replaces it (node 1 misses one cycle).
+    # If node 2's cycle completes on it (a lagging drive process), node 2's
+    # next frame jumps by |q1 - q2| and the jump check latches. Either way no
+    # torque leaves the limit.
+    r = r("cobid", inj(1, kAt, "cobid", 2), [], duration=3.0).run()
+    f = r.s["fault"]
+    h.check((r.rc == 0 and f["name"] == "none") or
+            (r.rc == 3 and f["name"] == "implausible_feedback" and f["node"] == 2),
+            f"exit {r.rc}, fault {f}")
+    report("TPDO1 on another node's COB-ID", f"fault {f['name']}; replaced {r.s['replaced_feedback']}")
+
+
+def hbstop(r):
+    r = r("hbstop", inj(1, kAt, "hbstop"), [], duration=6.0).run()
+    r.expect_fault("heartbeat_lost", node=1)
+    # The last heartbeat of node 1 before the fault -> the quick stop.
+    qs = r.first_quick_stop()
+    last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == 0x701)
+    dt_ms = (r.frames[qs][0] - last_hb) * 1000
+    h.check(kHbTimeoutMs <= dt_ms <= kHbTimeoutMs + kSlackMs,
+            f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat (timeout {kHbTimeoutMs} ms)")
+    r.expect_zero_torque_quick_stop_last()
+    report("drive heartbeat stops", f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat "
+           f"(timeout {kHbTimeoutMs} ms here, default 1000)")
+
+
+def emcy(r):
+    r = r("emcy", inj(2, kAt, "emcy", "0x1000"), []).run(rearm=True)
+    r.expect_fault("emcy_received", node=2, detail=0x1000)
+    n = next(i for i, (_, _, cid, _) in enumerate(r.frames) if cid == EMCY[2])
+    qs = r.first_quick_stop()
+    c = r.cycles_between(n, qs)
+    h.check(qs > n and c <= 1, f"quick stop {c} cycles after the EMCY")
+    r.expect_rearm()
+    report("drive EMCY", f"emcy_received 0x1000, quick stop {c} cycles after the EMCY")
+
+
+def reboot(r):
+    r = r("reboot", inj(1, kAt, "reboot"), []).run(rearm=True)
+    r.expect_fault("drive_not_operational", node=1, detail=0)
+    n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == 0x701 and d == "00"
+             and i > r.sync_index(0))
+    qs = r.first_quick_stop()
+    c = r.cycles_between(n, qs)
+    h.check(qs > n and c <= 1, f"quick stop {c} cycles after the boot-up")
+    r.expect_rearm()
+    report("drive reboots (boot-up mid-run)", f"drive_not_operational, {c} cycles after the boot-up")
+
+
+def preop(r):
+    r = r("preop", inj(2, kAt, "preop"), []).run(rearm=True)
+    # The drive quick-stops itself (EMCY 0x8100, reason 6 NMT) before its
+    # pre-operational heartbeat: the EMCY is what the controller sees first.
+    r.expect_fault("emcy_received", node=2, detail=0x8100)
+    n = r.frame_index(lambda cid, d: cid == EMCY[2], "node 2's EMCY")
+    h.check(r.frames[n][3][8:10] == "06", f"EMCY {r.frames[n][3]}: expected reason 6 (NMT)")
+    c = r.reaction_after_frame(n)
+    h.check(c <= 1, f"quick stop {c} cycles after the EMCY")
+    r.expect_rearm()
+    report("drive enters pre-operational", f"drive quick-stops itself; emcy_received 0x8100, "
+           f"controller quick stop {c} cycles later")
+
+
+def sdo_silent(r):
+    r = r("sdosilent", inj(1, 0, "sdo-silent"), [])
+    r.sdo_timeout_ms = 500  # the default: this row is about it
+    r = r.run()
+    r.expect_fault("sdo_timeout", node=1, detail=0x6060)
+    t = [float(l.split("]")[0].split()[-1]) for l in r.clog.splitlines()
+         if "state configure" in l or "FAULT 3" in l]
+    h.check(len(t) == 2 and 0.5 <= t[1] - t[0] <= 0.5 + kSlackMs / 1000,
+            f"sdo_timeout after {t} (timeout 500 ms)")
+    h.check(not any(cid in RPDO.values() and d.endswith("0F00") for _, _, cid, d in r.frames),
+            "an RPDO enabled operation: the cyclic run started")
+    report("SDO server silent during boot", "sdo_timeout node 1 index 0x6060 (500 ms), no torque ever")
+
+
+def drive_exit(r):
+    r = r("exit", inj(1, kAt, "exit"), [], duration=8.0).run()
+    r.expect_fault("feedback_missing", node=1, detail=kMissLimit)
+    c = silent_window(r, 1)
+    h.check(kMissLimit - 1 <= c <= kMissLimit,
+            f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit}")
+    r.expect_zero_torque_quick_stop_last()
+    report("drive process dies", f"feedback_missing after {c} SYNCs without it (limit {kMissLimit})")
+
+
+def nmt_reset_comm(r):
+    # Someone (another master, a tool) sends NMT reset communication mid-run:
+    # the drives quick-stop (EMCY 0x8100, reason 6) instead of dropping the arm.
+    rr = r("resetcomm", [], [], duration=3.0)
+    rr.dump_path = f"{rr.out}/resetcomm-candump.log"
+    dump = capture("resetcomm-candump", rr.out, rr.ifname)
+    try:
+        rr.start_drive()
+        ctrl, js = rr.controller("resetcomm-controller")
+        h.check(ctrl.wait_for("cyclic exchange starts", 60), "never ran")
+        time.sleep(0.3)
+        os.system(f"cansend {rr.ifname} 000#8200")
+        rr.rc = ctrl.wait(60)
+        rr.clog = ctrl.text()
+        time.sleep(0.3)
+    finally:
+        rr.drive.stop()
+        dump.stop()
+    print(rr.clog[-1500:])
+    rr.s = h.read_json(js)
+    rr.dlog = rr.drive.text()
+    rr.frames = h.parse_candump(rr.dump_path)
+    rr.check_capture_complete([rr.s])
+    rr.check_torques()
+    n = next(i for i, (_, _, cid, d) in enumerate(rr.frames) if cid == NMT and d == "8200"
+             and i > rr.sync_index(0))
+    em = [(i, d) for i, (_, _, cid, d) in enumerate(rr.frames) if cid in EMCY.values() and i > n]
+    h.check(len({rr.frames[i][2] for i, _ in em}) == 2, f"EMCY from both drives after the reset: {em}")
+    for _, d in em[:2]:
+        h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "06", f"EMCY {d}: expected 0x8100 reason 6")
+    # The drive acts on the NMT frame before any later SYNC (frames are
+    # processed in bus order): torque off at once, and no TPDO1 after its
+    # EMCY (pre-operational).
+    for node in (1, 2):
+        h.check(f"node {node}: quick stop: NMT reset communication" in rr.dlog,
+                f"node {node} did not quick-stop on the NMT command")
+        e = next(i for i, d in em if rr.frames[i][2] == EMCY[node])
+        h.check(not any(cid == TPDO[node] for _, _, cid, _ in rr.frames[e:]),
+                f"node {node} sent TPDO1 after its quick stop")
+    rr.expect_fault("emcy_received", detail=0x8100)
+    report("NMT reset communication mid-run", "drives quick-stop at once (EMCY 0x8100 reason 6)")
+
+
+def controller_killed(r):
+    # Default drive settings (no TCG margins): the SYNC watchdog (0x1006 =
+    # 1000 us, 5 periods). Measured: last SYNC -> EMCY of both drives.
+    rr = r("ctrlkill", ["--exit-on-stop", "--max-runtime", "120"], [], duration=60, drive_args=[])
+    rr.dump_path = f"{rr.out}/ctrlkill-candump.log"
+    dump = capture("ctrlkill-candump", rr.out, rr.ifname)
+    try:
+        rr.start_drive()
+        ctrl, js = rr.controller("ctrlkill-controller")
+        h.check(rr.drive.wait_for("plant started", 60), "drives never ran:\n" + ctrl.text())
+        time.sleep(0.3)
+        rr.t_kill = time.time()
+        ctrl.signal(signal.SIGKILL)
+        ctrl.stop()
+        drc = rr.drive.wait(30)
+        time.sleep(0.3)
+    finally:
+        rr.drive.stop()
+        dump.stop()
+    dlog = rr.dlog = rr.drive.text()
+    print(dlog[-1500:])
+    rr.frames = h.parse_candump(rr.dump_path)
+    rr.check_torques()
+    t_kill = rr.t_kill
+    h.check(drc == 3, f"drive sim exit {drc}: the drives did not both stop")
+    em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
+    h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
+    for _, _, d in em[:2]:
+        h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
+    t_em = max(t for t, _, _ in em[:2])
+    last_sync = max(t for t, _, cid, d in rr.frames if cid == SYNC and t < t_em)
+    dt_ms = (t_em - last_sync) * 1000
+    # 5 periods = 5 ms; the drive process polls every 1 ms; TCG stalls add.
+    h.check(5.0 <= dt_ms <= 5.0 + kSlackMs, f"quick stop {dt_ms:.1f} ms after the last SYNC")
+    # Under TCG the default 5 ms also trips on a controller stall before the
+    # kill; that is the same reaction to a SYNC gap, and is reported as such.
+    why = "after the kill" if t_em >= t_kill else "on a stall before the kill"
+    report("controller dies (kill -9), default settings",
+           f"both drives quick-stop {dt_ms:.1f} ms after the last SYNC ({why}; EMCY 0x8100 reason 7)")
+
+
+SCENARIOS = {
+    "lost_tpdo": lost_tpdo,
+    "lost_burst": lost_burst,
+    "delayed": delayed,
+    "duplicated": duplicated,
+    "wrong_dlc": corrupt("dlc", 1, "dlc", 4, "malformed_feedback", 2, "TPDO1 with wrong DLC", find_dlc),
+    "garbage": corrupt("garbage", 2, "garbage", None, "implausible_feedback", None,
+                       "TPDO1 garbage bytes", find_garbage),
+    "position_jump": corrupt("jump", 1, "jump", 100000, "implausible_feedback", 1,
+                             "TPDO1 position jump", find_jump),
+    "foreign_cobid": foreign,
+    "heartbeat_stop": hbstop,
+    "emcy": emcy,
+    "reboot": reboot,
+    "preop": preop,
+    "sdo_silent": sdo_silent,
+    "drive_exit": drive_exit,
+    "nmt_reset_comm": nmt_reset_comm,
+    "controller_killed": controller_killed,
+}
+
+
+def main():
+    bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
+    name = sys.argv[3]
+    out = os.path.join(out, "fault")
+    os.makedirs(out, exist_ok=True)
+
+    def make(tag, drive_extra, ctrl_extra, duration=2.0, drive_args=None):
+        return Run(tag, out, ifname, (ctrl_bin, drive_bin), drive_extra, ctrl_extra, duration,
+                   drive_args)
+    SCENARIOS[name](make)
+
+
+h.run_main(main)
