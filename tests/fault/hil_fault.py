@@ -281,7 +281,11 @@ def silent_window(r, node):
 
 
 def lost_burst(r):
-    r = r("burst", inj(2, kAt, "drop", kMissLimit), [], duration=8.0).run(rearm=True)
+    # 2 M frames: a drive process that lags (answers SYNCs in batches) makes
+    # the controller start counting later than the drop's first frame, so a
+    # burst of exactly M can end before the count reaches M (seen in the VM);
+    # the exact M-1 / M boundary is RealTimeMissLimitCountsConsecutiveCyclesExactly.
+    r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(rearm=True)
     r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
     c = silent_window(r, 2)
     h.check(kMissLimit - 1 <= c <= kMissLimit,
