@@ -19,7 +19,9 @@ def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
 
     # 1. Normal boot.
-    drive = h.Proc("boot-drive", [drive_bin, "--iface", ifname, "--max-runtime", "120"], out)
+    # TCG margin on the drives' SYNC/RPDO watchdogs: this test is about the boot.
+    drive = h.Proc("boot-drive", [drive_bin, "--iface", ifname, "--sync-timeout-periods", "3000",
+                                  "--watchdog-ms", "3000", "--max-runtime", "120"], out)
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
         js = f"{out}/boot.json"

@@ -39,7 +39,8 @@ def main():
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
         ctrl = h.Proc("interop-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface",
-                                             ifname, "--lockstep", "--duration", "0.02"], out)
+                                             ifname, "--lockstep", "--duration", "0.02",
+                                             "--feedback-timeout-ms", "5000"], out)
         h.check(ctrl.wait(60) == 0, "controller failed:\n" + ctrl.text())
         time.sleep(0.3)
     finally:

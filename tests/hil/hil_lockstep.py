@@ -42,7 +42,11 @@ def scenario(bin_dir, out, ifname, tag, law):
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
         bus_csv, bus_json = f"{out}/lockstep-{tag}-bus.csv", f"{out}/lockstep-{tag}-bus.json"
         ctrl = h.Proc(f"lockstep-{tag}-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface",
-                                               ifname, "--lockstep", "--duration", "10", "--csv",
+                                               ifname, "--lockstep", "--duration", "10",
+                                               # TCG margin: a cycle waits 5 s before it counts
+                                               # as missed (default 200 ms; a miss breaks the
+                                               # bit-identity this test is about)
+                                               "--feedback-timeout-ms", "5000", "--csv",
                                                bus_csv, "--summary-json", bus_json, *law], out)
         rc = ctrl.wait(300)
         h.check(rc is not None, "controller did not finish in 300 s")

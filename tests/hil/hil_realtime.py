@@ -1,57 +1,93 @@
 #!/usr/bin/python3
-"""Real time at 1 kHz for 10 s: the summary must report per-cycle latency
-(SYNC sent -> both TPDO1 received -> both RPDO1 sent) percentiles and
-deadline misses. Misses are expected under TCG and are reported, not
-failed on. usage: hil_realtime.py BIN_DIR OUT_DIR"""
+"""Real time at 1 kHz for 10 s with the bus tuning. The run must end without
+a fault (exit 0: a latched fault, exit 3, fails), and it must track the way
+ftsmc-sim predicts for the same law with one sample of delay and wire units,
+within bounds stated below; every commanded torque is finite and within the
+limit; the summary's counters add up (latency percentiles ordered,
+deadline misses = late + incomplete cycles + missed ticks).
+usage: hil_realtime.py BIN_DIR OUT_DIR"""
+import csv
+import math
 import os
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
 
+BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
+# Bounds against ftsmc-sim (delay 1, wire). Measured in the guest: e(tf)
+# within 4e-5 rad of the prediction, max |e| after tf 1.1e-2 vs 1.08e-2 rad,
+# max |u| 22.0 vs 21.9 N m. In real time the guest loses and merges cycles
+# (each held torque is one more sample of delay), so the bounds are wider
+# than those figures but far below what a broken loop gives (the paper's
+# v = 5 leaves the surface: |e| > 1 rad; a loop without feedback: law fault).
+kETfTol = 5e-3           # rad, per joint
+kEAfterTfFactor = 3.0    # x ftsmc-sim's max |e| after tf
+kUMaxExtraNm = 10.0      # N m above ftsmc-sim's max |u|
+kMinCompletedFraction = 0.3  # of the planned cycles (measured 0.56-0.97 under TCG)
+
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
-    # Limits open and a generous miss limit (200 ms): the paper's law under
-    # the bus's one-sample delay leaves the drives' default envelope, and the
-    # emulated guest stalls for tens of ms at times.
-    drive = h.Proc("rt-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
-                                "--position-limit", "1000", "--velocity-limit", "1000",
-                                "--max-runtime", "120"], out)
-    js = f"{out}/realtime.json"
+    # TCG margins: the guest stalls for tens (under load hundreds) of ms, so
+    # the drives' SYNC/RPDO watchdogs and the controller's miss limit and
+    # heartbeat timeout are wide; this test is about tracking, the fault
+    # matrix (label fault) about the timeouts.
+    drive = h.Proc("rt-drive", [drive_bin, "--iface", ifname, "--sync-timeout-periods", "3000",
+                                "--watchdog-ms", "3000", "--max-runtime", "120"], out)
+    js, cs = f"{out}/realtime.json", f"{out}/realtime.csv"
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
-        ctrl = h.Proc("rt-controller", [f"{bin_dir}/controller/ftsmc-controller", "--iface", ifname,
-                                        "--rate-hz", "1000", "--duration", "10", "--miss-limit", "200",
-                                        "--hb-timeout-ms", "2000", "--summary-json", js,
-                                        # the bus tuning (docs/paper-reproduction.md section 4)
-                                        "--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01",
-                                        "--layer-dt", "0.004",
-                                        "--csv", f"{out}/realtime.csv"], out)
+        ctrl = h.Proc("rt-controller", [ctrl_bin, "--iface", ifname, "--rate-hz", "1000",
+                                        "--duration", "10", "--miss-limit", "200",
+                                        "--hb-timeout-ms", "3000", "--sdo-timeout-ms", "3000",
+                                        "--summary-json", js, *BUS_TUNING, "--csv", cs], out)
         rc = ctrl.wait(120)
     finally:
         drive.stop()
     print(ctrl.text()[-1500:])
-    # The bus tuning is stable under the bus delay, so the run lasts the full
-    # 10 s unless the emulated guest stalls beyond the miss limit.
-    h.check(rc in (0, 3), f"controller exit {rc}")
+    h.check(rc == 0, f"controller exit {rc} (3 = a latched fault)")
     s = h.read_json(js)
-    lat = s.get("latency_us", {})
-    for k in ("p50", "p90", "p99", "p999", "max", "n"):
-        h.check(k in lat, f"summary lacks latency_us.{k}")
-    h.check("deadline_misses" in s, "summary lacks deadline_misses")
-    # The same tracking figures as ftsmc-sim's summary (from measurements).
-    for k in ("e_tf", "de_tf", "max_abs_e_after_tf", "max_abs_u", "u_jump_at_tf", "max_du_elsewhere"):
-        h.check(k in s, f"summary lacks {k}")
-    print(f"tracking over the real-time bus: e(tf) {s['e_tf']}, max |e| after tf "
-          f"{s['max_abs_e_after_tf']:.3e}, max |u| {s['max_abs_u']:.1f} N m, "
-          f"step at tf {s['u_jump_at_tf']:.3f} N m, max du/sample {s['max_du_elsewhere']:.2f} N m")
-    h.check(lat["n"] > 0, "no cycle completed")
-    print(f"real time 1 kHz: {s['cycles_done']} cycles, fault {s['fault']['name']}, latency us "
-          f"p50 {lat['p50']} p90 {lat['p90']} p99 {lat['p99']} p99.9 {lat['p999']} max {lat['max']}, "
-          f"deadline misses {s['deadline_misses']} (late cycles {s['late_cycles']}, skipped SYNCs "
-          f"{s['skipped_syncs']}, missed ticks "
-          f"{s['missed_ticks']})")
+    h.check(s["fault"]["name"] == "none", f"fault {s['fault']}")
+    lat = s["latency_us"]
+    h.check(lat["n"] == s["cycles_done"], "latency samples != completed cycles")
+    h.check(lat["p50"] <= lat["p90"] <= lat["p99"] <= lat["p999"] <= lat["max"],
+            f"latency percentiles out of order: {lat}")
+    h.check(s["deadline_misses"] == s["late_cycles"] + s["incomplete_cycles"] + s["missed_ticks"],
+            "deadline_misses is not late + incomplete + missed ticks")
+    planned = s["cycles_planned"]
+    h.check(kMinCompletedFraction * planned <= s["cycles_done"] <= planned,
+            f"{s['cycles_done']} of {planned} cycles completed")
+
+    sim_js = f"{out}/realtime-sim.json"
+    subprocess.run([f"{bin_dir}/sim/ftsmc-sim", "--delay-samples", "1", "--wire", "--duration", "10",
+                    *BUS_TUNING, "--summary-json", sim_js], check=True, capture_output=True)
+    p = h.read_json(sim_js)
+    for j in (0, 1):
+        h.check(abs(s["e_tf"][j] - p["e_tf"][j]) <= kETfTol,
+                f"e(tf)[{j}] {s['e_tf'][j]:.3e} vs ftsmc-sim {p['e_tf'][j]:.3e} (tol {kETfTol})")
+    h.check(s["max_abs_e_after_tf"] <= kEAfterTfFactor * p["max_abs_e_after_tf"],
+            f"max |e| after tf {s['max_abs_e_after_tf']:.3e} vs ftsmc-sim {p['max_abs_e_after_tf']:.3e}")
+    h.check(s["max_abs_u"] <= p["max_abs_u"] + kUMaxExtraNm,
+            f"max |u| {s['max_abs_u']:.2f} vs ftsmc-sim {p['max_abs_u']:.2f} N m")
+    lim = s["torque_limit_Nm"]
+    rows = 0
+    with open(cs) as f:
+        for row in csv.DictReader(f):
+            for k in ("u1", "u2"):
+                u = float(row[k])
+                h.check(math.isfinite(u) and abs(u) <= lim, f"t={row['t']}: {k} = {u}")
+            rows += 1
+    h.check(rows == s["cycles_done"], f"CSV rows {rows} != cycles {s['cycles_done']}")
+    print(f"tracking over the real-time bus: e(tf) {s['e_tf']} (ftsmc-sim {p['e_tf']}), max |e| after tf "
+          f"{s['max_abs_e_after_tf']:.3e} ({p['max_abs_e_after_tf']:.3e}), max |u| {s['max_abs_u']:.1f} "
+          f"({p['max_abs_u']:.1f}) N m, step at tf {s['u_jump_at_tf']:.3f} N m, max du/sample "
+          f"{s['max_du_elsewhere']:.2f} N m")
+    print(f"real time 1 kHz: {s['cycles_done']} of {planned} cycles, latency us p50 {lat['p50']} p90 "
+          f"{lat['p90']} p99 {lat['p99']} p99.9 {lat['p999']} max {lat['max']}, deadline misses "
+          f"{s['deadline_misses']} (late {s['late_cycles']}, incomplete {s['incomplete_cycles']}, "
+          f"missed ticks {s['missed_ticks']}), replaced feedback {s['replaced_feedback']}")
 
 
 h.run_main(main)

@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """Watchdogs both ways.
- 1. kill -9 the controller mid-run: both drives quick-stop (EMCY 0x8250
-    command watchdog or 0x8130 heartbeat lost) within their timeout.
+ 1. kill -9 the controller mid-run, with the drives' SYNC watchdog off: both
+    drives quick-stop (EMCY 0x8250 command watchdog or 0x8130 heartbeat
+    lost) within their timeout. (The default reaction, the SYNC watchdog, is
+    FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults, label fault.)
  2. kill -9 the drive process mid-run: the controller latches a fault
     within its timeout and its last RPDOs command zero torque + quick stop.
 usage: hil_watchdog.py BIN_DIR OUT_DIR"""
@@ -22,7 +24,8 @@ kSlackMs = 1000
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
-    drive_args = [drive_bin, "--iface", ifname, "--watchdog-ms", str(kDriveWatchdogMs),
+    drive_args = [drive_bin, "--iface", ifname, "--sync-timeout-periods", "0",
+                  "--watchdog-ms", str(kDriveWatchdogMs),
                   "--hb-timeout-ms", str(kDriveHbTimeoutMs), "--position-limit", "1000",
                   "--velocity-limit", "1000", "--max-runtime", "120"]
     ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit)]
@@ -63,9 +66,11 @@ def main():
     # 2. Drive process dies.
     dump_path = f"{out}/wd-drive-candump.log"
     dump = h.candump("wd-drive-candump", out, ifname)
-    # The drives' own watchdog at its default (500 ms) here: under TCG a
-    # real-time controller can stall past 100 ms and we test the other side.
-    drive = h.Proc("wd-drive-drive", [a for a in drive_args if a not in ("--watchdog-ms", str(kDriveWatchdogMs))], out)
+    # The drives' own watchdogs wide (3 s) here: under TCG a real-time
+    # controller can stall past 100 ms and we test the other side.
+    drive = h.Proc("wd-drive-drive", [drive_bin, "--iface", ifname, "--sync-timeout-periods", "3000",
+                                      "--watchdog-ms", "3000", "--position-limit", "1000",
+                                      "--velocity-limit", "1000", "--max-runtime", "120"], out)
     js = f"{out}/wd-drive.json"
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
