@@ -21,9 +21,7 @@ trip. Cycle counts are taken from the capture (SYNCs on the bus), which
 stalls do not distort; wall-clock bounds get a stated slack.
 """
 import os
-import shutil
 import signal
-import subprocess
 import sys
 import time
 
@@ -216,34 +214,8 @@ class Run:
         h.check(s2["cycles_done"] > 0, "re-arm run completed no cycle")
 
 
-class Capture:
-    """candump -L into the guest's tmpfs, copied into OUT when stopped: on
-    the 9p share every line is a slow write and candump fell behind and lost
-    frames (its socket buffer, 16 MiB here, overflowed)."""
-
-    def __init__(self, name, out, ifname):
-        import tempfile
-        self.tmp = tempfile.NamedTemporaryFile(prefix=name, suffix=".log", delete=False)
-        self.dest = os.path.join(out, name + ".log")
-        self.p = subprocess.Popen(["stdbuf", "-oL", "candump", "-L", "-r", str(16 << 20), ifname],
-                                  stdout=self.tmp, stderr=subprocess.STDOUT)
-        h.wait_can_socket_ready()
-
-    def stop(self):
-        if self.p.poll() is None:
-            self.p.send_signal(signal.SIGTERM)
-            try:
-                self.p.wait(10)
-            except subprocess.TimeoutExpired:
-                self.p.kill()
-                self.p.wait()
-        self.tmp.close()
-        shutil.copyfile(self.tmp.name, self.dest)
-        os.unlink(self.tmp.name)
-
-
 def capture(name, out, ifname):
-    return Capture(name, out, ifname)
+    return h.candump(name, out, ifname)  # complete captures: hil_common.Capture
 
 
 def inj(node, cycle, kind, arg=None):

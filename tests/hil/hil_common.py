@@ -86,11 +86,32 @@ class Proc:
         return self.p.returncode
 
 
+class Capture(Proc):
+    """candump -L into the guest's tmpfs (/tmp), copied to OUT/name.log when
+    stopped. Written straight into OUT (a 9p share in the VM) every line was
+    a slow write, candump fell behind and the kernel dropped frames from its
+    socket (seen: half of a 2 s run's frames missing). -r: 16 MiB socket
+    buffer (SO_RCVBUFFORCE as root)."""
+
+    def __init__(self, name, argv, out_dir):
+        import shutil
+        import tempfile
+        self.dest = os.path.join(out_dir, name + ".log")
+        tmp = tempfile.mkdtemp(prefix="candump-")
+        super().__init__(name, argv, tmp)
+        self._shutil = shutil
+
+    def stop(self, timeout_s=10):
+        rc = super().stop(timeout_s)
+        self._shutil.copyfile(self.log_path, self.dest)
+        return rc
+
+
 def candump(name, out_dir, ifname, extra=()):
-    """candump -L on ifname into OUT/name.log; returns (Proc, path)."""
+    """candump -L on ifname into OUT/name.log (complete once stopped)."""
     # stdbuf -oL: candump's stdout to a file is block-buffered and the tail
     # is lost when it is terminated.
-    p = Proc(name, ["stdbuf", "-oL", "candump", "-L", *extra, ifname], out_dir)
+    p = Capture(name, ["stdbuf", "-oL", "candump", "-L", "-r", str(16 << 20), *extra, ifname], out_dir)
     wait_can_socket_ready()
     return p
 

@@ -25,7 +25,11 @@ BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--la
 kETfTol = 5e-3           # rad, per joint
 kEAfterTfFactor = 3.0    # x ftsmc-sim's max |e| after tf
 kUMaxExtraNm = 10.0      # N m above ftsmc-sim's max |u|
-kMinCompletedFraction = 0.3  # of the planned cycles (measured 0.56-0.97 under TCG)
+# Of the planned cycles (measured 0.56-0.97 in the guest). Below it the guest
+# was too starved (other VMs on the 2 cores: 0.22 seen at load average 8)
+# for a real-time run to say anything about tracking: the test fails and
+# says so rather than judge the loop.
+kMinCompletedFraction = 0.5
 
 
 def main():
@@ -57,16 +61,25 @@ def main():
     h.check(s["deadline_misses"] == s["late_cycles"] + s["incomplete_cycles"] + s["missed_ticks"],
             "deadline_misses is not late + incomplete + missed ticks")
     planned = s["cycles_planned"]
-    h.check(kMinCompletedFraction * planned <= s["cycles_done"] <= planned,
-            f"{s['cycles_done']} of {planned} cycles completed")
+    h.check(s["cycles_done"] <= planned, "more cycles than planned")
+    h.check(kMinCompletedFraction * planned <= s["cycles_done"],
+            f"only {s['cycles_done']} of {planned} cycles completed (missed ticks "
+            f"{s['missed_ticks']}): the guest is too slow for a real-time check, not judged")
 
     sim_js = f"{out}/realtime-sim.json"
     subprocess.run([f"{bin_dir}/sim/ftsmc-sim", "--delay-samples", "1", "--wire", "--duration", "10",
                     *BUS_TUNING, "--summary-json", sim_js], check=True, capture_output=True)
     p = h.read_json(sim_js)
+    # e(tf) from the CSV row nearest tf = 5 s (the summary's e_tf needs the
+    # cycle at exactly tf, which a real-time run may have lost).
+    with open(cs) as f:
+        near = min(csv.DictReader(f), key=lambda row: abs(float(row["t"]) - 5.0))
+    h.check(abs(float(near["t"]) - 5.0) <= 0.005, f"no completed cycle within 5 ms of tf: {near['t']}")
+    e_tf = [float(near["q1"]) - float(near["qd1"]), float(near["q2"]) - float(near["qd2"])]
     for j in (0, 1):
-        h.check(abs(s["e_tf"][j] - p["e_tf"][j]) <= kETfTol,
-                f"e(tf)[{j}] {s['e_tf'][j]:.3e} vs ftsmc-sim {p['e_tf'][j]:.3e} (tol {kETfTol})")
+        h.check(abs(e_tf[j] - p["e_tf"][j]) <= kETfTol,
+                f"e(t={near['t']})[{j}] {e_tf[j]:.3e} vs ftsmc-sim e(tf) {p['e_tf'][j]:.3e} (tol {kETfTol})")
+    s["e_tf"] = e_tf
     h.check(s["max_abs_e_after_tf"] <= kEAfterTfFactor * p["max_abs_e_after_tf"],
             f"max |e| after tf {s['max_abs_e_after_tf']:.3e} vs ftsmc-sim {p['max_abs_e_after_tf']:.3e}")
     h.check(s["max_abs_u"] <= p["max_abs_u"] + kUMaxExtraNm,
