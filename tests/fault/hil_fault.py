@@ -244,8 +244,10 @@ def silent_window(r, node):
     """SYNCs between the node's last TPDO1 and the quick stop. The controller
     counts one miss per SYNC after the node's last frame (that frame answers
     the cycle open when it arrives, whichever SYNC it was for), and latches at
-    the tick that closes the M-th missed cycle: M SYNCs, or M-1 if the last
-    frame raced the controller's tick."""
+    the tick that closes the M-th missed cycle: M SYNCs, +-1 when the last
+    frame crossed the controller's tick (seen: the controller was preempted
+    for 6 ms between deciding a tick and sending its SYNC, and the frame
+    that came in between answered the next cycle)."""
     qs = r.first_quick_stop()
     h.check(qs is not None, "no quick stop")
     last = max(n for n in range(qs) if r.frames[n][2] == TPDO[node])
@@ -260,7 +262,7 @@ def lost_burst(r):
     r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(rearm=True)
     r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
     c = silent_window(r, 2)
-    h.check(kMissLimit - 1 <= c <= kMissLimit,
+    h.check(kMissLimit - 1 <= c <= kMissLimit + 1,
             f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit}")
     r.expect_zero_torque_quick_stop_last()
     r.expect_rearm()
@@ -408,7 +410,7 @@ def drive_exit(r):
     r = r("exit", inj(1, kAt, "exit"), [], duration=8.0).run()
     r.expect_fault("feedback_missing", node=1, detail=kMissLimit)
     c = silent_window(r, 1)
-    h.check(kMissLimit - 1 <= c <= kMissLimit,
+    h.check(kMissLimit - 1 <= c <= kMissLimit + 1,
             f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit}")
     r.expect_zero_torque_quick_stop_last()
     report("drive process dies", f"feedback_missing after {c} SYNCs without it (limit {kMissLimit})")

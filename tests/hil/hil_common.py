@@ -112,8 +112,25 @@ def candump(name, out_dir, ifname, extra=()):
     # stdbuf -oL: candump's stdout to a file is block-buffered and the tail
     # is lost when it is terminated.
     p = Capture(name, ["stdbuf", "-oL", "candump", "-L", "-r", str(16 << 20), *extra, ifname], out_dir)
-    wait_can_socket_ready()
+    wait_capturing(p, ifname)
     return p
+
+
+kMarkerId = 0x7EE  # a COB-ID nothing in the rig uses; parse_candump drops it
+
+
+def wait_capturing(p, ifname, timeout_s=30):
+    # A fixed sleep was not enough in a loaded guest (a capture began 90
+    # cycles into the run): send a marker frame until it shows up.
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        subprocess.run(["cansend", ifname, f"{kMarkerId:03X}#"], capture_output=True)
+        time.sleep(0.1)
+        if f" {kMarkerId:03X}#" in p.text():
+            return
+        if p.p.poll() is not None:
+            raise Fail(f"candump exited: {p.text()}")
+    raise Fail(f"candump on {ifname} captured nothing in {timeout_s} s")
 
 
 def wait_can_socket_ready(n_before=None):
@@ -140,6 +157,8 @@ def parse_candump(path):
             if len(parts) != 3 or "#" not in parts[2]:
                 continue
             cid, data = parts[2].split("#", 1)
+            if int(cid, 16) == kMarkerId:
+                continue
             frames.append((float(parts[0].strip("()")), parts[1], int(cid, 16), data))
     return frames
 
