@@ -40,7 +40,10 @@ const char* kUsage =
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
-    "law:\n%s"
+    "  --paper-params          start from the paper's printed parameters (v = 5, eps = 0.001, paper\n"
+    "                          layers; faults at 2.5 s over the bus) instead of the bus tuning\n"
+    "law (defaults here: the bus tuning --v 19.5 --ntsmc-layer bumpless --eps 0.01 --layer-dt 0.004,\n"
+    "     docs/paper-reproduction.md section 4; the [values] below are the paper's):\n%s"
     "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
     "             3 fault latched (code on stderr and in the summary)\n";
 
@@ -111,6 +114,18 @@ uint32_t percentile(std::vector<uint32_t> v, double p) {
 int main(int argc, char** argv) {
   using namespace ftsmc;
   ControlConfig cfg;
+  // Safe default: the law tuned for a bus with one sample of delay
+  // (docs/paper-reproduction.md, section 4). The paper's printed set (v = 5)
+  // does not satisfy its own sliding condition for the stated mass error
+  // and faults at 2.5 s; it stays one flag away for reproduction. Law flags
+  // apply on top of either set, in any order.
+  cfg.law.v = 19.5f;
+  cfg.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+  cfg.law.eps = 0.01f;
+  cfg.law.layer_dt_s = 0.004f;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--paper-params") cfg.law = law::kPaperParams;
+  }
   const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   std::string csv_path, json_path;
@@ -129,6 +144,7 @@ int main(int argc, char** argv) {
       cfg.lockstep = true;
       continue;
     }
+    if (flag == "--paper-params") continue;  // applied above
     if (i + 1 >= argc) return fail(flag + ": missing value (see --help)");
     const char* value = argv[++i];
     std::string err;
