@@ -22,7 +22,8 @@ foreach(t
     sdo_silent:FaultSilentSdoServerDuringBootIsAnSdoTimeout
     drive_exit:FaultDriveProcessDeathIsFeedbackMissingAfterTheMissLimit
     nmt_reset_comm:FaultNmtResetCommunicationMidRunQuickStopsTheDrives
-    controller_killed:FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults)
+    controller_killed:FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults
+    sigterm:SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 scenario)
   list(GET parts 1 name)

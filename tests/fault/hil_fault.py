@@ -500,7 +500,42 @@ def controller_killed(r):
            f"both drives quick-stop {dt_ms:.1f} ms after the last SYNC ({why}; EMCY 0x8100 reason 7)")
 
 
+def sigterm(r):
+    # SIGTERM (and SIGINT, the same handler) mid-run: the drives are
+    # quick-stopped and the CSV and the summary are whole: every completed
+    # cycle is a full row, the summary parses and says why it stopped.
+    for sig, tag in ((signal.SIGTERM, "sigterm"), (signal.SIGINT, "sigint")):
+        rr = r(tag, [], [], duration=30)
+        dump = capture(f"{tag}-candump", rr.out, rr.ifname)
+        csv_path = f"{rr.out}/{tag}.csv"
+        try:
+            rr.start_drive()
+            ctrl, js = rr.controller(f"{tag}-controller", extra=["--csv", csv_path])
+            h.check(ctrl.wait_for("cyclic exchange starts", 60), "never ran")
+            time.sleep(0.5)
+            ctrl.signal(sig)
+            rc = ctrl.wait(60)
+            time.sleep(0.3)
+        finally:
+            rr.drive.stop()
+            dump.stop()
+        h.check(rc == 0, f"{tag}: exit {rc}, expected 0")
+        rr.s = h.read_json(js)
+        h.check(rr.s["stopped_by_signal"] is True and rr.s["state"] == "stopped", f"{tag}: {rr.s['state']}")
+        with open(csv_path) as f:
+            lines = f.read().split("\n")
+        h.check(lines[-1] == "", f"{tag}: the CSV does not end with a newline")
+        rows = [l.split(",") for l in lines[1:-1]]
+        h.check(len(rows) == rr.s["cycles_done"] and all(len(x) == 14 for x in rows),
+                f"{tag}: {len(rows)} CSV rows for {rr.s['cycles_done']} cycles, or a short row")
+        rr.frames = h.parse_candump(f"{rr.out}/{tag}-candump.log")
+        rr.check_torques()
+        rr.expect_zero_torque_quick_stop_last()
+        report(f"{tag} mid-run", f"exit 0, drives quick-stopped, CSV {len(rows)} whole rows, summary whole")
+
+
 SCENARIOS = {
+    "sigterm": sigterm,
     "lost_tpdo": lost_tpdo,
     "lost_burst": lost_burst,
     "delayed": delayed,

@@ -27,11 +27,17 @@ def main():
     # fault cycle), v = 20 (meets Theorem 2's bound: all 10001 rows), and the
     # tuning docs/paper-reproduction.md recommends for a bus with one sample
     # of delay (all rows; no chattering).
-    for tag, law in (("paper", []), ("v20", ["--v", "20"]), ("bus", BUS_TUNING)):
-        scenario(bin_dir, out, ifname, tag, law)
+    # (tag, controller law flags, ftsmc-sim law flags). ftsmc-controller's
+    # defaults are the bus tuning (ftsmc-sim's are the paper's): the "bus"
+    # scenario gives the controller no law flag at all, so its bit-identity
+    # with ftsmc-sim run with the bus tuning proves the controller's defaults.
+    for tag, claw, slaw in (("paper", ["--paper-params"], []),
+                            ("v20", ["--paper-params", "--v", "20"], ["--v", "20"]),
+                            ("bus", [], BUS_TUNING)):
+        scenario(bin_dir, out, ifname, tag, claw, slaw)
 
 
-def scenario(bin_dir, out, ifname, tag, law):
+def scenario(bin_dir, out, ifname, tag, claw, law):
     dump = h.candump(f"lockstep-{tag}-candump", out, ifname)
     # Drive-side limits wide open: the comparison is about the loop, and
     # ftsmc-sim has no drive limits.
@@ -47,7 +53,7 @@ def scenario(bin_dir, out, ifname, tag, law):
                                                # as missed (default 200 ms; a miss breaks the
                                                # bit-identity this test is about)
                                                "--feedback-timeout-ms", "5000", "--csv",
-                                               bus_csv, "--summary-json", bus_json, *law], out)
+                                               bus_csv, "--summary-json", bus_json, *claw], out)
         rc = ctrl.wait(300)
         h.check(rc is not None, "controller did not finish in 300 s")
     finally:

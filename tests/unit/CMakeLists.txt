@@ -21,3 +21,10 @@ set_tests_properties(FirmwareSourcesAreFloatOnlyAndHeapFree PROPERTIES LABELS un
 add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
+
+# ftsmc-controller and ftsmc-drive-sim: every flag validated (exit 2, one
+# line naming the flag, no files) before the bus is touched.
+add_test(NAME BusToolsRejectEachInvalidFlagWithoutWritingFiles
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_reject.sh
+    $<TARGET_FILE:ftsmc-controller> $<TARGET_FILE:ftsmc-drive-sim>)
+set_tests_properties(BusToolsRejectEachInvalidFlagWithoutWritingFiles PROPERTIES LABELS unit)
