@@ -1,10 +1,11 @@
+include(${CMAKE_CURRENT_SOURCE_DIR}/plant/float_plant.cmake)
 add_library(ftsmc_plant STATIC plant/two_link_plant.cpp)
 add_library(ftsmc::plant ALIAS ftsmc_plant)
 target_include_directories(ftsmc_plant PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plant ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ftsmc_plant PUBLIC ftsmc::law)
 target_compile_options(ftsmc_plant PRIVATE -Wall -Wextra -Werror)
 
-foreach(room sim drive_sim controller)
+foreach(room sim study drive_sim controller)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${room}/CMakeLists.txt)
     add_subdirectory(${room})
   endif()

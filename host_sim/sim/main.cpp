@@ -3,6 +3,7 @@
 // 1 if the controller faulted, 2 on bad flags or parameters (nothing is
 // written then).
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -17,7 +18,21 @@ const char* kUsage =
     "Runs the paper's two-link scenario in closed loop and reports the result.\n"
     "Controller parameters:\n"
     "%s"
+    "Controller (the baselines share --nominal-m1/-m2 and --max-error; ntsmc uses --K --beta-p1\n"
+    "--beta-p2 --eps --v):\n"
+    "  --law NAME        ftsmc | ctc-pd | bl-smc | ntsmc                  [ftsmc]\n"
+    "  --ctc-wn X        CTC-PD natural frequency [rad/s]                  [8]\n"
+    "  --ctc-zeta X      CTC-PD damping ratio                              [1]\n"
+    "  --bl-lambda X     BL-SMC surface slope [rad/s]                      [4]\n"
+    "  --bl-k X          BL-SMC switching gain [rad/s^2]                   [19.5]\n"
+    "  --bl-phi X        BL-SMC boundary layer [rad/s]                     [0.5]\n"
     "Simulation:\n"
+    "  --torque-limit X  actuator saturation per joint [N m] (0: none)     [0]\n"
+    "  --noise-q X       Gaussian noise on q, standard deviation [rad]     [0]\n"
+    "  --noise-dq X      Gaussian noise on dq, standard deviation [rad/s]  [0]\n"
+    "  --noise-seed N    seed of the noise stream                          [1]\n"
+    "  --ud-amp1 X, --ud-amp2 X      disturbance amplitudes [N m]          [0.3, 0.2]\n"
+    "  --ud-phase1 X, --ud-phase2 X  disturbance phases [rad]              [pi/6, pi/3]\n"
     "  --duration X      simulated time [s]                                [10]\n"
     "  --rate-hz X       controller sample rate [Hz]                       [1000]\n"
     "  --delay-samples N samples between measurement and applied torque    [0]\n"
@@ -27,6 +42,8 @@ const char* kUsage =
     "  --true-m1 X       true plant m1 [kg]                                [0.5]\n"
     "  --true-m2 X       true plant m2 [kg]                                [0.8]\n"
     "  --no-disturbance  no external disturbance u_d\n"
+    "  --plant double|float  the true plant in double (reference) or in float,\n"
+    "                    as in the MCU images (integer --rate-hz)           [double]\n"
     "  --pick-v MARGIN   choose v >= MARGIN x max|M0^-1 d| along the run, then run with it\n"
     "Output:\n"
     "  --csv FILE            trajectory, one row per sample\n"
@@ -59,6 +76,9 @@ int main(int argc, char** argv) {
     const int r = cli::parse_law_flag(flag, value, cfg.law, err);
     if (r < 0) return fail(err);
     if (r > 0) continue;
+    const int rc = cli::parse_controller_flag(flag, value, cfg.controller, cfg.ctc, cfg.bl, err);
+    if (rc < 0) return fail(err);
+    if (rc > 0) continue;
     double d = 0;
     int64_t n = 0;
     if (flag == "--duration") {
@@ -85,10 +105,32 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0))
         return fail(flag + ": must be a mass > 0 kg");
       (flag == "--true-m1" ? cfg.plant.m1_kg : cfg.plant.m2_kg) = d;
+    } else if (flag == "--torque-limit") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0)) return fail("--torque-limit: must be a number >= 0 N m");
+      cfg.torque_limit_Nm = d;
+    } else if (flag == "--noise-q" || flag == "--noise-dq") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0) || d > 1.0)
+        return fail(flag + ": must be a standard deviation in [0, 1]");
+      (flag == "--noise-q" ? cfg.noise_q_rad : cfg.noise_dq_radps) = d;
+    } else if (flag == "--noise-seed") {
+      if (!cli::parse_int(value, n) || n < 0) return fail("--noise-seed: must be an integer >= 0");
+      cfg.noise_seed = static_cast<uint64_t>(n);
+    } else if (flag == "--ud-amp1" || flag == "--ud-amp2") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0) || d > 1000.0)
+        return fail(flag + ": must be an amplitude in [0, 1000] N m");
+      cfg.plant.ud_amp_Nm[flag == "--ud-amp1" ? 0 : 1] = d;
+    } else if (flag == "--ud-phase1" || flag == "--ud-phase2") {
+      if (!cli::parse_double(value, d) || std::fabs(d) > 100.0)
+        return fail(flag + ": must be a phase in [-100, 100] rad");
+      cfg.plant.ud_phase_rad[flag == "--ud-phase1" ? 0 : 1] = d;
     } else if (flag == "--pick-v") {
       if (!cli::parse_double(value, d) || !(d >= 1.0) || d > 10.0)
         return fail("--pick-v: margin must be a number in [1, 10]");
       pick_margin = d;
+    } else if (flag == "--plant") {
+      const std::string v = value;
+      if (v != "double" && v != "float") return fail("--plant: must be 'double' or 'float'");
+      cfg.float_plant = v == "float";
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {
@@ -97,11 +139,17 @@ int main(int argc, char** argv) {
       return fail("unknown flag '" + flag + "' (see --help)");
     }
   }
-  const law::ParamStatus st = law::validate(cfg.law);
-  if (st != law::ParamStatus::kOk) {
-    return fail(std::string(cli::flag_for(st)) + ": " + law::to_string(st));
+  if (cfg.float_plant && cfg.rate_hz != std::floor(cfg.rate_hz)) {
+    return fail("--plant: float needs an integer --rate-hz");
   }
+  std::string bad_flag;
+  const std::string bad = sim::validate_controller(cfg, bad_flag);
+  if (!bad.empty()) return fail(bad_flag + ": " + bad);
 
+  if (pick_margin > 0.0 && cfg.controller != baselines::Kind::kFtsmc &&
+      cfg.controller != baselines::Kind::kNtsmc) {
+    return fail("--pick-v: picks v, which only --law ftsmc and ntsmc have");
+  }
   if (pick_margin > 0.0) {
     const sim::VPick pk = sim::pick_v(cfg, pick_margin);
     std::fprintf(stderr, "ftsmc-sim: picked v = %.9g after %d runs (max |M0^-1 d| = %.4g, margin %.3g)%s\n",
