@@ -652,7 +652,7 @@ def cmd_task(args):
         fails.append("paper case: expected law_fault / error_out_of_range (7), got %r / %r"
                      % (target.get("task_paper.fault_name"), target.get("task_paper.fault_detail")))
     for case in ("task_paper", "task_bus"):
-        for k in ("tick_misses", "skipped_syncs", "drive_send_failures"):
+        for k in ("tick_misses", "incomplete_cycles", "drive_send_failures"):
             if target.get(case + "." + k) != "0":
                 fails.append("%s.%s = %r: the target did not keep the 1 kHz period" % (case, k, target.get(case + "." + k)))
     budgets = read_budgets(args.budgets)

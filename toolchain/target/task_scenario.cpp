@@ -39,7 +39,7 @@ void write_task_summary(const char* name, const TaskSummary& s, LineSink put, vo
   w.u32("fault_detail", s.fault.detail);
   w.u32("fault_cycle", s.fault.cycle);
   w.u32("tick_misses", s.tick_misses);
-  w.u32("skipped_syncs", s.skipped_syncs);
+  w.u32("incomplete_cycles", s.incomplete_cycles);
   w.u32("drive_send_failures", s.drive_send_failures);
   w.u32("plant_ok", s.plant_ok ? 1u : 0u);
   w.vec("e_tf", s.e_tf);
@@ -54,7 +54,7 @@ void write_task_summary(const char* name, const TaskSummary& s, LineSink put, vo
 
 int task_exit_status(const TaskSummary& s, const ControlConfig& cfg) {
   if (s.fault.fault != TaskFault::kNone) return 1 + static_cast<int>(s.fault.fault);
-  if (!s.plant_ok || s.drive_send_failures != 0 || s.tick_misses != 0 || s.skipped_syncs != 0) return 40;
+  if (!s.plant_ok || s.drive_send_failures != 0 || s.tick_misses != 0 || s.incomplete_cycles != 0) return 40;
   if (s.state != TaskState::kStopped || s.cycles != cfg.cycles) return 41;
   return 0;
 }

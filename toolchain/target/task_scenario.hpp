@@ -40,7 +40,7 @@ struct TaskSummary {
   FaultReport fault;
   uint32_t tick_misses = 0;      // real-time bookkeeping; 0 when the target keeps up
   uint32_t late_cycles = 0;
-  uint32_t skipped_syncs = 0;
+  uint32_t incomplete_cycles = 0;
   uint32_t drive_send_failures = 0;
   bool plant_ok = true;
   Vec2 e_tf;                     // q_meas - q_d at t == tf
@@ -139,7 +139,7 @@ TaskSummary run_task_case(const ControlConfig& cfg, const Clock& clock, Idle idl
   s.fault = task.fault();
   s.tick_misses = static_cast<uint32_t>(task.tick_misses());
   s.late_cycles = task.late_cycles();
-  s.skipped_syncs = task.skipped_syncs();
+  s.incomplete_cycles = task.incomplete_cycles();
   s.drive_send_failures = drives.send_failures();
   s.plant_ok = !drives.plant_failed();
   return s;

@@ -310,29 +310,31 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    // Every TPDO1 is checked on arrival, also one that no open cycle will
-    // use (late, duplicate, after the cycle completed): a drive reporting a
-    // jump or an impossible speed is faulty whether or not this frame would
-    // have reached the law. The allowance has one period more than the
-    // cycle check, for a frame that is one SYNC stale.
-    if (armed_) {
-      law::Measurement one;
-      one.q_rad = last_q_;
-      one.q_rad[i] = canopen::position_rad(p.position_counts, cfg_.wire);
-      one.dq_radps[i] = canopen::velocity_radps(p.velocity_raw, cfg_.wire);
-      const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
-                                     counts_lsb_rad(cfg_.wire.encoder_cpr)};
-      const task::FeedbackCheck fc = task::check_feedback(one, last_q_, true, cycle_ - last_cycle_ + 1u, lim);
-      if (fc.verdict != task::FeedbackVerdict::kOk) {
-        latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
-        return;
-      }
-    }
+    if (armed_ && !arrival_plausible(i, p)) return;
     switch (cyc_.on_feedback(i, p)) {
       case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
       case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
       default: break;
     }
+  }
+
+  // Every TPDO1 is checked on arrival, also one that no open cycle will
+  // use (late, duplicate, after the cycle completed): a drive reporting a
+  // jump or an impossible speed is faulty whether or not this frame would
+  // have reached the law. The allowance has one period more than the cycle
+  // check, for a frame that is one SYNC stale. Out of line: its locals are
+  // gone before complete_cycle() runs the law (the cycle's stack budget).
+  __attribute__((noinline)) bool arrival_plausible(int i, const canopen::FeedbackPdo& p) {
+    law::Measurement one;
+    one.q_rad = last_q_;
+    one.q_rad[i] = canopen::position_rad(p.position_counts, cfg_.wire);
+    one.dq_radps[i] = canopen::velocity_radps(p.velocity_raw, cfg_.wire);
+    const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
+                                   counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    const task::FeedbackCheck fc = task::check_feedback(one, last_q_, true, cycle_ - last_cycle_ + 1u, lim);
+    if (fc.verdict == task::FeedbackVerdict::kOk) return true;
+    latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
+    return false;
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
