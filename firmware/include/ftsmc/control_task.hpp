@@ -310,7 +310,12 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (armed_ && !arrival_plausible(i, p)) return;
+    // A frame that starts this drive's feedback of the open cycle is checked
+    // with the pair in complete_cycle(); any other (no cycle open, or a
+    // second frame that replaces the first) is checked here, and so is the
+    // frame it replaces: each frame is checked once, none twice on the
+    // normal path (the cycle's instruction budget).
+    if (armed_ && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) return;
     switch (cyc_.on_feedback(i, p)) {
       case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
       case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
@@ -318,12 +323,13 @@ class ControlTask {
     }
   }
 
-  // Every TPDO1 is checked on arrival, also one that no open cycle will
-  // use (late, duplicate, after the cycle completed): a drive reporting a
-  // jump or an impossible speed is faulty whether or not this frame would
-  // have reached the law. The allowance has one period more than the cycle
-  // check, for a frame that is one SYNC stale. Out of line: its locals are
-  // gone before complete_cycle() runs the law (the cycle's stack budget).
+  // Every TPDO1 is checked, also one that no cycle will use (late,
+  // duplicate, replaced, after the cycle completed, in a cycle that ended
+  // incomplete): a drive reporting a jump or an impossible speed is faulty
+  // whether or not this frame would have reached the law. The allowance has
+  // one period more than the cycle check, for a frame that is one SYNC
+  // stale. Out of line: its locals are gone before complete_cycle() runs the
+  // law (the cycle's stack budget).
   __attribute__((noinline)) bool arrival_plausible(int i, const canopen::FeedbackPdo& p) {
     law::Measurement one;
     one.q_rad = last_q_;
@@ -335,6 +341,14 @@ class ControlTask {
     if (fc.verdict == task::FeedbackVerdict::kOk) return true;
     latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
     return false;
+  }
+
+  // A frame that will not start the open cycle's feedback of drive i, and
+  // the frame it replaces if any. Out of line: on_tpdo()'s frame stays small
+  // (complete_cycle() and the law run below it).
+  __attribute__((noinline)) bool other_frame_plausible(int i, const canopen::FeedbackPdo& p) {
+    if (cyc_.is_open() && !arrival_plausible(i, cyc_.feedback(i))) return false;
+    return arrival_plausible(i, p);
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
@@ -478,6 +492,10 @@ class ControlTask {
   // that did not answer (fault at the limit); otherwise hold: the previous
   // torque again, before the SYNC that applies it. False if faulted.
   bool end_incomplete_cycle() {
+    // What the cycle got is discarded, but it is feedback all the same.
+    for (int d = 0; d < kDrives; ++d) {
+      if (armed_ && cyc_.have(d) && !arrival_plausible(d, cyc_.feedback(d))) return false;
+    }
     const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
     cyc_.close();
     if (i >= 0) {
