@@ -73,7 +73,7 @@ class Run:
                 *kLawFlags, "--summary-json", js, *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
-    def run(self, rearm=False, drive_died=False):
+    def run(self, rearm=False, drive_died=False, rearm_extra=()):
         self.dump_path = f"{self.out}/{self.tag}-candump.log"
         dump = capture(f"{self.tag}-candump", self.out, self.ifname)
         self.rearm = None
@@ -83,7 +83,7 @@ class Run:
             self.rc = ctrl.wait(120)
             self.clog = ctrl.text()
             if rearm:
-                c2, js2 = self.controller(f"{self.tag}-rearm", duration=0.3)
+                c2, js2 = self.controller(f"{self.tag}-rearm", extra=list(rearm_extra), duration=0.3)
                 rc2 = c2.wait(60)
                 self.rearm = (rc2, h.read_json(js2) if os.path.exists(js2) else None, c2.text())
             time.sleep(0.3)
@@ -259,7 +259,11 @@ def lost_burst(r):
     # the controller start counting later than the drop's first frame, so a
     # burst of exactly M can end before the count reaches M (seen in the VM);
     # the exact M-1 / M boundary is RealTimeMissLimitCountsConsecutiveCyclesExactly.
-    r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(rearm=True)
+    # The rest of the 2 M drops can reach into the re-arm run (the injector
+    # counts the node's TPDO1s across runs): that run holds through them
+    # with a miss limit above what is left.
+    r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(
+        rearm=True, rearm_extra=["--miss-limit", str(3 * kMissLimit)])
     r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
     c = silent_window(r, 2)
     h.check(kMissLimit - 1 <= c <= kMissLimit + 1,
@@ -399,7 +403,11 @@ def sdo_silent(r):
     r.expect_fault("sdo_timeout", node=1, detail=0x6060)
     t = [float(l.split("]")[0].split()[-1]) for l in r.clog.splitlines()
          if "state configure" in l or "FAULT 3" in l]
-    h.check(len(t) == 2 and 0.5 <= t[1] - t[0] <= 0.5 + kSlackMs / 1000,
+    # The log's timestamps are taken after the controller read its clock for
+    # the SDO start, so a stall right there makes the logged span shorter
+    # than the timeout by up to the stall (seen: 498 ms): 50 ms allowance
+    # below, still far from a wrong timeout (e.g. 100 ms or the 3 s margin).
+    h.check(len(t) == 2 and 0.45 <= t[1] - t[0] <= 0.5 + kSlackMs / 1000,
             f"sdo_timeout after {t} (timeout 500 ms)")
     h.check(not any(cid in RPDO.values() and d.endswith("0F00") for _, _, cid, d in r.frames),
             "an RPDO enabled operation: the cyclic run started")
