@@ -481,7 +481,7 @@ def controller_killed(r):
         rr.t_kill = time.time()
         ctrl.signal(signal.SIGKILL)
         ctrl.stop()
-        drc = rr.drive.wait(30)
+        drc = rr.drive.wait(10)
         time.sleep(0.3)
     finally:
         rr.drive.stop()
@@ -491,7 +491,11 @@ def controller_killed(r):
     rr.frames = h.parse_candump(rr.dump_path)
     rr.check_torques()
     t_kill = rr.t_kill
-    h.check(drc == 3, f"drive sim exit {drc}: the drives did not both stop")
+    # --exit-on-stop needs a plant step first; a stall right after the first
+    # SYNC trips the watchdog before one (seen): then the log is the proof.
+    for node in (1, 2):
+        h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
+    h.check(drc in (3, None), f"drive sim exit {drc}")
     em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
     h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
     for _, _, d in em[:2]:
