@@ -35,15 +35,20 @@ const char* kUsage =
     "  --torque-limit NM       output clamp before the wire [300]\n"
     "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [3000]\n"
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
-    "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
-    "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
+    "  --sdo-timeout-ms N      wait for each SDO answer during configuration [500]\n"
+    "  --feedback-timeout-ms N lockstep: a cycle without both TPDOs this long is missed [200]\n"
+    "  --miss-limit N          cycles in a row without a drive's TPDO -> fault [20]; a missed\n"
+    "                          cycle holds the previous torque\n"
     "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
-    "law:\n%s"
+    "  --paper-params          start from the paper's printed parameters (v = 5, eps = 0.001, paper\n"
+    "                          layers; faults at 2.5 s over the bus) instead of the bus tuning\n"
+    "law (defaults here: the bus tuning --v 19.5 --ntsmc-layer bumpless --eps 0.01 --layer-dt 0.004,\n"
+    "     docs/paper-reproduction.md section 4; the [values] below are the paper's):\n%s"
     "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
     "             3 fault latched (code on stderr and in the summary)\n";
 
@@ -126,6 +131,18 @@ uint32_t percentile(std::vector<uint32_t> v, double p) {
 int main(int argc, char** argv) {
   using namespace ftsmc;
   ControlConfig cfg;
+  // Safe default: the law tuned for a bus with one sample of delay
+  // (docs/paper-reproduction.md, section 4). The paper's printed set (v = 5)
+  // does not satisfy its own sliding condition for the stated mass error
+  // and faults at 2.5 s; it stays one flag away for reproduction. Law flags
+  // apply on top of either set, in any order.
+  cfg.law.v = 19.5f;
+  cfg.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+  cfg.law.eps = 0.01f;
+  cfg.law.layer_dt_s = 0.004f;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--paper-params") cfg.law = law::kPaperParams;
+  }
   const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   std::string csv_path, json_path;
@@ -155,6 +172,7 @@ int main(int argc, char** argv) {
       batching = false;
       continue;
     }
+    if (flag == "--paper-params") continue;  // applied above
     if (i + 1 >= argc) return fail(flag + ": missing value (see --help)");
     const char* value = argv[++i];
     std::string err;
@@ -186,12 +204,13 @@ int main(int argc, char** argv) {
       if (!cli::parse_float(value, fl) || !(fl > 0.0f) || fl > 327.0f)
         return fail("--torque-limit: must be in (0, 327] N m (int16 wire range)");
       cfg.torque_limit_Nm = fl;
-    } else if (flag == "--boot-timeout-ms" || flag == "--hb-timeout-ms" ||
+    } else if (flag == "--boot-timeout-ms" || flag == "--hb-timeout-ms" || flag == "--sdo-timeout-ms" ||
                flag == "--feedback-timeout-ms" || flag == "--miss-limit") {
       if (!cli::parse_int(value, n) || n < 1 || n > 600000) return fail(flag + ": must be in [1, 600000]");
       const uint32_t u = static_cast<uint32_t>(n);
       if (flag == "--boot-timeout-ms") cfg.boot_timeout_ms = cfg.enable_timeout_ms = u;
       if (flag == "--hb-timeout-ms") cfg.heartbeat_timeout_ms = u;
+      if (flag == "--sdo-timeout-ms") cfg.sdo_timeout_ms = u;
       if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
       if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
     } else if (flag == "--sched-fifo") {
@@ -294,12 +313,13 @@ int main(int argc, char** argv) {
   const uint32_t p50 = percentile(obs.latency_us, 50), p90 = percentile(obs.latency_us, 90),
                  p99 = percentile(obs.latency_us, 99), p999 = percentile(obs.latency_us, 99.9),
                  pmax = percentile(obs.latency_us, 100);
-  const uint64_t deadline_misses = task.late_cycles() + task.skipped_syncs() + task.tick_misses();
+  const uint64_t deadline_misses = task.late_cycles() + task.incomplete_cycles() + task.tick_misses();
   obs.log("%u cycles; latency SYNC->TPDOs->RPDO us p50 %u p90 %u p99 %u p99.9 %u max %u; "
-          "deadline misses %llu (late cycles %u, skipped SYNCs %u, missed ticks %llu)",
+          "deadline misses %llu (late cycles %u, incomplete cycles %u, missed ticks %llu); "
+          "replaced feedback %u",
           task.cycles_done(), p50, p90, p99, p999, pmax,
-          static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
-          static_cast<unsigned long long>(task.tick_misses()));
+          static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
+          static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback());
   int rc = 0;
   if (f.fault != TaskFault::kNone) rc = 3;
   if (!csv_path.empty() && !ftsmc::cli::write_file_atomic(csv_path, obs.csv)) {
@@ -319,7 +339,8 @@ int main(int argc, char** argv) {
         "\"state\": \"%s\"},\n"
         "  \"latency_us\": {\"what\": \"SYNC sent -> both TPDO1 received -> both RPDO1 sent\", "
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
-        "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"skipped_syncs\": %u, \"missed_ticks\": %llu,\n"
+        "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"incomplete_cycles\": %u, \"missed_ticks\": %llu,\n"
+        "  \"replaced_feedback\": %u, \"syncs_sent\": %u,\n"
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g,\n"
         "  \"sched_fifo_prio\": %d, \"mlockall\": %s, \"batched_io\": %s,\n"
         "  \"waits\": %llu, \"wakeups_by_frame\": %llu\n}\n",
@@ -329,8 +350,8 @@ int main(int argc, char** argv) {
         ftsmc::sim::tracking_json(tracking.result()).c_str(), static_cast<unsigned>(f.fault),
         to_string(f.fault), f.node, f.detail, f.cycle, to_string(f.state), obs.latency_us.size(),
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
-        static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.skipped_syncs(),
-        static_cast<unsigned long long>(task.tick_misses()), task.error_frames(),
+        static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
+        static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.syncs_sent(), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
         mlock_ok ? "true" : "false", batching ? "true" : "false",
         static_cast<unsigned long long>(waits), static_cast<unsigned long long>(wakeups));

@@ -222,7 +222,7 @@ def report_md(r):
                      f"NTSMC step {fmt(mv.get('BM_StepNtsmc'), 0)}")
         L.append("")
         L.append("Real time, 1 kHz, 10 s, `--csv` on, miss limit 2 s; latency = SYNC sent -> both "
-                 "TPDO1 received -> both RPDO1 sent; misses = late cycles + skipped SYNCs + missed "
+                 "TPDO1 received -> both RPDO1 sent; misses = late cycles + incomplete cycles + missed "
                  "ticks, per 10,000 periods of the run. One run per configuration, in the order "
                  "of the table, so a drift of the host's load between them shows up as a "
                  "difference:")

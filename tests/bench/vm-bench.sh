@@ -107,7 +107,7 @@ def record(tag, kind, config, load, rc):
         d = json.load(open(f"{work}/{tag}.json"))
         r.update(cycles=d["cycles_done"], run_s=d["run_s"], latency_us=d["latency_us"],
                  deadline_misses=d["deadline_misses"], late_cycles=d["late_cycles"],
-                 skipped_syncs=d["skipped_syncs"], missed_ticks=d["missed_ticks"],
+                 incomplete_cycles=d["incomplete_cycles"], missed_ticks=d["missed_ticks"],
                  sched_fifo_prio=d.get("sched_fifo_prio", 0), mlockall=d.get("mlockall", False),
                  fault=d["fault"]["name"], waits=d.get("waits"), wakeups_by_frame=d.get("wakeups_by_frame"))
     except Exception as e:
@@ -157,7 +157,7 @@ for cfg in ("unbatched", "batched", "fifo_mlockall"):
         "latency_us": {k: r["latency_us"][k] for k in ("p50", "p99", "p999", "max")},
         "cycles": r["cycles"], "deadline_misses": r["deadline_misses"],
         "deadline_misses_per_10000_cycles": round(r["deadline_misses"] / max(periods, 1) * 1e4),
-        "late_cycles": r["late_cycles"], "skipped_syncs": r["skipped_syncs"],
+        "late_cycles": r["late_cycles"], "incomplete_cycles": r["incomplete_cycles"],
         "missed_ticks": r["missed_ticks"], "fault": r["fault"],
         "sched_fifo_prio": r["sched_fifo_prio"], "mlockall": r["mlockall"],
         "ctrl_rss_kB": r["ctrl_rss_kB"], "drive_rss_kB": r["drive_rss_kB"]}

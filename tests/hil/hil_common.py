@@ -7,6 +7,7 @@ failing test leaves its logs and candump captures behind.
 """
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -40,6 +41,17 @@ def iface():
     return name
 
 
+def pinned_fifo():
+    """The prefix that runs a rig process on vCPU 0 under SCHED_FIFO 10, as
+    docs/hil.md recommends for the VM (the guest's threads otherwise wait
+    for the host to schedule the vCPU that was woken: 3-6x fewer cycles in
+    tests/bench/run-bench). Empty where taskset/chrt or the privilege is
+    missing (then the run is merely slower)."""
+    if os.geteuid() != 0 or not shutil.which("taskset") or not shutil.which("chrt"):
+        return []
+    return ["taskset", "-c", "0", "chrt", "-f", "10"]
+
+
 class Proc:
     """A background process with stdout+stderr in a log file."""
 
@@ -50,7 +62,8 @@ class Proc:
         self.p = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT)
 
     def text(self):
-        self.log.flush()
+        if not self.log.closed:
+            self.log.flush()
         with open(self.log_path, "rb") as f:
             return f.read().decode(errors="replace")
 
@@ -85,13 +98,51 @@ class Proc:
         return self.p.returncode
 
 
+class Capture(Proc):
+    """candump -L into the guest's tmpfs (/tmp), copied to OUT/name.log when
+    stopped. Written straight into OUT (a 9p share in the VM) every line was
+    a slow write, candump fell behind and the kernel dropped frames from its
+    socket (seen: half of a 2 s run's frames missing). -r: 16 MiB socket
+    buffer (SO_RCVBUFFORCE as root)."""
+
+    def __init__(self, name, argv, out_dir):
+        import shutil
+        import tempfile
+        self.dest = os.path.join(out_dir, name + ".log")
+        tmp = tempfile.mkdtemp(prefix="candump-")
+        super().__init__(name, argv, tmp)
+        self._shutil = shutil
+
+    def stop(self, timeout_s=10):
+        rc = super().stop(timeout_s)
+        self._shutil.copyfile(self.log_path, self.dest)
+        return rc
+
+
 def candump(name, out_dir, ifname, extra=()):
-    """candump -L on ifname into OUT/name.log; returns (Proc, path)."""
+    """candump -L on ifname into OUT/name.log (complete once stopped)."""
     # stdbuf -oL: candump's stdout to a file is block-buffered and the tail
     # is lost when it is terminated.
-    p = Proc(name, ["stdbuf", "-oL", "candump", "-L", *extra, ifname], out_dir)
-    wait_can_socket_ready()
+    p = Capture(name, ["stdbuf", "-oL", "candump", "-L", "-r", str(16 << 20), *extra, ifname], out_dir)
+    wait_capturing(p, ifname)
     return p
+
+
+kMarkerId = 0x7EE  # a COB-ID nothing in the rig uses; parse_candump drops it
+
+
+def wait_capturing(p, ifname, timeout_s=30):
+    # A fixed sleep was not enough in a loaded guest (a capture began 90
+    # cycles into the run): send a marker frame until it shows up.
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        subprocess.run(["cansend", ifname, f"{kMarkerId:03X}#"], capture_output=True)
+        time.sleep(0.1)
+        if f" {kMarkerId:03X}#" in p.text():
+            return
+        if p.p.poll() is not None:
+            raise Fail(f"candump exited: {p.text()}")
+    raise Fail(f"candump on {ifname} captured nothing in {timeout_s} s")
 
 
 def wait_can_socket_ready(n_before=None):
@@ -118,6 +169,8 @@ def parse_candump(path):
             if len(parts) != 3 or "#" not in parts[2]:
                 continue
             cid, data = parts[2].split("#", 1)
+            if int(cid, 16) == kMarkerId:
+                continue
             frames.append((float(parts[0].strip("()")), parts[1], int(cid, 16), data))
     return frames
 

@@ -25,6 +25,13 @@ add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
 
+# ftsmc-controller and ftsmc-drive-sim: every flag validated (exit 2, one
+# line naming the flag, no files) before the bus is touched.
+add_test(NAME BusToolsRejectEachInvalidFlagWithoutWritingFiles
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tools_reject.sh
+    $<TARGET_FILE:ftsmc-controller> $<TARGET_FILE:ftsmc-drive-sim>)
+set_tests_properties(BusToolsRejectEachInvalidFlagWithoutWritingFiles PROPERTIES LABELS unit)
+
 # hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
 # against a register block and message RAM in memory (docs/fdcan.md).
 find_package(Threads REQUIRED)

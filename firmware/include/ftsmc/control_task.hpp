@@ -7,7 +7,10 @@
 // Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) -> decode ->
 //          validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
 //          drive (applied by the drive at SYNC k+1). The law is armed on the
-//          feedback of cycle 0.
+//          feedback of cycle 0. A cycle without both TPDO1s by the next SYNC
+//          (real time: the next tick; lockstep: the feedback timeout) holds
+//          the previous torque; feedback_miss_limit such cycles in a row for
+//          one drive latch feedback_missing.
 // Faults:  latched (first one wins) with a numbered code and the node; the
 //          task then commands zero torque with a quick-stop controlword.
 //
@@ -124,8 +127,14 @@ class ControlTask {
   uint32_t cycles_done() const { return cycles_done_; }
   uint64_t tick_misses() const { return tick_.missed(); }
   uint32_t late_cycles() const { return late_cycles_; }
-  // Real time: period ticks without a SYNC because the previous cycle was open.
-  uint32_t skipped_syncs() const { return skipped_syncs_; }
+  // Cycles that ended without both TPDO1s (the torque was held; see
+  // ControlConfig::feedback_miss_limit). SYNC is never skipped.
+  uint32_t incomplete_cycles() const { return incomplete_cycles_; }
+  // TPDO1s that replaced an earlier one of the same drive in the open cycle
+  // (a late frame of the previous cycle, or a CAN retransmission).
+  uint32_t replaced_feedback() const { return replaced_feedback_; }
+  // Cyclic SYNCs sent (the quick stop's SYNC not included).
+  uint32_t syncs_sent() const { return syncs_sent_; }
   uint32_t error_frames() const { return error_frames_; }
   // Frames the TX queue dropped because it was full (all time).
   uint32_t tx_dropped() const { return tx_.dropped(); }
@@ -279,6 +288,8 @@ class ControlTask {
     cycle_ = 0;
     cycles_done_ = 0;
     cyc_.reset();
+    armed_ = false;
+    for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
     first_sync_ = true;
@@ -286,6 +297,7 @@ class ControlTask {
   }
 
   void send_sync(uint64_t now) {
+    ++syncs_sent_;
     cyc_.open(now);
     send(canopen::encode_sync());
   }
@@ -298,7 +310,45 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
+    // A frame that starts this drive's feedback of the open cycle is checked
+    // with the pair in complete_cycle(); any other (no cycle open, or a
+    // second frame that replaces the first) is checked here, and so is the
+    // frame it replaces: each frame is checked once, none twice on the
+    // normal path (the cycle's instruction budget).
+    if (armed_ && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) return;
+    switch (cyc_.on_feedback(i, p)) {
+      case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
+      case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
+      default: break;
+    }
+  }
+
+  // Every TPDO1 is checked, also one that no cycle will use (late,
+  // duplicate, replaced, after the cycle completed, in a cycle that ended
+  // incomplete): a drive reporting a jump or an impossible speed is faulty
+  // whether or not this frame would have reached the law. The allowance has
+  // one period more than the cycle check, for a frame that is one SYNC
+  // stale. Out of line: its locals are gone before complete_cycle() runs the
+  // law (the cycle's stack budget).
+  __attribute__((noinline)) bool arrival_plausible(int i, const canopen::FeedbackPdo& p) {
+    law::Measurement one;
+    one.q_rad = last_q_;
+    one.q_rad[i] = canopen::position_rad(p.position_counts, cfg_.wire);
+    one.dq_radps[i] = canopen::velocity_radps(p.velocity_raw, cfg_.wire);
+    const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
+                                   counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    const task::FeedbackCheck fc = task::check_feedback(one, last_q_, true, cycle_ - last_cycle_ + 1u, lim);
+    if (fc.verdict == task::FeedbackVerdict::kOk) return true;
+    latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
+    return false;
+  }
+
+  // A frame that will not start the open cycle's feedback of drive i, and
+  // the frame it replaces if any. Out of line: on_tpdo()'s frame stays small
+  // (complete_cycle() and the law run below it).
+  __attribute__((noinline)) bool other_frame_plausible(int i, const canopen::FeedbackPdo& p) {
+    if (cyc_.is_open() && !arrival_plausible(i, cyc_.feedback(i))) return false;
+    return arrival_plausible(i, p);
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
@@ -316,7 +366,7 @@ class ControlTask {
     }
     const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
                                    counts_lsb_rad(cfg_.wire.encoder_cpr)};
-    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, cycle_ > 0, cycle_ - last_cycle_, lim);
+    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, armed_, cycle_ - last_cycle_, lim);
     if (fc.verdict != task::FeedbackVerdict::kOk) {
       latch(TaskFault::kImplausibleFeedback, cfg_.node_id[fc.drive], static_cast<uint32_t>(fc.verdict));
       return;
@@ -324,12 +374,13 @@ class ControlTask {
     last_q_ = r.m.q_rad;
     last_cycle_ = cycle_;
     r.ref = ref_.sample(r.t_s);
-    if (cycle_ == 0) {
+    if (!armed_) {
       const law::Fault af = law::arm(cfg_.law, law_state_, r.m, r.ref);
       if (af != law::Fault::kNone) {
         latch(TaskFault::kLawFault, 0, static_cast<uint32_t>(af));
         return;
       }
+      armed_ = true;
     }
     r.cmd = law::step(cfg_.law, law_state_, r.t_s, r.m, r.ref);
     if (r.cmd.fault != law::Fault::kNone) {
@@ -341,6 +392,7 @@ class ControlTask {
       canopen::torque_to_raw(r.torque_Nm[i], cfg_.wire, r.torque_raw[i]);
       send(canopen::encode_rpdo1(cfg_.node_id[i],
                                  canopen::CommandPdo{r.torque_raw[i], canopen::kCwEnableOperation}));
+      last_raw_[i] = r.torque_raw[i];
     }
     r.command_us = clock_.now_us();
     if (r.command_us - r.sync_us > period_us_) ++late_cycles_;
@@ -348,9 +400,10 @@ class ControlTask {
     if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
     if (state_ != TaskState::kRunning) return;  // the observer may have stopped us
-    // Lockstep: `cycles` completed cycles. Real time: `cycles` periods of
-    // wall time (cycles skipped on a slow host do not lengthen the run).
-    const uint32_t progress = cfg_.lockstep ? cycles_done_ : cycle_ + 1u;
+    // Lockstep: `cycles` SYNCs (each advances the drives' plant by one
+    // period, missed or not). Real time: `cycles` periods of wall time
+    // (cycles lost on a slow host do not lengthen the run).
+    const uint32_t progress = cfg_.lockstep ? cycle_ : cycle_ + 1u;
     if (cfg_.cycles != 0 && progress >= cfg_.cycles) {
       quick_stop_drives();
       enter(TaskState::kStopped, now);
@@ -399,26 +452,29 @@ class ControlTask {
     }
     if (cfg_.lockstep) {
       if (cyc_.is_open() && now - cyc_.sync_us() > ms(cfg_.lockstep_feedback_timeout_ms)) {
-        latch(TaskFault::kFeedbackMissing, cfg_.node_id[cyc_.first_missing()], cycle_);
+        // The drives advanced their plant at this SYNC whether or not we
+        // heard from them: the next SYNC is the next cycle.
+        if (!end_incomplete_cycle()) return;
+        // Law time starts (t = 0, arming) at the first completed cycle.
+        if (armed_) ++cycle_;
+        if (cfg_.cycles != 0 && cycle_ >= cfg_.cycles) {
+          quick_stop_drives();
+          enter(TaskState::kStopped, now);
+          return;
+        }
+        send_sync(now);
       }
       return;
     }
     if (!tick_.due(now)) return;
-    if (cyc_.is_open()) {
-      // The previous cycle is still waiting for feedback: skip this SYNC
-      // rather than pair a late TPDO with the wrong SYNC.
-      const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
-      if (i >= 0) {
-        latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
-        return;
-      }
-      ++skipped_syncs_;
-      return;
-    }
+    // SYNC goes out on every tick, also when the previous cycle is still
+    // open: a lost TPDO1 can only be made up by the next SYNC (issue 7).
+    if (cyc_.is_open() && !end_incomplete_cycle()) return;
     // Law time follows the period grid (t = k dt with k the tick index), so
-    // skipped ticks do not slow the reference down. The first SYNC is cycle
-    // 0 even when the first tick came late.
-    if (first_sync_) {
+    // skipped ticks do not slow the reference down. Cycle 0 (t = 0, arming)
+    // is the first cycle that completes, even when the first tick came late
+    // or the first SYNCs went unanswered.
+    if (first_sync_ || !armed_) {
       tick_base_ = tick_.count() - 1u;
       first_sync_ = false;
     }
@@ -430,6 +486,28 @@ class ControlTask {
     }
     cycle_ = static_cast<uint32_t>(k);
     send_sync(now);
+  }
+
+  // The open cycle ends without both TPDO1s: one more miss for each drive
+  // that did not answer (fault at the limit); otherwise hold: the previous
+  // torque again, before the SYNC that applies it. False if faulted.
+  bool end_incomplete_cycle() {
+    // What the cycle got is discarded, but it is feedback all the same.
+    for (int d = 0; d < kDrives; ++d) {
+      if (armed_ && cyc_.have(d) && !arrival_plausible(d, cyc_.feedback(d))) return false;
+    }
+    const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
+    cyc_.close();
+    if (i >= 0) {
+      latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
+      return false;
+    }
+    ++incomplete_cycles_;
+    for (int d = 0; d < kDrives; ++d) {
+      send(canopen::encode_rpdo1(cfg_.node_id[d],
+                                 canopen::CommandPdo{last_raw_[d], canopen::kCwEnableOperation}));
+    }
+    return !done();
   }
 
   Port& port_;
@@ -460,9 +538,13 @@ class ControlTask {
   Vec2 last_q_;
   law::State law_state_;
   uint32_t late_cycles_ = 0;
-  uint32_t skipped_syncs_ = 0;
+  uint32_t incomplete_cycles_ = 0;
+  uint32_t replaced_feedback_ = 0;
+  uint32_t syncs_sent_ = 0;
+  int16_t last_raw_[kDrives] = {0, 0};
   uint32_t last_cycle_ = 0;
   bool first_sync_ = true;
+  bool armed_ = false;  // the law was armed on the first completed cycle
   uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
   uint32_t rx_lost_at_start_ = 0;
