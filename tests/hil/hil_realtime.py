@@ -24,7 +24,17 @@ BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--la
 # v = 5 leaves the surface: |e| > 1 rad; a loop without feedback: law fault).
 kETfTol = 5e-3           # rad, per joint
 kEAfterTfFactor = 3.0    # x ftsmc-sim's max |e| after tf
-kUMaxExtraNm = 10.0      # N m above ftsmc-sim's max |u|
+kUMaxExtraNm = 10.0      # N m above ftsmc-sim's max |u| ...
+# ... for all but kUOverFraction of the cycles, and never above kUMaxFactor
+# x ftsmc-sim's max |u|. A guest stall (13 ms seen) leaves cycles incomplete:
+# the drives hold the torque for several periods, the extra delay excites the
+# boundary layer, and the loop rings for a few cycles. Measured with the rig
+# pinned (9794 of 10001 cycles, 77 incomplete, 133 missed ticks): 15 rows
+# (0.15 %) above 21.9 + 10 N m, max 47.5 N m, e(tf) and max |e| after tf
+# within their bounds. A diverging or chattering loop exceeds on far more
+# cycles; a loop without feedback faults.
+kUOverFraction = 0.01
+kUMaxFactor = 3.0
 # Of the planned cycles (measured 0.56-0.97 in the guest). Below it the guest
 # was too starved (other VMs on the 2 cores: 0.22 seen at load average 8)
 # for a real-time run to say anything about tracking: the test fails and
@@ -85,16 +95,22 @@ def main():
     s["e_tf"] = e_tf
     h.check(s["max_abs_e_after_tf"] <= kEAfterTfFactor * p["max_abs_e_after_tf"],
             f"max |e| after tf {s['max_abs_e_after_tf']:.3e} vs ftsmc-sim {p['max_abs_e_after_tf']:.3e}")
-    h.check(s["max_abs_u"] <= p["max_abs_u"] + kUMaxExtraNm,
-            f"max |u| {s['max_abs_u']:.2f} vs ftsmc-sim {p['max_abs_u']:.2f} N m")
+    h.check(s["max_abs_u"] <= kUMaxFactor * p["max_abs_u"],
+            f"max |u| {s['max_abs_u']:.2f} vs ftsmc-sim {p['max_abs_u']:.2f} N m (x{kUMaxFactor})")
     lim = s["torque_limit_Nm"]
-    rows = 0
+    rows = over = 0
     with open(cs) as f:
         for row in csv.DictReader(f):
             for k in ("u1", "u2"):
                 u = float(row[k])
                 h.check(math.isfinite(u) and abs(u) <= lim, f"t={row['t']}: {k} = {u}")
+            if max(abs(float(row["u1"])), abs(float(row["u2"]))) > p["max_abs_u"] + kUMaxExtraNm:
+                over += 1
             rows += 1
+    h.check(over <= kUOverFraction * rows,
+            f"{over} of {rows} cycles with |u| above ftsmc-sim's max {p['max_abs_u']:.2f} + {kUMaxExtraNm} N m "
+            f"(at most {kUOverFraction:.0%})")
+    print(f"cycles with |u| above ftsmc-sim's max + {kUMaxExtraNm} N m: {over} of {rows}")
     h.check(rows == s["cycles_done"], f"CSV rows {rows} != cycles {s['cycles_done']}")
     print(f"tracking over the real-time bus: e(tf) {s['e_tf']} (ftsmc-sim {p['e_tf']}), max |e| after tf "
           f"{s['max_abs_e_after_tf']:.3e} ({p['max_abs_e_after_tf']:.3e}), max |u| {s['max_abs_u']:.1f} "
