@@ -1,7 +1,7 @@
 # ftsmc-drive-sim: two CiA 402 joint drives + the true plant on one CAN
 # interface. The drive logic (drive_core) is a library so that the protocol
 # unit tests can run it over an in-memory bus.
-add_library(ftsmc_drive_core STATIC drive_core.cpp)
+add_library(ftsmc_drive_core STATIC drive_core.cpp eds.cpp)
 add_library(ftsmc::drive_core ALIAS ftsmc_drive_core)
 target_include_directories(ftsmc_drive_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ftsmc_drive_core PUBLIC ftsmc::firmware ftsmc::plant)
@@ -12,3 +12,14 @@ if(TARGET ftsmc::socketcan)
   target_link_libraries(ftsmc-drive-sim PRIVATE ftsmc::drive_core ftsmc::socketcan ftsmc::simcore)
   target_compile_options(ftsmc-drive-sim PRIVATE -Wall -Wextra -Werror)
 endif()
+
+# The EDS is generated from the object dictionary table (object_dictionary.hpp).
+# `--target update-eds` rewrites the checked-in file; the unit test
+# DriveEds.FileOnDiskIsTheGeneratorOutput fails when it is stale.
+add_executable(ftsmc-eds-gen eds_gen.cpp)
+target_link_libraries(ftsmc-eds-gen PRIVATE ftsmc::drive_core)
+target_compile_options(ftsmc-eds-gen PRIVATE -Wall -Wextra -Werror)
+add_custom_target(update-eds
+  COMMAND ftsmc-eds-gen ${CMAKE_CURRENT_SOURCE_DIR}/ftsmc-drive.eds
+  DEPENDS ftsmc-eds-gen
+  COMMENT "Regenerating host_sim/drive_sim/ftsmc-drive.eds from object_dictionary.hpp")

@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "drive_io.hpp"
+#include "object_dictionary.hpp"
 
 namespace ftsmc::drive {
 
@@ -17,17 +18,16 @@ constexpr uint8_t kReasonHeartbeat = 3;
 constexpr uint8_t kReasonPosition = 4;
 constexpr uint8_t kReasonVelocity = 5;
 constexpr uint8_t kReasonNmt = 6;
-constexpr uint32_t kDeviceType = 0x00020192;  // CiA 402, servo drive
-constexpr uint32_t kRatedTorque_mNm = 10000;  // 0x6076: 10 N m
+constexpr uint8_t kReasonSyncLength = 7;
+constexpr uint8_t kReasonErrorReset = 0;
 }  // namespace
 
 DriveSim::DriveSim(hal::CanPortInterface& port, const DriveConfig& cfg, Log log)
     : port_(port), cfg_(cfg), log_(std::move(log)), plant_(cfg.plant, cfg.x0) {
   for (int i = 0; i < 2; ++i) {
     d_[i].node = cfg_.node_id[i];
-    const double pm = cfg_.torque_limit_Nm / 10.0 * 1000.0;
-    d_[i].max_torque_permille =
-        static_cast<uint16_t>(pm > 65535.0 ? 65535.0 : (pm < 0.0 ? 0.0 : pm));
+    reset_application(i);
+    reset_communication(i);
   }
 }
 
@@ -49,43 +49,88 @@ void DriveSim::log(const std::string& s) {
   if (log_) log_(s);
 }
 
-void DriveSim::boot_up(int i) {
-  d_[i].nmt = NmtState::kPreOperational;
-  send(encode_heartbeat(d_[i].node, NmtState::kBootUp));
+uint8_t DriveSim::error_register(int i) const {
+  const Drive& d = d_[i];
+  uint8_t r = 0;
+  if (d.comm_error || d.sync_length_error) r |= 0x10;  // bit 4: communication error
+  if (d.fault_reported) r |= 0x01;
+  if (r != 0) r |= 0x01;  // bit 0: generic error, set whenever any error is (CiA 301 7.5.2.2)
+  return r;
+}
+
+void DriveSim::set_error(int i, bool Drive::*flag, bool on) {
+  Drive& d = d_[i];
+  const uint8_t before = error_register(i);
+  d.*flag = on;
+  if (before != 0 && error_register(i) == 0 && d.nmt != NmtState::kStopped && !d.resetting) {
+    emcy(i, kEmcyNoError, kReasonErrorReset);  // CiA 301 7.2.7.1: error reset
+    char b[96];
+    std::snprintf(b, sizeof b, "node %u: errors cleared (EMCY 0x0000)", d.node);
+    log(b);
+  }
+}
+
+void DriveSim::boot_up(int i, uint64_t now_us) {
+  Drive& d = d_[i];
+  d.resetting = false;
+  d.nmt = NmtState::kPreOperational;
+  d.next_heartbeat_us = now_us + uint64_t{d.heartbeat_ms} * 1000u;
+  send(encode_heartbeat(d.node, NmtState::kBootUp));
 }
 
 void DriveSim::power_on(uint64_t now_us) {
   for (int i = 0; i < 2; ++i) {
-    d_[i].cia402.reset();
-    d_[i].cia402.power_up();
-    boot_up(i);
+    reset_application(i);
+    reset_communication(i);
+    boot_up(i, now_us);
   }
-  next_heartbeat_us_ = now_us + static_cast<uint64_t>(cfg_.heartbeat_period_ms) * 1000u;
   log("power on: nodes " + std::to_string(d_[0].node) + " and " + std::to_string(d_[1].node) +
       " boot-up sent");
 }
 
-void DriveSim::reset_application(uint64_t now_us) {
-  plant_.set_state(cfg_.x0);
-  started_ = false;
-  for (int i = 0; i < 2; ++i) {
-    Drive& d = d_[i];
-    d.cia402.reset();
-    d.cia402.power_up();
-    d.mode = 0;
-    d.rpdo_pending = false;
-    d.applied_Nm = 0.0;
-    d.target_raw = 0;
-    d.error_register = 0;
-    d.fault_reported = false;
+// NMT reset node: the application part of one drive (0x2000..0x9FFF and its
+// CiA 402 state). The shared plant is reset only when both drives are
+// (broadcast reset node): a real joint keeps its position through a drive reset.
+void DriveSim::reset_application(int i) {
+  Drive& d = d_[i];
+  d.cia402.reset();
+  d.cia402.power_up();
+  d.mode = 0;
+  d.rpdo_pending = false;
+  d.applied_Nm = 0.0;
+  d.target_raw = 0;
+  d.last_cw = 0;
+  d.comm_error = false;
+  d.sync_length_error = false;
+  d.fault_reported = false;
+  const double pm = cfg_.torque_limit_Nm / 10.0 * 1000.0;
+  d.max_torque_permille = static_cast<uint16_t>(pm > 65535.0 ? 65535.0 : (pm < 0.0 ? 0.0 : pm));
+}
+
+// NMT reset communication: the communication parameters (0x1000..0x1FFF).
+void DriveSim::reset_communication(int i) {
+  Drive& d = d_[i];
+  d.rpdo_pending = false;
+  d.heartbeat_ms = static_cast<uint16_t>(cfg_.heartbeat_period_ms);
+  d.sync_overflow = 0;
+  d.syncs_without_rpdo = 0;
+}
+
+void DriveSim::begin_reset(int i, uint64_t now_us) {
+  Drive& d = d_[i];
+  if (cfg_.boot_delay_ms == 0) {
+    boot_up(i, now_us);
+    return;
   }
-  (void)now_us;
+  d.resetting = true;
+  d.nmt = NmtState::kBootUp;  // initialising: silent, ignores every frame
+  d.boot_at_us = now_us + uint64_t{cfg_.boot_delay_ms} * 1000u;
 }
 
 void DriveSim::emcy(int i, uint16_t code, uint8_t reason) {
   Emcy e;
   e.error_code = code;
-  e.error_register = d_[i].error_register;
+  e.error_register = error_register(i);
   e.manufacturer[0] = d_[i].node;
   e.manufacturer[1] = reason;
   send(encode_emcy(d_[i].node, e));
@@ -97,7 +142,7 @@ void DriveSim::quick_stop(int i, uint16_t code, uint8_t reason, const char* why)
   if (d.cia402.state() != DriveState::kOperationEnabled) return;
   d.cia402.on_controlword(kCwQuickStop);
   d.applied_Nm = 0.0;
-  d.error_register |= 0x10;  // communication error
+  d.comm_error = true;
   emcy(i, code, reason);
   char b[160];
   std::snprintf(b, sizeof b, "node %u: quick stop: %s (EMCY 0x%04X)", d.node, why, code);
@@ -110,7 +155,6 @@ void DriveSim::fault(int i, uint16_t code, uint8_t reason, const char* why) {
   d.fault_reported = true;
   d.cia402.set_fault();
   d.applied_Nm = 0.0;
-  d.error_register |= 0x01;
   emcy(i, code, reason);
   char b[160];
   std::snprintf(b, sizeof b, "node %u: fault: %s (EMCY 0x%04X)", d.node, why, code);
@@ -135,7 +179,33 @@ void DriveSim::on_frame(const hal::CanFrame& f, uint64_t now_us) {
     return;
   }
   if (f.id == kCobSync) {
-    if (decode_sync(f) == DecodeStatus::kOk) on_sync(now_us);
+    uint8_t counter = 0;
+    const DecodeStatus ds = decode_sync_any(f, counter);
+    // CiA 301 7.5.2.22 (0x1019): a SYNC whose length does not match the
+    // configured counter overflow value is an error (EMCY 0x8240) and is
+    // not acted on; the error clears at the next SYNC of the right length.
+    bool any_ok = false;
+    for (int i = 0; i < 2; ++i) {
+      Drive& d = d_[i];
+      if (d.resetting || d.nmt == NmtState::kBootUp) continue;
+      const bool want_counter = d.sync_overflow != 0;
+      const bool ok = ds == DecodeStatus::kOk && (counter != 0) == want_counter &&
+                      counter <= d.sync_overflow;
+      if (!ok) {
+        if (!d.sync_length_error) {
+          d.sync_length_error = true;
+          if (d.nmt != NmtState::kStopped) emcy(i, kEmcySyncLength, kReasonSyncLength);
+          char b[128];
+          std::snprintf(b, sizeof b, "node %u: SYNC with %u bytes while 0x1019 = %u (EMCY 0x8240)",
+                        d.node, f.dlc, d.sync_overflow);
+          log(b);
+        }
+      } else {
+        set_error(i, &Drive::sync_length_error, false);
+        any_ok = true;
+      }
+    }
+    if (any_ok) on_sync(now_us);
     return;
   }
   if (f.id == cob_id(kCobHeartbeat, cfg_.controller_node_id)) {
@@ -150,6 +220,7 @@ void DriveSim::on_frame(const hal::CanFrame& f, uint64_t now_us) {
   }
   const int i = index_of(static_cast<uint8_t>(f.id & 0x7Fu));
   if (i < 0) return;
+  if (d_[i].resetting) return;  // a node in reset hears nothing
   const uint32_t fc = f.id & 0x780u;
   if (fc == kCobSdoRx) {
     on_sdo(i, f, now_us);
@@ -167,6 +238,7 @@ void DriveSim::on_nmt(NmtCommand c, uint8_t target, uint64_t now_us) {
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
     if (!nmt_addresses(target, d.node)) continue;
+    if (d.resetting) continue;  // initialising: NMT commands are not heard yet
     switch (c) {
       case NmtCommand::kStart:
         d.nmt = NmtState::kOperational;
@@ -182,14 +254,25 @@ void DriveSim::on_nmt(NmtCommand c, uint8_t target, uint64_t now_us) {
         d.nmt = NmtState::kPreOperational;
         break;
       case NmtCommand::kResetNode:
-        if (i == 0 || !nmt_addresses(target, d_[0].node)) reset_application(now_us);
-        boot_up(i);
+        // Per node: only this drive's application and communication.
+        quick_stop(i, kEmcyCommunication, kReasonNmt, "NMT reset node");
+        reset_application(i);
+        reset_communication(i);
+        begin_reset(i, now_us);
         break;
       case NmtCommand::kResetCommunication:
-        d.rpdo_pending = false;
-        boot_up(i);
+        // Leaving operational stops the PDOs: the drive must not keep the
+        // last torque with nobody commanding it.
+        quick_stop(i, kEmcyCommunication, kReasonNmt, "NMT reset communication");
+        reset_communication(i);
+        begin_reset(i, now_us);
         break;
     }
+  }
+  if (c == NmtCommand::kResetNode && target == 0) {
+    // Both drives reset: the whole simulated machine restarts.
+    plant_.set_state(cfg_.x0);
+    started_ = false;
   }
   char b[96];
   std::snprintf(b, sizeof b, "NMT 0x%02X to node %u", static_cast<unsigned>(c), target);
@@ -219,14 +302,16 @@ void DriveSim::on_sync(uint64_t now_us) {
   }
   last_sync_us_ = now_us;
   const plant::TwoLinkPlant::State& x = plant_.state();
-  // 2. sample and report; check the drive-side limits.
+  // 2. sample and report (TPDO1 feedback, TPDO2 statusword); check the
+  // drive-side limits.
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
-    if (d.nmt != NmtState::kOperational) continue;
+    if (d.nmt != NmtState::kOperational || d.sync_length_error) continue;
     FeedbackPdo p;
     p.position_counts = plant::encoder_counts(x.q_rad[i], cfg_.wire);
     p.velocity_raw = plant::velocity_raw(x.dq_radps[i], cfg_.wire);
     send(encode_tpdo1(d.node, p));
+    send(encode_tpdo2(d.node, d.cia402.statusword()));
     if (d.cia402.torque_enabled()) {
       if (!(std::fabs(x.q_rad[i]) <= cfg_.position_limit_rad)) {
         fault(i, kEmcyPositionLimit, kReasonPosition, "joint position limit");
@@ -239,20 +324,21 @@ void DriveSim::on_sync(uint64_t now_us) {
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
     d.cia402.tick();
-    if (d.nmt != NmtState::kOperational) {
+    if (d.nmt != NmtState::kOperational || d.sync_length_error) {
       d.applied_Nm = 0.0;
       continue;
     }
     if (d.rpdo_pending) {
       d.rpdo_pending = false;
       d.syncs_without_rpdo = 0;
-      d.cia402.on_controlword(d.latched.controlword);
+      apply_controlword(i, d.latched.controlword, now_us);
       d.target_raw = d.latched.torque_raw;
     } else if (d.cia402.torque_enabled() && started_ &&
                ++d.syncs_without_rpdo >= cfg_.watchdog_syncs) {
       quick_stop(i, kEmcyRpdoTimeout, kReasonRpdoSyncs, "command watchdog (SYNCs without RPDO)");
     }
-    if (d.cia402.torque_enabled()) {
+    // Torque only in operation enabled and in the one supported mode (CST).
+    if (d.cia402.torque_enabled() && d.mode == kModeCyclicSyncTorque) {
       double u = plant::torque_from_raw(d.target_raw, cfg_.wire);
       const double lim = static_cast<double>(d.max_torque_permille) * 10.0 / 1000.0;
       if (u > lim) u = lim;
@@ -265,9 +351,19 @@ void DriveSim::on_sync(uint64_t now_us) {
 }
 
 void DriveSim::service(uint64_t now_us) {
-  if (cfg_.heartbeat_period_ms > 0 && now_us >= next_heartbeat_us_) {
-    next_heartbeat_us_ = now_us + static_cast<uint64_t>(cfg_.heartbeat_period_ms) * 1000u;
-    for (int i = 0; i < 2; ++i) send(encode_heartbeat(d_[i].node, d_[i].nmt));
+  for (int i = 0; i < 2; ++i) {
+    Drive& d = d_[i];
+    if (d.resetting) {
+      if (now_us >= d.boot_at_us) {
+        boot_up(i, now_us);
+        log("node " + std::to_string(d.node) + ": reset done, boot-up sent");
+      }
+      continue;
+    }
+    if (d.heartbeat_ms > 0 && now_us >= d.next_heartbeat_us) {
+      d.next_heartbeat_us = now_us + uint64_t{d.heartbeat_ms} * 1000u;
+      send(encode_heartbeat(d.node, d.nmt));
+    }
   }
   for (int i = 0; i < 2; ++i) {
     Drive& d = d_[i];
@@ -282,6 +378,102 @@ void DriveSim::service(uint64_t now_us) {
   }
 }
 
+// A controlword from SDO (at once) or RPDO1 (at SYNC): CiA 402 transitions,
+// and the error bookkeeping they imply.
+void DriveSim::apply_controlword(int i, uint16_t cw, uint64_t now_us) {
+  Drive& d = d_[i];
+  d.last_cw = cw;
+  const DriveState before = d.cia402.state();
+  d.cia402.on_controlword(cw);
+  const DriveState after = d.cia402.state();
+  if (after == before) return;
+  if (before == DriveState::kFault) set_error(i, &Drive::fault_reported, false);  // fault reset
+  if (after == DriveState::kOperationEnabled) {
+    d.last_rpdo_us = now_us;
+    d.syncs_without_rpdo = 0;
+    d.target_raw = 0;  // an RPDO1 sets it right after; an SDO enable starts from zero torque
+    // Re-enabled by a master that talks to us again: the communication
+    // error that stopped the drive is over.
+    set_error(i, &Drive::comm_error, false);
+  }
+  char b[128];
+  std::snprintf(b, sizeof b, "node %u: %s -> %s", d.node, to_string(before), to_string(after));
+  log(b);
+}
+
+// Live values; every other entry reads its table value (object_dictionary.hpp).
+uint32_t DriveSim::od_read(int i, uint16_t index, uint8_t sub) const {
+  const Drive& d = d_[i];
+  const plant::TwoLinkPlant::State& x = plant_.state();
+  switch (index) {
+    case 0x1001: return error_register(i);
+    case 0x1016:
+      if (sub == 1) {
+        return (uint32_t{cfg_.controller_node_id} << 16) |
+               (cfg_.controller_heartbeat_timeout_ms & 0xFFFFu);
+      }
+      break;
+    case 0x1017: return d.heartbeat_ms;
+    case 0x1019: return d.sync_overflow;
+    case kObjControlword: return d.last_cw;
+    case kObjStatusword: return d.cia402.statusword();
+    case kObjModesOfOperation: return static_cast<uint8_t>(d.mode);
+    case kObjModesDisplay: return static_cast<uint8_t>(d.mode);
+    case kObjPositionActual:
+      return static_cast<uint32_t>(plant::encoder_counts(x.q_rad[i], cfg_.wire));
+    case kObjVelocityActual:
+      return static_cast<uint32_t>(plant::velocity_raw(x.dq_radps[i], cfg_.wire));
+    case kObjTargetTorque: return static_cast<uint16_t>(d.target_raw);
+    case kObjMaxTorque: return d.max_torque_permille;
+    case kObjTorqueActual: {
+      const int32_t raw =
+          plant::round_sat_i32(d.applied_Nm / static_cast<double>(cfg_.wire.torque_lsb_Nm));
+      return static_cast<uint16_t>(static_cast<int16_t>(raw < -32768 ? -32768 : (raw > 32767 ? 32767 : raw)));
+    }
+    default: break;
+  }
+  const od::Entry* e = od::find(index, sub);
+  return e ? od::default_for(*e, d.node) : 0;
+}
+
+uint32_t DriveSim::od_write(int i, uint16_t index, uint8_t sub, uint32_t value, uint64_t now_us) {
+  Drive& d = d_[i];
+  (void)sub;
+  switch (index) {
+    case 0x1005:
+      return value == kCobSync ? 0 : kSdoAbortRange;  // consumer of 0x080 only
+    case 0x1017:
+      d.heartbeat_ms = static_cast<uint16_t>(value);
+      d.next_heartbeat_us = now_us + uint64_t{d.heartbeat_ms} * 1000u;
+      return 0;
+    case 0x1019:
+      if (value == 1 || value > 240) return kSdoAbortRange;  // CiA 301: 1, 241..255 reserved
+      d.sync_overflow = static_cast<uint8_t>(value);
+      return 0;
+    case kObjControlword:
+      apply_controlword(i, static_cast<uint16_t>(value), now_us);
+      return 0;
+    case kObjModesOfOperation: {
+      const int8_t mode = static_cast<int8_t>(value & 0xFFu);
+      // 10 (CST) or 0 (no mode: no torque).
+      if (mode != kModeCyclicSyncTorque && mode != 0) return kSdoAbortRange;
+      d.mode = mode;
+      return 0;
+    }
+    case kObjTargetTorque:
+      d.target_raw = static_cast<int16_t>(value & 0xFFFFu);  // applied from the next SYNC
+      return 0;
+    case kObjMaxTorque:
+      d.max_torque_permille = static_cast<uint16_t>(value);
+      return 0;
+    default:
+      return kSdoAbortReadOnly;  // not reached: the table marks only these rw
+  }
+}
+
+// A generic expedited SDO server over the table: existence (0x06020000 /
+// 0x06090011), access (0x06010001 / 0x06010002), size (0x06070010), then
+// the value.
 void DriveSim::on_sdo(int i, const hal::CanFrame& f, uint64_t now_us) {
   Drive& d = d_[i];
   if (d.nmt == NmtState::kStopped) return;  // SDO is off in NMT stopped
@@ -292,114 +484,22 @@ void DriveSim::on_sdo(int i, const hal::CanFrame& f, uint64_t now_us) {
     send(encode_sdo_abort(d.node, kCobSdoTx, get_u16(&f.data[1]), f.data[3], kSdoAbortCommand));
     return;
   }
+  if (m.kind == SdoKind::kAbort) return;
   const auto abort = [&](uint32_t code) {
     send(encode_sdo_abort(d.node, kCobSdoTx, m.index, m.subindex, code));
   };
-  const bool wr = m.kind == SdoKind::kDownload;
-  if (m.kind == SdoKind::kAbort) return;
-  const auto ro = [&](uint32_t v, uint8_t size) {
-    if (wr) return abort(kSdoAbortReadOnly);
-    send(encode_sdo_upload_response(d.node, m.index, m.subindex, v, size));
-  };
-  const auto ack = [&]() { send(encode_sdo_download_response(d.node, m.index, m.subindex)); };
-  const plant::TwoLinkPlant::State& x = plant_.state();
-  const uint32_t rpdo_cob = cob_id(kCobRpdo1, d.node);
-  const uint32_t tpdo_cob = cob_id(kCobTpdo1, d.node);
-  const auto need_size = [&](uint8_t size) {
-    if (m.size != size) {
-      abort(kSdoAbortLength);
-      return false;
-    }
-    return true;
-  };
-  switch (m.index) {
-    case 0x1000: return m.subindex == 0 ? ro(kDeviceType, 4) : abort(kSdoAbortNoSubindex);
-    case 0x1001: return m.subindex == 0 ? ro(d.error_register, 1) : abort(kSdoAbortNoSubindex);
-    case 0x1017:
-      if (m.subindex != 0) return abort(kSdoAbortNoSubindex);
-      if (!wr) return send(encode_sdo_upload_response(d.node, m.index, 0, cfg_.heartbeat_period_ms, 2));
-      if (!need_size(2)) return;
-      cfg_.heartbeat_period_ms = m.value;
-      return ack();
-    case 0x1016:
-      if (m.subindex == 0) return ro(1, 1);
-      if (m.subindex == 1) {
-        return ro((uint32_t{cfg_.controller_node_id} << 16) |
-                      (cfg_.controller_heartbeat_timeout_ms & 0xFFFFu), 4);
-      }
-      return abort(kSdoAbortNoSubindex);
-    case 0x1400:
-      if (m.subindex == 0) return ro(2, 1);
-      if (m.subindex == 1) return ro(rpdo_cob, 4);
-      if (m.subindex == 2) return ro(1, 1);
-      return abort(kSdoAbortNoSubindex);
-    case 0x1600:
-      if (m.subindex == 0) return ro(2, 1);
-      if (m.subindex == 1) return ro(0x60710010, 4);
-      if (m.subindex == 2) return ro(0x60400010, 4);
-      return abort(kSdoAbortNoSubindex);
-    case 0x1800:
-      if (m.subindex == 0) return ro(2, 1);
-      if (m.subindex == 1) return ro(tpdo_cob, 4);
-      if (m.subindex == 2) return ro(1, 1);
-      return abort(kSdoAbortNoSubindex);
-    case 0x1A00:
-      if (m.subindex == 0) return ro(2, 1);
-      if (m.subindex == 1) return ro(0x60640020, 4);
-      if (m.subindex == 2) return ro(0x606C0020, 4);
-      return abort(kSdoAbortNoSubindex);
-    case kObjControlword:
-      if (m.subindex != 0) return abort(kSdoAbortNoSubindex);
-      if (!wr) return abort(kSdoAbortWriteOnly);
-      if (!need_size(2)) return;
-      {
-        const DriveState before = d.cia402.state();
-        d.cia402.on_controlword(static_cast<uint16_t>(m.value));
-        if (before == DriveState::kFault && d.cia402.state() != DriveState::kFault) {
-          d.fault_reported = false;
-          d.error_register = 0;
-        }
-        if (d.cia402.state() == DriveState::kOperationEnabled && before != d.cia402.state()) {
-          d.last_rpdo_us = now_us;
-          d.syncs_without_rpdo = 0;
-          d.target_raw = 0;
-        }
-        if (d.cia402.state() != before) {
-          char b[128];
-          std::snprintf(b, sizeof b, "node %u: %s -> %s", d.node, to_string(before),
-                        to_string(d.cia402.state()));
-          log(b);
-        }
-      }
-      return ack();
-    case kObjStatusword: return m.subindex == 0 ? ro(d.cia402.statusword(), 2) : abort(kSdoAbortNoSubindex);
-    case kObjModesOfOperation:
-      if (m.subindex != 0) return abort(kSdoAbortNoSubindex);
-      if (!wr) return send(encode_sdo_upload_response(d.node, m.index, 0, static_cast<uint8_t>(d.mode), 1));
-      if (!need_size(1)) return;
-      if (static_cast<int8_t>(m.value & 0xFFu) != kModeCyclicSyncTorque) return abort(kSdoAbortRange);
-      d.mode = kModeCyclicSyncTorque;
-      return ack();
-    case kObjModesDisplay: return m.subindex == 0 ? ro(static_cast<uint8_t>(d.mode), 1) : abort(kSdoAbortNoSubindex);
-    case kObjPositionActual:
-      return ro(static_cast<uint32_t>(plant::encoder_counts(x.q_rad[i], cfg_.wire)), 4);
-    case kObjVelocityActual:
-      return ro(static_cast<uint32_t>(plant::velocity_raw(x.dq_radps[i], cfg_.wire)), 4);
-    case kObjTargetTorque:
-      if (!wr) return send(encode_sdo_upload_response(d.node, m.index, 0, static_cast<uint16_t>(d.target_raw), 2));
-      return abort(kSdoAbortState);  // set through RPDO1 only
-    case kObjMaxTorque:
-      if (!wr) return send(encode_sdo_upload_response(d.node, m.index, 0, d.max_torque_permille, 2));
-      if (!need_size(2)) return;
-      d.max_torque_permille = static_cast<uint16_t>(m.value);
-      return ack();
-    case kObjRatedTorque: return ro(kRatedTorque_mNm, 4);
-    case kObjTorqueActual: {
-      int32_t raw = plant::round_sat_i32(d.applied_Nm / static_cast<double>(cfg_.wire.torque_lsb_Nm));
-      return ro(static_cast<uint16_t>(static_cast<int16_t>(raw)), 2);
-    }
-    default: return abort(kSdoAbortNoObject);
+  const od::Entry* e = od::find(m.index, m.subindex);
+  if (e == nullptr) return abort(od::has_index(m.index) ? kSdoAbortNoSubindex : kSdoAbortNoObject);
+  const uint8_t size = od::size_of(e->type);
+  if (m.kind == SdoKind::kDownload) {
+    if (!od::writable(e->access)) return abort(kSdoAbortReadOnly);
+    if (m.size != size) return abort(kSdoAbortLength);
+    const uint32_t code = od_write(i, m.index, m.subindex, m.value, now_us);
+    if (code != 0) return abort(code);
+    return send(encode_sdo_download_response(d.node, m.index, m.subindex));
   }
+  if (!od::readable(e->access)) return abort(kSdoAbortWriteOnly);
+  send(encode_sdo_upload_response(d.node, m.index, m.subindex, od_read(i, m.index, m.subindex), size));
 }
 
 }  // namespace ftsmc::drive

@@ -46,6 +46,9 @@ struct DriveConfig {
   double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
   double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
   double velocity_limit_radps = 50.0;  // |dq| beyond -> fault + EMCY
+  // NMT reset node / reset communication: the node is silent for this long,
+  // then sends its boot-up (real drives take 50-300 ms). 0 = at once.
+  uint32_t boot_delay_ms = 0;
   WireUnits wire = kDefaultWireUnits;
   plant::TwoLinkPlant::Params plant = plant::TwoLinkPlant::Params::from(kPaperTrueModel);
   plant::TwoLinkPlant::State x0 = plant::TwoLinkPlant::paper_initial_state();
@@ -66,6 +69,7 @@ class DriveSim {
 
   canopen::DriveState state(int i) const { return d_[i].cia402.state(); }
   canopen::NmtState nmt(int i) const { return d_[i].nmt; }
+  uint8_t error_register_of(int i) const { return error_register(i); }
   const plant::TwoLinkPlant& plant() const { return plant_; }
   uint64_t syncs() const { return syncs_; }
   uint64_t steps() const { return steps_; }
@@ -82,24 +86,44 @@ class DriveSim {
     bool rpdo_pending = false;
     canopen::CommandPdo latched;
     int16_t target_raw = 0;
+    uint16_t last_cw = 0;  // 0x6040 as last written (SDO or RPDO1)
     double applied_Nm = 0.0;
     uint32_t syncs_without_rpdo = 0;
     uint64_t last_rpdo_us = 0;
     uint16_t max_torque_permille = 30000;
-    uint8_t error_register = 0;
-    bool fault_reported = false;
+    uint16_t heartbeat_ms = 100;     // 0x1017
+    uint64_t next_heartbeat_us = 0;
+    uint8_t sync_overflow = 0;       // 0x1019
+    // Error register 0x1001 is computed from these (bit 0 generic whenever
+    // any is set, bit 4 communication); clearing the last one sends EMCY 0x0000.
+    bool comm_error = false;         // watchdog / heartbeat / NMT quick stop
+    bool sync_length_error = false;  // SYNC length does not match 0x1019
+    bool fault_reported = false;     // device fault (position / velocity limit)
+    // NMT reset in progress: silent until boot_at_us, then boot-up.
+    bool resetting = false;
+    uint64_t boot_at_us = 0;
   };
+
+  uint8_t error_register(int i) const;
+  // Updates one error condition; sends EMCY 0x0000 when the register clears.
+  void set_error(int i, bool Drive::*flag, bool on);
+  void reset_application(int i);
+  void reset_communication(int i);
+  void begin_reset(int i, uint64_t now_us);
+  uint32_t od_read(int i, uint16_t index, uint8_t sub) const;
+  // Returns 0 or the SDO abort code.
+  uint32_t od_write(int i, uint16_t index, uint8_t sub, uint32_t value, uint64_t now_us);
 
   void send(const hal::CanFrame& f);
   void log(const std::string& s);
   void on_sync(uint64_t now_us);
   void on_nmt(canopen::NmtCommand c, uint8_t target, uint64_t now_us);
   void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);
+  void apply_controlword(int i, uint16_t cw, uint64_t now_us);
   void emcy(int i, uint16_t code, uint8_t reason);
   void quick_stop(int i, uint16_t code, uint8_t reason, const char* why);
   void fault(int i, uint16_t code, uint8_t reason, const char* why);
-  void boot_up(int i);
-  void reset_application(uint64_t now_us);
+  void boot_up(int i, uint64_t now_us);
   int index_of(uint8_t node) const;
 
   hal::CanPortInterface& port_;
@@ -109,7 +133,6 @@ class DriveSim {
   plant::TwoLinkPlant plant_;
   bool started_ = false;
   uint64_t last_sync_us_ = 0;
-  uint64_t next_heartbeat_us_ = 0;
   uint64_t last_ctrl_hb_us_ = 0;
   bool ctrl_hb_seen_ = false;
   uint64_t syncs_ = 0;

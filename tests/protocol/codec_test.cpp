@@ -210,6 +210,7 @@ TEST(Codec, PositionDecodesWithTheEncoderResolution) {
 
 TEST(BusLoad, WorstCaseFrameBitsFollowTheStuffingFormula) {
   EXPECT_EQ(worst_case_frame_bits(0), 55u);
+  EXPECT_EQ(worst_case_frame_bits(2), 75u);
   EXPECT_EQ(worst_case_frame_bits(4), 95u);
   EXPECT_EQ(worst_case_frame_bits(8), 135u);
 }
@@ -219,5 +220,34 @@ TEST(BusLoad, PerCycleFrameSetStaysUnderSeventyPercentAtOneKilohertz) {
   std::printf("worst-case bus load: %u bit/cycle, %.1f %% at 1 kHz, 1 Mbit/s\n", cycle_bits(2),
               static_cast<double>(load));
   EXPECT_LT(load, 70.0f);
-  EXPECT_NEAR(load, 51.5f, 1e-3f);
+  EXPECT_NEAR(load, 66.5f, 1e-3f);  // SYNC + 2 x (TPDO1 + TPDO2 + RPDO1)
+}
+
+TEST(Codec, Tpdo2CarriesTheStatuswordInTwoBytes) {
+  const CanFrame f = encode_tpdo2(3, 0x0237);
+  EXPECT_EQ(f.id, 0x283u);
+  EXPECT_EQ(f.dlc, 2);
+  uint16_t sw = 0;
+  ASSERT_EQ(decode_tpdo2(f, 3, sw), DecodeStatus::kOk);
+  EXPECT_EQ(sw, 0x0237);
+  EXPECT_EQ(decode_tpdo2(f, 4, sw), DecodeStatus::kWrongId);
+  CanFrame g = f;
+  g.dlc = 3;
+  EXPECT_EQ(decode_tpdo2(g, 3, sw), DecodeStatus::kWrongDlc);
+}
+
+TEST(Codec, SyncWithOrWithoutCounterByteDecodes) {
+  uint8_t c = 99;
+  ASSERT_EQ(decode_sync_any(encode_sync(), c), DecodeStatus::kOk);
+  EXPECT_EQ(c, 0);
+  CanFrame f = encode_sync();
+  f.dlc = 1;
+  f.data[0] = 7;
+  ASSERT_EQ(decode_sync_any(f, c), DecodeStatus::kOk);
+  EXPECT_EQ(c, 7);
+  f.data[0] = 0;
+  EXPECT_EQ(decode_sync_any(f, c), DecodeStatus::kBadValue);
+  f.dlc = 2;
+  EXPECT_EQ(decode_sync_any(f, c), DecodeStatus::kWrongDlc);
+  EXPECT_EQ(decode_sync(f), DecodeStatus::kWrongDlc);
 }

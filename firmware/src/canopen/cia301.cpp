@@ -81,6 +81,18 @@ DecodeStatus decode_nmt(const CanFrame& f, NmtCommand& cmd, uint8_t& node) {
 
 CanFrame encode_sync() { return make(kCobSync, 0); }
 DecodeStatus decode_sync(const CanFrame& f) { return check(f, kCobSync, 0); }
+DecodeStatus decode_sync_any(const CanFrame& f, uint8_t& counter) {
+  if (f.flags != 0) return DecodeStatus::kBadFlags;
+  if (f.id != kCobSync) return DecodeStatus::kWrongId;
+  if (f.dlc == 0) {
+    counter = 0;
+    return DecodeStatus::kOk;
+  }
+  if (f.dlc != 1) return DecodeStatus::kWrongDlc;
+  if (f.data[0] == 0) return DecodeStatus::kBadValue;
+  counter = f.data[0];
+  return DecodeStatus::kOk;
+}
 
 CanFrame encode_heartbeat(uint8_t node, NmtState state) {
   CanFrame f = make(cob_id(kCobHeartbeat, node), 1);

@@ -15,14 +15,18 @@ constexpr uint32_t worst_case_frame_bits(uint32_t data_bytes) {
   return 47u + 8u * data_bytes + (34u + 8u * data_bytes - 1u) / 4u;
 }
 
-// One cycle: SYNC (0 bytes), one TPDO1 (8 bytes) and one RPDO1 (4 bytes) per drive.
+// One cycle: SYNC (0 bytes); per drive TPDO1 (8 bytes: position, velocity),
+// TPDO2 (2 bytes: statusword, so that the controller sees every cycle
+// whether the drive is still operation enabled) and RPDO1 (4 bytes).
 constexpr uint32_t kSyncBytes = 0;
 constexpr uint32_t kTpdo1Bytes = 8;
+constexpr uint32_t kTpdo2Bytes = 2;
 constexpr uint32_t kRpdo1Bytes = 4;
 
 constexpr uint32_t cycle_bits(uint32_t drives) {
   return worst_case_frame_bits(kSyncBytes) +
-         drives * (worst_case_frame_bits(kTpdo1Bytes) + worst_case_frame_bits(kRpdo1Bytes));
+         drives * (worst_case_frame_bits(kTpdo1Bytes) + worst_case_frame_bits(kTpdo2Bytes) +
+                   worst_case_frame_bits(kRpdo1Bytes));
 }
 
 // Percent of the bus occupied, as float: 100 * bits/cycle * cycles/s / bit/s.
@@ -31,8 +35,9 @@ constexpr float bus_load_percent(uint32_t drives, uint32_t rate_hz, uint32_t bit
          static_cast<float>(bitrate_bps);
 }
 
-// 55 + 2 * (135 + 95) = 515 bit per cycle: 51.5 % at 1 kHz, 1 Mbit/s.
-static_assert(cycle_bits(2) == 515, "per-cycle worst case of the documented frame set");
+// 55 + 2 * (135 + 75 + 95) = 665 bit per cycle: 66.5 % at 1 kHz, 1 Mbit/s
+// (515 bit = 51.5 % before TPDO2 was added).
+static_assert(cycle_bits(2) == 665, "per-cycle worst case of the documented frame set");
 static_assert(bus_load_percent(2, 1000, 1000000) < 70.0f, "bus load budget: 70 % at 1 kHz");
 
 }  // namespace ftsmc::canopen

@@ -23,6 +23,7 @@ constexpr uint32_t kCobSync = 0x080;
 constexpr uint32_t kCobEmcy = 0x080;   // + node id (1..127); 0x080 alone is SYNC
 constexpr uint32_t kCobTpdo1 = 0x180;  // drive -> controller
 constexpr uint32_t kCobRpdo1 = 0x200;  // controller -> drive
+constexpr uint32_t kCobTpdo2 = 0x280;  // drive -> controller (statusword)
 constexpr uint32_t kCobSdoTx = 0x580;  // server (drive) -> client
 constexpr uint32_t kCobSdoRx = 0x600;  // client -> server (drive)
 constexpr uint32_t kCobHeartbeat = 0x700;
@@ -59,9 +60,13 @@ constexpr bool nmt_addresses(uint8_t node_target, uint8_t node) {
   return node_target == 0 || node_target == node;
 }
 
-// ---- SYNC: COB-ID 0x080, 0 bytes (no counter: 0x1019 = 0).
+// ---- SYNC: COB-ID 0x080, 0 bytes (no counter: 0x1019 = 0), or 1 byte
+// counter 1..overflow when the consumer's 0x1019 is 2..240 (CiA 301 7.2.5).
 CanFrame encode_sync();
 DecodeStatus decode_sync(const CanFrame& f);
+// `counter` is 0 for a SYNC without counter byte. kWrongDlc for any other
+// length; kBadValue for a counter of 0.
+DecodeStatus decode_sync_any(const CanFrame& f, uint8_t& counter);
 
 // ---- Heartbeat / boot-up (CiA 301 7.2.8.3.2): COB-ID 0x700 + node, 1 byte state.
 enum class NmtState : uint8_t {
@@ -88,6 +93,7 @@ constexpr uint16_t kEmcyGeneric = 0x1000;
 constexpr uint16_t kEmcyCommunication = 0x8100;       // generic communication error
 constexpr uint16_t kEmcyHeartbeatLost = 0x8130;       // life guard / heartbeat error
 constexpr uint16_t kEmcyRpdoTimeout = 0x8250;         // RPDO timeout (command watchdog)
+constexpr uint16_t kEmcySyncLength = 0x8240;          // unexpected SYNC data length
 constexpr uint16_t kEmcyVelocityLimit = 0x8400;       // velocity speed controller
 constexpr uint16_t kEmcyPositionLimit = 0x8611;       // following error / position limit
 constexpr uint16_t kEmcyTorqueLimit = 0x8300;         // torque control

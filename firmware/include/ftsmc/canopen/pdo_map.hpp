@@ -5,6 +5,8 @@
 //     [0x6064 position actual value int32 counts, 0x606C velocity actual int32 1e-4 rad/s]
 //   RPDO1 0x200 + node, 4 bytes, synchronous (transmission type 1):
 //     [0x6071 target torque int16 per mille of 0x6076, 0x6040 controlword uint16]
+//   TPDO2 0x280 + node, 2 bytes, synchronous (transmission type 1):
+//     [0x6041 statusword uint16], sampled at the same SYNC as TPDO1
 //   SYNC  0x080, 0 bytes.
 //
 // Synchronous semantics: at SYNC k the drive samples its feedback (sent in
@@ -32,6 +34,8 @@ struct CommandPdo {
 
 CanFrame encode_tpdo1(uint8_t node, const FeedbackPdo& p);
 DecodeStatus decode_tpdo1(const CanFrame& f, uint8_t node, FeedbackPdo& p);
+CanFrame encode_tpdo2(uint8_t node, uint16_t statusword);
+DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& statusword);
 CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p);
 DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p);
 

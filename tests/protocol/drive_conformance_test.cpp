@@ -1,0 +1,438 @@
+// CiA 301 / CiA 402 conformance of the simulated drives (host_sim/drive_sim),
+// seen from a generic master over an in-memory bus: identity, sub-index
+// checks, per-node NMT reset, error register and EMCY error reset, SYNC with
+// a counter byte, and every entry of the EDS file checked over SDO.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "drive_core.hpp"
+#include "ftsmc/hal/loopback_can.hpp"
+
+#ifndef FTSMC_DRIVE_EDS
+#error "FTSMC_DRIVE_EDS (path of host_sim/drive_sim/ftsmc-drive.eds) must be defined"
+#endif
+
+using namespace ftsmc;
+using namespace ftsmc::canopen;
+
+namespace {
+
+using Bus = hal::LoopbackBus<2, 512>;  // 0 master (the test), 1 drives
+
+struct Adapter final : hal::CanPortInterface {
+  explicit Adapter(Bus::Port& p) : port(p) {}
+  hal::CanStatus send(const hal::CanFrame& f) override { return port.send(f); }
+  hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
+  hal::BusState bus_state() const override { return port.bus_state(); }
+  Bus::Port& port;
+};
+
+struct Master {
+  explicit Master(drive::DriveConfig c = {}) : cfg(c), drive_port(bus.port(1)) {
+    sim = std::make_unique<drive::DriveSim>(drive_port, cfg);
+    sim->power_on(now_us);
+    pump();
+  }
+  // Lets the drives run for `us` in 100 us steps and collects what they send.
+  void pump(uint64_t us = 100) {
+    const uint64_t end = now_us + us;
+    do {
+      sim->poll(now_us);
+      hal::CanFrame f;
+      while (bus.port(0).receive(f) == hal::CanStatus::kOk) rx.push_back(f);
+      now_us += 100;
+    } while (now_us < end);
+  }
+  void send(const hal::CanFrame& f) {
+    bus.port(0).send(f);
+    pump();
+  }
+  // One expedited SDO transfer; fails the test when the drive does not answer.
+  SdoMessage sdo(uint8_t node, bool write, uint16_t index, uint8_t sub, uint32_t value = 0,
+                 uint8_t size = 0) {
+    const size_t from = rx.size();
+    send(write ? encode_sdo_download(node, index, sub, value, size)
+               : encode_sdo_upload_request(node, index, sub));
+    for (size_t k = from; k < rx.size(); ++k) {
+      SdoMessage m;
+      if (decode_sdo_response(rx[k], node, m) == DecodeStatus::kOk) return m;
+    }
+    ADD_FAILURE() << "no SDO answer from node " << int(node) << " for 0x" << std::hex << index
+                  << ":" << int(sub);
+    SdoMessage none;
+    none.kind = SdoKind::kAbort;
+    none.value = 0xFFFFFFFFu;
+    return none;
+  }
+  uint32_t read(uint8_t node, uint16_t index, uint8_t sub = 0) {
+    const SdoMessage m = sdo(node, false, index, sub);
+    EXPECT_EQ(m.kind, SdoKind::kUpload) << std::hex << index << ":" << int(sub) << " abort 0x"
+                                        << m.value;
+    return m.value;
+  }
+  void write_ok(uint8_t node, uint16_t index, uint8_t sub, uint32_t value, uint8_t size) {
+    const SdoMessage m = sdo(node, true, index, sub, value, size);
+    EXPECT_EQ(m.kind, SdoKind::kDownload)
+        << std::hex << index << ":" << int(sub) << " abort 0x" << m.value;
+  }
+  // Start, CST, and the 402 walk by SDO to operation enabled.
+  void enable(uint8_t node) {
+    send(encode_nmt(NmtCommand::kStart, node));
+    write_ok(node, kObjModesOfOperation, 0, 10, 1);
+    for (uint16_t cw : {kCwShutdown, kCwSwitchOn, kCwEnableOperation}) {
+      write_ok(node, kObjControlword, 0, cw, 2);
+    }
+    ASSERT_EQ(decode_statusword(static_cast<uint16_t>(read(node, kObjStatusword))),
+              DriveState::kOperationEnabled);
+  }
+  std::vector<Emcy> emcys_from(uint8_t node, size_t from = 0) const {
+    std::vector<Emcy> out;
+    for (size_t k = from; k < rx.size(); ++k) {
+      uint8_t n = 0;
+      Emcy e;
+      if (decode_emcy(rx[k], n, e) == DecodeStatus::kOk && n == node) out.push_back(e);
+    }
+    return out;
+  }
+  size_t bootups_from(uint8_t node, size_t from = 0) const {
+    size_t c = 0;
+    for (size_t k = from; k < rx.size(); ++k) {
+      if (rx[k].id == cob_id(kCobHeartbeat, node) && rx[k].dlc == 1 && rx[k].data[0] == 0) ++c;
+    }
+    return c;
+  }
+  size_t count_id(uint32_t id, size_t from = 0) const {
+    size_t c = 0;
+    for (size_t k = from; k < rx.size(); ++k) c += rx[k].id == id ? 1u : 0u;
+    return c;
+  }
+
+  drive::DriveConfig cfg;
+  Bus bus;
+  Adapter drive_port;
+  std::unique_ptr<drive::DriveSim> sim;
+  uint64_t now_us = 0;
+  std::vector<hal::CanFrame> rx;
+};
+
+// ---- a minimal EDS (CiA 306) reader: sections of key=value.
+using Section = std::map<std::string, std::string>;
+std::map<std::string, Section> read_eds(const std::string& path) {
+  std::ifstream in(path);
+  std::map<std::string, Section> out;
+  std::string line, cur;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == ';') continue;
+    if (line[0] == '[') {
+      cur = line.substr(1, line.find(']') - 1);
+      for (char& c : cur) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+      out[cur];
+      continue;
+    }
+    const size_t eq = line.find('=');
+    if (eq != std::string::npos) out[cur][line.substr(0, eq)] = line.substr(eq + 1);
+  }
+  return out;
+}
+
+uint32_t eds_number(const std::string& v, uint8_t node) {
+  std::string s = v;
+  uint32_t add = 0;
+  const std::string tag = "$NODEID";
+  const size_t p = s.find(tag);
+  if (p != std::string::npos) {
+    add = node;
+    s.erase(p, tag.size());
+    if (!s.empty() && s[0] == '+') s.erase(0, 1);
+    if (s.empty()) s = "0";
+  }
+  return static_cast<uint32_t>(std::stoul(s, nullptr, 0)) + add;
+}
+
+uint8_t type_size(uint32_t data_type) {
+  switch (data_type) {
+    case 0x0001: case 0x0002: case 0x0005: return 1;
+    case 0x0003: case 0x0006: return 2;
+    case 0x0004: case 0x0007: return 4;
+    default: return 0;
+  }
+}
+
+std::string hex4(uint32_t v) {
+  char b[8];
+  std::snprintf(b, sizeof b, "%04X", v);
+  return b;
+}
+
+}  // namespace
+
+TEST(DriveConformance, IdentityObjectIsServedWithVendorProductAndRevision) {
+  Master m;
+  for (uint8_t node : {1, 2}) {
+    EXPECT_GE(m.read(node, 0x1018, 0), 3u);
+    EXPECT_EQ(m.read(node, 0x1018, 1), 0u);  // vendor id (none registered)
+    EXPECT_EQ(m.read(node, 0x1018, 2), 1u);  // product code
+    EXPECT_EQ(m.read(node, 0x1018, 3), 1u);  // revision
+  }
+}
+
+TEST(DriveConformance, ASubIndexThatAVariableDoesNotHaveAborts06090011) {
+  Master m;
+  for (uint16_t index : {kObjPositionActual, kObjVelocityActual, kObjRatedTorque,
+                         kObjStatusword, kObjTargetTorque, kObjMaxTorque, kObjTorqueActual}) {
+    for (uint8_t sub : {1, 5}) {
+      const SdoMessage r = m.sdo(1, false, index, sub);
+      EXPECT_EQ(r.kind, SdoKind::kAbort) << hex4(index) << ":" << int(sub);
+      EXPECT_EQ(r.value, kSdoAbortNoSubindex) << hex4(index) << ":" << int(sub);
+    }
+  }
+  // An index that does not exist at all is a different abort.
+  const SdoMessage r = m.sdo(1, false, 0x2345, 0);
+  EXPECT_EQ(r.value, kSdoAbortNoObject);
+}
+
+TEST(DriveConformance, ResetNodeOfOneDriveLeavesTheOtherDriveAndThePlantAlone) {
+  Master m;
+  m.enable(1);
+  m.enable(2);
+  m.send(encode_sync());  // plant starts
+  m.send(encode_sync());
+  const double q_before = m.sim->plant().state().q_rad[0];
+  ASSERT_NE(q_before, drive::DriveConfig{}.x0.q_rad[0]);
+  const size_t from = m.rx.size();
+  m.send(encode_nmt(NmtCommand::kResetNode, 1));
+  m.pump(1000);
+  EXPECT_EQ(m.bootups_from(1, from), 1u);
+  EXPECT_EQ(m.bootups_from(2, from), 0u) << "node 2 was not addressed";
+  EXPECT_EQ(m.sim->nmt(0), NmtState::kPreOperational);
+  EXPECT_EQ(m.sim->nmt(1), NmtState::kOperational);
+  EXPECT_EQ(m.sim->state(1), DriveState::kOperationEnabled);
+  EXPECT_EQ(m.read(2, kObjModesDisplay), 10u);
+  EXPECT_EQ(m.read(1, kObjModesDisplay), 0u) << "node 1's application was reset";
+  EXPECT_NE(m.sim->state(0), DriveState::kOperationEnabled);
+  EXPECT_EQ(m.sim->plant().state().q_rad[0], q_before) << "the plant is not reset by one node";
+}
+
+TEST(DriveConformance, ResetNodeComesBackWithBootUpOnlyAfterTheConfiguredDelay) {
+  drive::DriveConfig c;
+  c.boot_delay_ms = 200;
+  Master m(c);
+  const size_t from = m.rx.size();
+  m.send(encode_nmt(NmtCommand::kResetCommunication, 0));
+  m.pump(150'000);
+  EXPECT_EQ(m.bootups_from(1, from), 0u) << "boot-up before 150 ms of a 200 ms reset";
+  // While resetting, the node is silent: no SDO answer.
+  const size_t before_sdo = m.rx.size();
+  m.bus.port(0).send(encode_sdo_upload_request(1, 0x1000, 0));
+  m.pump(1000);
+  EXPECT_EQ(m.count_id(cob_id(kCobSdoTx, 1), before_sdo), 0u);
+  m.pump(60'000);
+  EXPECT_EQ(m.bootups_from(1, from), 1u);
+  EXPECT_EQ(m.bootups_from(2, from), 1u);
+  EXPECT_EQ(m.read(1, 0x1000), 0x00020192u);
+}
+
+TEST(DriveConformance, CommunicationErrorSetsGenericBitAndRecoveryClearsItWithEmcyErrorReset) {
+  Master m;
+  m.enable(1);
+  const size_t from = m.rx.size();
+  m.send(encode_nmt(NmtCommand::kEnterPreOperational, 1));  // quick stop: communication error
+  std::vector<Emcy> e = m.emcys_from(1, from);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].error_register, 0x11) << "communication (bit 4) and generic (bit 0)";
+  EXPECT_EQ(m.read(1, 0x1001), 0x11u);
+  m.send(encode_sync());  // quick stop completes
+  m.enable(1);            // recovery: communication back, drive re-enabled
+  EXPECT_EQ(m.read(1, 0x1001), 0u);
+  e = m.emcys_from(1, from);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[1].error_code, kEmcyNoError);
+  EXPECT_EQ(e[1].error_register, 0u);
+}
+
+TEST(DriveConformance, FaultSetsGenericBitAndFaultResetClearsItWithEmcyErrorReset) {
+  drive::DriveConfig c;
+  c.position_limit_rad = 0.01;  // the paper's initial state is beyond it
+  Master m(c);
+  m.enable(1);
+  m.enable(2);
+  const size_t from = m.rx.size();
+  m.send(encode_sync());
+  m.send(encode_sync());
+  std::vector<Emcy> e = m.emcys_from(1, from);
+  ASSERT_GE(e.size(), 1u);
+  EXPECT_EQ(e[0].error_code, kEmcyPositionLimit);
+  EXPECT_EQ(e[0].error_register & 0x01, 0x01);
+  m.write_ok(1, kObjControlword, 0, kCwFaultReset, 2);
+  EXPECT_EQ(m.read(1, 0x1001), 0u);
+  e = m.emcys_from(1, from);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[1].error_code, kEmcyNoError);
+}
+
+TEST(DriveConformance, SyncWithACounterByteWhileNotConfiguredGivesEmcy8240AndNoTpdo) {
+  Master m;
+  m.send(encode_nmt(NmtCommand::kStart, 0));
+  hal::CanFrame sync = encode_sync();
+  sync.dlc = 1;
+  sync.data[0] = 1;
+  const size_t from = m.rx.size();
+  m.send(sync);
+  EXPECT_EQ(m.count_id(cob_id(kCobTpdo1, 1), from), 0u);
+  std::vector<Emcy> e = m.emcys_from(1, from);
+  ASSERT_EQ(e.size(), 1u);
+  EXPECT_EQ(e[0].error_code, 0x8240);
+  EXPECT_EQ(e[0].error_register, 0x11);
+  // A second mismatch does not repeat the EMCY; a correct SYNC clears the error.
+  m.send(sync);
+  m.send(encode_sync());
+  e = m.emcys_from(1, from);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[1].error_code, kEmcyNoError);
+  EXPECT_EQ(m.count_id(cob_id(kCobTpdo1, 1), from), 1u);
+}
+
+TEST(DriveConformance, SyncCounterIsAcceptedOnceTheOverflowValueIsConfigured) {
+  Master m;
+  m.write_ok(1, 0x1019, 0, 10, 1);
+  m.write_ok(2, 0x1019, 0, 10, 1);
+  EXPECT_EQ(m.sdo(1, true, 0x1019, 0, 1, 1).value, kSdoAbortRange) << "1 is reserved";
+  m.send(encode_nmt(NmtCommand::kStart, 0));
+  const size_t from = m.rx.size();
+  for (uint8_t k = 1; k <= 3; ++k) {
+    hal::CanFrame sync = encode_sync();
+    sync.dlc = 1;
+    sync.data[0] = k;
+    m.send(sync);
+  }
+  EXPECT_EQ(m.count_id(cob_id(kCobTpdo1, 1), from), 3u);
+  EXPECT_TRUE(m.emcys_from(1, from).empty());
+  m.send(encode_sync());  // now a SYNC without counter is the mismatch
+  ASSERT_EQ(m.emcys_from(1, from).size(), 1u);
+  EXPECT_EQ(m.emcys_from(1, from)[0].error_code, 0x8240);
+}
+
+// Every object of the EDS, over SDO, on both nodes: it exists, its size
+// matches DataType, a sub-index past the declared ones aborts, a read-only
+// entry refuses a write, a writable entry accepts its default, and the
+// value of an entry that is not process data (not PDO-mappable) equals
+// DefaultValue after power-on.
+TEST(DriveConformance, EveryEdsEntryIsServedWithItsTypeAccessAndDefault) {
+  const auto eds = read_eds(FTSMC_DRIVE_EDS);
+  ASSERT_FALSE(eds.empty()) << FTSMC_DRIVE_EDS;
+  std::vector<uint16_t> listed;
+  for (const char* sec : {"MANDATORYOBJECTS", "OPTIONALOBJECTS", "MANUFACTUREROBJECTS"}) {
+    auto it = eds.find(sec);
+    if (it == eds.end()) continue;
+    const int n = std::stoi(it->second.at("SupportedObjects"), nullptr, 0);
+    for (int k = 1; k <= n; ++k) {
+      const uint32_t idx = static_cast<uint32_t>(std::stoul(it->second.at(std::to_string(k)), nullptr, 0));
+      // CiA 306: manufacturer objects are 0x2000..0x5FFF; the others go to
+      // Mandatory/Optional.
+      const bool mfr = idx >= 0x2000 && idx <= 0x5FFF;
+      EXPECT_EQ(std::string(sec) == "MANUFACTUREROBJECTS", mfr) << hex4(idx) << " in " << sec;
+      listed.push_back(static_cast<uint16_t>(idx));
+    }
+  }
+  const std::set<uint16_t> have(listed.begin(), listed.end());
+  for (uint16_t need : {0x1000, 0x1001, 0x1005, 0x1014, 0x1017, 0x1018, 0x1200, 0x1400, 0x1600,
+                        0x1800, 0x1A00, 0x6040, 0x6041, 0x6060, 0x6061, 0x6064, 0x606C, 0x6071,
+                        0x6502}) {
+    EXPECT_TRUE(have.count(need)) << hex4(need) << " is not listed in the EDS";
+  }
+  ASSERT_TRUE(eds.count("FILEINFO"));
+  for (const char* k : {"CreationDate", "CreationTime", "ModificationDate", "ModificationTime"}) {
+    EXPECT_TRUE(eds.at("FILEINFO").count(k)) << "[FileInfo] lacks " << k;
+  }
+
+  Master m;
+  int checked = 0;
+  for (uint8_t node : {1, 2}) {
+    for (uint16_t idx : listed) {
+      const std::string name = hex4(idx);
+      ASSERT_TRUE(eds.count(name)) << "no section [" << name << "]";
+      const Section& obj = eds.at(name);
+      const uint32_t ot = eds_number(obj.count("ObjectType") ? obj.at("ObjectType") : "0x7", node);
+      std::vector<std::pair<uint8_t, const Section*>> subs;
+      if (ot == 0x7) {
+        subs.push_back({0, &obj});
+      } else {
+        EXPECT_TRUE(ot == 0x8 || ot == 0x9) << name;
+        for (int s = 0; s < 256; ++s) {
+          char key[16];
+          std::snprintf(key, sizeof key, "%sSUB%X", name.c_str(), s);
+          auto it = eds.find(key);
+          if (it != eds.end()) subs.push_back({static_cast<uint8_t>(s), &it->second});
+        }
+        EXPECT_EQ(subs.size(), eds_number(obj.at("SubNumber"), node)) << name;
+      }
+      uint8_t last_sub = 0;
+      for (const auto& [sub, sec] : subs) {
+        last_sub = sub;
+        const std::string what = name + ":" + std::to_string(sub) + " node " + std::to_string(node);
+        const uint32_t dt = eds_number(sec->at("DataType"), node);
+        const std::string acc = sec->at("AccessType");
+        const bool mappable = sec->count("PDOMapping") && sec->at("PDOMapping") == "1";
+        const uint32_t def = eds_number(sec->at("DefaultValue"), node);
+        ASSERT_NE(type_size(dt), 0u) << what;
+        const SdoMessage r = m.sdo(node, false, idx, sub);
+        if (acc == "wo") {
+          EXPECT_EQ(r.value, kSdoAbortWriteOnly) << what;
+        } else {
+          ASSERT_EQ(r.kind, SdoKind::kUpload) << what << " abort 0x" << std::hex << r.value;
+          EXPECT_EQ(r.size, type_size(dt)) << what;
+          if (!mappable) {
+            EXPECT_EQ(r.value, def) << what;
+          }
+        }
+        if (acc == "ro" || acc == "const") {
+          EXPECT_EQ(m.sdo(node, true, idx, sub, def, type_size(dt)).value, kSdoAbortReadOnly) << what;
+        } else if (!mappable) {
+          // Writing the default back is accepted (and changes nothing).
+          const SdoMessage w = m.sdo(node, true, idx, sub, def, type_size(dt));
+          EXPECT_EQ(w.kind, SdoKind::kDownload) << what << " abort 0x" << std::hex << w.value;
+        } else if (idx != kObjControlword) {
+          // Process data that is writable (target torque): accepted by SDO too.
+          const SdoMessage w = m.sdo(node, true, idx, sub, def, type_size(dt));
+          EXPECT_EQ(w.kind, SdoKind::kDownload) << what << " abort 0x" << std::hex << w.value;
+        }
+        ++checked;
+      }
+      if (last_sub < 255) {
+        const SdoMessage past = m.sdo(node, false, idx, static_cast<uint8_t>(last_sub + 1));
+        EXPECT_EQ(past.value, kSdoAbortNoSubindex) << name << ":" << int(last_sub + 1);
+      }
+    }
+  }
+  std::printf("checked %d EDS entries over SDO on nodes 1 and 2\n", checked);
+  EXPECT_GT(checked, 60);
+}
+
+TEST(DriveConformance, EdsMarksControlwordRwStatuswordMappableAnd1016AsArray) {
+  const auto eds = read_eds(FTSMC_DRIVE_EDS);
+  EXPECT_EQ(eds.at("6040").at("AccessType"), "rw");
+  EXPECT_EQ(eds.at("6041").at("PDOMapping"), "1");
+  EXPECT_EQ(eds_number(eds.at("1016").at("ObjectType"), 0), 0x8u);
+}
+
+#include "eds.hpp"
+
+// One source of truth: the checked-in EDS is what the generator writes from
+// the object dictionary table (regenerate with --target update-eds).
+TEST(DriveEds, FileOnDiskIsTheGeneratorOutput) {
+  std::ifstream in(FTSMC_DRIVE_EDS, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  const std::string disk = ss.str();
+  const std::string gen = drive::generate_eds();
+  EXPECT_EQ(disk, gen) << "host_sim/drive_sim/ftsmc-drive.eds is stale: run "
+                          "cmake --build build/default --target update-eds";
+}
