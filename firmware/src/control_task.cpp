@@ -20,6 +20,7 @@ const char* to_string(TaskFault f) {
     case TaskFault::kBusOff: return "bus_off";
     case TaskFault::kSendFailed: return "send_failed";
     case TaskFault::kDriveNotOperational: return "drive_not_operational";
+    case TaskFault::kDriveLeftOperationEnabled: return "drive_left_operation_enabled";
   }
   return "unknown";
 }

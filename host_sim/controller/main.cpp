@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
   hal::SocketCanPort port;
   for (uint8_t node : cfg.node_id) {
     port.add_filter(canopen::cob_id(canopen::kCobTpdo1, node));
+    port.add_filter(canopen::cob_id(canopen::kCobTpdo2, node));  // statusword, every cycle
     port.add_filter(canopen::cob_id(canopen::kCobSdoTx, node));
     port.add_filter(canopen::cob_id(canopen::kCobHeartbeat, node));
     port.add_filter(canopen::cob_id(canopen::kCobEmcy, node));

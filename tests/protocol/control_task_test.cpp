@@ -22,10 +22,14 @@ using Bus = hal::LoopbackBus<3, 256>;  // 0 controller, 1 drives, 2 test tap
 
 struct Adapter final : hal::CanPortInterface {
   explicit Adapter(Bus::Port& p) : port(p) {}
-  hal::CanStatus send(const hal::CanFrame& f) override { return port.send(f); }
+  hal::CanStatus send(const hal::CanFrame& f) override {
+    if (f.id == drop_id) return hal::CanStatus::kOk;  // lost on the wire
+    return port.send(f);
+  }
   hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
   hal::BusState bus_state() const override { return port.bus_state(); }
   Bus::Port& port;
+  uint32_t drop_id = 0xFFFFFFFFu;
 };
 
 struct Recorder {
@@ -41,7 +45,9 @@ struct Recorder {
 using Task = ControlTask<Bus::Port, hal::ManualClock, Recorder>;
 
 struct Rig {
-  explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true) : cfg(c) {
+  explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true,
+               bool start = true)
+      : cfg(c) {
     d.lockstep = c.lockstep;
     d.rate_hz = c.rate_hz;
     task = std::make_unique<Task>(bus.port(0), clock, cfg, ref, obs);
@@ -50,7 +56,7 @@ struct Rig {
       drives = std::make_unique<drive::DriveSim>(*drive_port, d);
       drives->power_on(clock.now_us());
     }
-    task->start();
+    if (start) task->start();
   }
   // One scheduling round: controller, tap, drives; then 10 us pass.
   void step(uint64_t us = 10) {
@@ -457,4 +463,92 @@ TEST(DriveSim, CommandWatchdogCountsSyncsWithoutRpdo) {
   }
   EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
   EXPECT_NE(r.drives->state(1), DriveState::kOperationEnabled);
+}
+
+// Defect 1 of issue 8: drives that finish an NMT reset 50..300 ms after the
+// command (as real drives do), with their boot-up and heartbeats from before
+// the reset still queued at the controller and a heartbeat in flight while
+// the reset goes out. Before the fix the stale frames counted as "drive
+// present": NMT start and the SDO configuration went out while the drives
+// were still resetting, and the boot ended in sdo_timeout.
+TEST(ControlTask, BootWaitsForTheBootUpOfSlowResettingDrivesDespiteStaleHeartbeats) {
+  for (uint32_t delay_ms : {50u, 120u, 200u, 300u}) {
+    drive::DriveConfig d;
+    d.boot_delay_ms = delay_ms;
+    Rig r(lockstep_config(20), d, true, /*start=*/false);
+    // The drives have been up for 250 ms: boot-up and two heartbeats each
+    // wait in the controller's receive queue.
+    for (int n = 0; n < 25'000; ++n) {
+      r.drives->poll(r.clock.now_us());
+      r.clock.advance_us(10);
+    }
+    ASSERT_GE(r.bus.port(0).pending(), 6u);
+    const uint64_t t_reset = r.clock.now_us();
+    r.task->start();
+    // Sent before the drives heard the reset: in flight.
+    r.inject(encode_heartbeat(1, NmtState::kOperational));
+    r.inject(encode_heartbeat(2, NmtState::kPreOperational));
+    uint64_t t_start = 0;
+    r.on_tap = [&](const hal::CanFrame& f) {
+      NmtCommand c{};
+      uint8_t node = 0;
+      if (t_start == 0 && decode_nmt(f, c, node) == DecodeStatus::kOk && c == NmtCommand::kStart) {
+        t_start = r.clock.now_us();
+      }
+    };
+    ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000)) << delay_ms << " ms";
+    EXPECT_EQ(r.task->fault().fault, TaskFault::kNone)
+        << delay_ms << " ms: " << to_string(r.task->fault().fault) << " node "
+        << int(r.task->fault().node);
+    EXPECT_EQ(r.obs.cycles.size(), 20u) << delay_ms << " ms";
+    // NMT start only after the boot-ups, which come delay_ms after the reset.
+    EXPECT_GE(t_start - t_reset, uint64_t{delay_ms} * 1000u) << delay_ms << " ms";
+  }
+}
+
+// Defect 8 of issue 8: a third party takes drive 1 out of operation enabled
+// mid-run by SDO (controlword 0x0006, shutdown). The statusword arrives in
+// TPDO2 with the next SYNC; the controller latches the fault before its next
+// RPDO1 could re-enable the drive with 0x000F (before the fix it did exactly
+// that, and logged nothing).
+TEST(ControlTask, ADriveThatLeavesOperationEnabledMidRunIsALatchedFault) {
+  // v = 20 (above max |M0^-1 d|): the run would go on without a fault;
+  // the paper's v = 5 hits the drives' position limit at 1.9 s.
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 3'000'000));
+  r.inject(encode_sdo_download(1, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kDriveLeftOperationEnabled);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(decode_statusword(static_cast<uint16_t>(r.task->fault().detail)),
+            DriveState::kReadyToSwitchOn);
+  r.expect_zero_torque_quick_stop();
+  // Never re-enabled: no RPDO1 with 0x000F reached node 1 after the SDO.
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+}
+
+// The statusword is part of the cycle: a drive whose TPDO2 stays away is
+// missing feedback like one whose TPDO1 does (lockstep: 1 s timeout).
+TEST(ControlTask, MissingStatuswordPdoIsMissingFeedbackAfterTheLockstepTimeout) {
+  // v = 20 (above max |M0^-1 d|): the run would go on without a fault;
+  // the paper's v = 5 hits the drives' position limit at 1.9 s.
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  drive::DriveConfig d;
+  d.watchdog_ms = 0;  // the drives' 500 ms command watchdog would stop them first
+  Rig r(c, d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 5; }, 3'000'000));
+  r.drive_port->drop_id = cob_id(kCobTpdo2, 2);
+  const uint64_t t0 = r.clock.now_us();
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 3'000'000));
+  const uint64_t dt = r.clock.now_us() - t0;
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing)
+      << to_string(r.task->fault().fault) << " detail 0x" << std::hex << r.task->fault().detail
+      << std::dec << " after " << r.obs.cycles.size() << " cycles";
+  EXPECT_EQ(r.task->fault().node, 2);
+  EXPECT_GE(dt, 1'000'000u);
+  EXPECT_LT(dt, 1'010'000u);
+  r.expect_zero_torque_quick_stop();
 }

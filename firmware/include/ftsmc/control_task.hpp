@@ -1,11 +1,12 @@
 // The controller's task: the only firmware part that talks to hal/.
 //
-// Boot:    NMT reset communication -> wait for boot-up/heartbeat of every
-//          drive (timeout) -> NMT start -> SDO 0x6060 = 10 (CST), read back
+// Boot:    drop what is queued -> NMT reset communication -> wait for the
+//          boot-up of every drive (timeout; a heartbeat does not count, it
+//          may predate the reset) -> NMT start -> SDO 0x6060 = 10 (CST), read back
 //          0x6061 -> walk CiA 402 to "operation enabled" by SDO (0x6041 read,
 //          0x6040 write) -> running.
-// Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) -> decode ->
-//          validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
+// Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) and both TPDO2
+//          (statusword: still operation enabled?) -> decode -> validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
 //          drive (applied by the drive at SYNC k+1). The law is armed on the
 //          feedback of cycle 0.
 // Faults:  latched (first one wins) with a numbered code and the node; the
@@ -74,6 +75,12 @@ class ControlTask {
     const uint64_t now = clock_.now_us();
     next_heartbeat_us_ = now;
     monitor_.reset(now);
+    // Whatever is queued was sent before the reset below (a previous run's
+    // heartbeats, a boot-up from power-on): it proves nothing about the
+    // drives after it. Bounded: at most one receive queue's worth.
+    hal::CanFrame stale;
+    for (int n = 0; n < 1024 && port_.receive(stale) == hal::CanStatus::kOk; ++n) {
+    }
     enter(TaskState::kWaitBoot, now);
     // Reset communication makes every drive announce itself with a boot-up
     // frame, so the wait does not depend on who started first.
@@ -193,6 +200,7 @@ class ControlTask {
       case canopen::kCobEmcy: on_emcy(f, i); break;
       case canopen::kCobSdoTx: on_sdo(f, i, now); break;
       case canopen::kCobTpdo1: on_tpdo(f, i, now); break;
+      case canopen::kCobTpdo2: on_tpdo2(f, i, now); break;
       default: break;
     }
   }
@@ -201,7 +209,7 @@ class ControlTask {
     uint8_t node = 0;
     canopen::NmtState st{};
     if (canopen::decode_heartbeat(f, node, st) != canopen::DecodeStatus::kOk) return;
-    const bool first = monitor_.on_heartbeat(i, now);
+    const bool first = monitor_.on_heartbeat(i, now, st == canopen::NmtState::kBootUp);
     if (state_ == TaskState::kWaitBoot && first) {
       obs_.on_note("drive present", node, static_cast<uint32_t>(st));
     }
@@ -263,7 +271,7 @@ class ControlTask {
     enter(TaskState::kRunning, now);
     cycle_ = 0;
     cycles_done_ = 0;
-    cyc_.reset();
+    cyc_.reset(/*require_status=*/true);
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
     first_sync_ = true;
@@ -286,11 +294,32 @@ class ControlTask {
     if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
   }
 
+  void on_tpdo2(const hal::CanFrame& f, int i, uint64_t now) {
+    if (state_ != TaskState::kRunning) return;
+    uint16_t sw = 0;
+    const canopen::DecodeStatus ds = canopen::decode_tpdo2(f, cfg_.node_id[i], sw);
+    if (ds != canopen::DecodeStatus::kOk) {
+      latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
+      return;
+    }
+    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
+  }
+
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
   // The record is a member, not a local: it keeps this frame small (the
   // law's step runs below it) and costs RAM once.
   void complete_cycle(uint64_t now) {
     cyc_.close();
+    // A drive that left operation enabled (a third party's controlword, a
+    // drive-side stop) is a fault: the cyclic 0x000F must not silently
+    // re-enable it.
+    for (int i = 0; i < kDrives; ++i) {
+      const uint16_t sw = cyc_.statusword(i);
+      if (canopen::decode_statusword(sw) != canopen::DriveState::kOperationEnabled) {
+        latch(TaskFault::kDriveLeftOperationEnabled, cfg_.node_id[i], sw);
+        return;
+      }
+    }
     CycleRecord& r = rec_;
     r.k = cycle_;
     r.t_s = static_cast<float>(cycle_) * dt_s_;

@@ -1,6 +1,7 @@
-// Bookkeeping of one SYNC cycle: which drives' TPDO1 has arrived for the
-// open cycle, and how many consecutive cycles each drive has missed.
-// Late or duplicate feedback belongs to no open cycle and is ignored.
+// Bookkeeping of one SYNC cycle: which drives' TPDO1 (feedback) and, when
+// required, TPDO2 (statusword) have arrived for the open cycle, and how many
+// consecutive cycles each drive has missed. Late or duplicate PDOs belong
+// to no open cycle and are ignored.
 #pragma once
 
 #include <cstdint>
@@ -19,17 +20,22 @@ class CyclicExchange {
     kComplete = 2,   // both drives have answered: the cycle can run
   };
 
-  void reset() {
+  // With the statusword required, a cycle is complete only when every drive
+  // has sent both TPDO1 and TPDO2 for it (the control task requires it; the
+  // default keeps the unit usable for feedback-only exchanges).
+  void reset(bool require_status = false) {
     open_ = false;
+    require_status_ = require_status;
     for (int i = 0; i < kDrives; ++i) {
       have_[i] = false;
+      have_sw_[i] = false;
       missed_[i] = 0;
     }
   }
 
   // A SYNC went out at now_us: a new cycle is open.
   void open(uint64_t now_us) {
-    for (int i = 0; i < kDrives; ++i) have_[i] = false;
+    for (int i = 0; i < kDrives; ++i) have_[i] = have_sw_[i] = false;
     open_ = true;
     sync_us_ = now_us;
   }
@@ -39,11 +45,13 @@ class CyclicExchange {
     if (!open_ || have_[i]) return Accept::kIgnored;
     fb_[i] = p;
     have_[i] = true;
-    missed_[i] = 0;
-    for (int j = 0; j < kDrives; ++j) {
-      if (!have_[j]) return Accept::kStored;
-    }
-    return Accept::kComplete;
+    return progress(i);
+  }
+  Accept on_status(int i, uint16_t statusword) {
+    if (!open_ || !require_status_ || have_sw_[i]) return Accept::kIgnored;
+    sw_[i] = statusword;
+    have_sw_[i] = true;
+    return progress(i);
   }
 
   // A period tick found the cycle still open: each drive that has not
@@ -51,27 +59,42 @@ class CyclicExchange {
   // reached `limit`, or -1.
   int count_misses(uint32_t limit) {
     for (int i = 0; i < kDrives; ++i) {
-      if (!have_[i] && ++missed_[i] >= limit) return i;
+      if (!answered(i) && ++missed_[i] >= limit) return i;
     }
     return -1;
   }
 
   bool is_open() const { return open_; }
   bool have(int i) const { return have_[i]; }
+  // Drive i has sent everything the open cycle needs from it.
+  bool answered(int i) const { return have_[i] && (have_sw_[i] || !require_status_); }
   // The first drive that has not answered the open cycle (kDrives if none).
   int first_missing() const {
     for (int i = 0; i < kDrives; ++i) {
-      if (!have_[i]) return i;
+      if (!answered(i)) return i;
     }
     return kDrives;
   }
+  uint16_t statusword(int i) const { return sw_[i]; }
   uint32_t missed(int i) const { return missed_[i]; }
   const canopen::FeedbackPdo& feedback(int i) const { return fb_[i]; }
   uint64_t sync_us() const { return sync_us_; }
 
  private:
+  Accept progress(int i) {
+    if (!answered(i)) return Accept::kStored;
+    missed_[i] = 0;
+    for (int j = 0; j < kDrives; ++j) {
+      if (!answered(j)) return Accept::kStored;
+    }
+    return Accept::kComplete;
+  }
+
   bool open_ = false;
+  bool require_status_ = false;
   bool have_[kDrives] = {false, false};
+  bool have_sw_[kDrives] = {false, false};
+  uint16_t sw_[kDrives] = {0, 0};
   uint32_t missed_[kDrives] = {0, 0};
   canopen::FeedbackPdo fb_[kDrives];
   uint64_t sync_us_ = 0;

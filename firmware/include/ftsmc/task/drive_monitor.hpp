@@ -25,11 +25,14 @@ class DriveMonitor {
     for (int i = 0; i < kDrives; ++i) last_us_[i] = now_us;
   }
 
-  // A heartbeat or boot-up from drive i. Returns true the first time drive
-  // i is seen since reset().
-  bool on_heartbeat(int i, uint64_t now_us) {
+  // A heartbeat or boot-up from drive i; feeds the consumer timer. Returns
+  // true the first time drive i is seen since reset(). Only a frame that
+  // `announces` counts as "seen": after the controller's NMT reset that is
+  // the boot-up alone, since a heartbeat may have been sent before the node
+  // heard the reset (issue 8, defect 1).
+  bool on_heartbeat(int i, uint64_t now_us, bool announces = true) {
     last_us_[i] = now_us;
-    if (seen_[i]) return false;
+    if (seen_[i] || !announces) return false;
     seen_[i] = true;
     return true;
   }

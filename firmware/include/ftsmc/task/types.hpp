@@ -34,6 +34,7 @@ enum class TaskFault : uint8_t {
   kBusOff = 13,              // CAN controller bus-off
   kSendFailed = 14,          // the port refused a frame (hard error or TX queue full); detail: CanStatus
   kDriveNotOperational = 15, // `node` left NMT operational (heartbeat/boot-up); detail: NMT state
+  kDriveLeftOperationEnabled = 16,  // TPDO2 statusword of `node` is not operation enabled; detail: statusword
 };
 const char* to_string(TaskFault f);
 
