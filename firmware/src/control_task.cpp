@@ -46,6 +46,7 @@ const char* to_string(ConfigStatus s) {
     case ConfigStatus::kTorqueLimitInvalid: return "torque_limit_invalid";
     case ConfigStatus::kTimeoutInvalid: return "timeout_invalid";
     case ConfigStatus::kTooManyCycles: return "too_many_cycles";
+    case ConfigStatus::kTelemetryDividerTooSmall: return "telemetry_divider_too_small";
   }
   return "unknown";
 }

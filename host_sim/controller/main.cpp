@@ -35,6 +35,7 @@ const char* kUsage =
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
     "  --feedback-timeout-ms N lockstep: SYNC without both TPDOs this long -> fault [1000]\n"
     "  --miss-limit N          real time: cycles in a row without a drive's TPDO -> fault [20]\n"
+    "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [20]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
@@ -166,6 +167,11 @@ int main(int argc, char** argv) {
       if (flag == "--hb-timeout-ms") cfg.heartbeat_timeout_ms = u;
       if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
       if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
+    } else if (flag == "--telemetry-divider") {
+      if (!cli::parse_int(value, n) || n < 0 || n > 1000000 || (n > 0 && n < kTelemetryMinDivider)) {
+        return fail(flag + ": must be 0 (off) or in [8, 1000000] (bus budget, docs/hil.md)");
+      }
+      cfg.telemetry_divider = static_cast<uint32_t>(n);
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {

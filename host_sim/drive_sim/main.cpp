@@ -31,6 +31,7 @@ const char* kUsage =
     "  --torque-limit NM         drive torque limit [300]\n"
     "  --position-limit RAD      |q| limit -> fault + EMCY [6]\n"
     "  --velocity-limit RADPS    |dq| limit -> fault + EMCY [50]\n"
+    "  --boot-delay-ms N         NMT reset: silent for N ms, then boot-up (real drives: 50-300) [0]\n"
     "  --no-disturbance          plant without the paper's u_d(t)\n"
     "  --max-runtime S           exit after S seconds (safety net for tests) [0 = never]\n"
     "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n";
@@ -124,6 +125,10 @@ int main(int argc, char** argv) {
       const char* v = need("rad/s");
       if (!parse_pos_double(v, d)) bad(v);
       cfg.velocity_limit_radps = d;
+    } else if (f == "--boot-delay-ms") {
+      const char* v = need("ms");
+      if (!parse_u32(v, u) || u > 10000) bad(v);
+      cfg.boot_delay_ms = u;
     } else if (f == "--no-disturbance") {
       cfg.plant.disturbance = false;
     } else if (f == "--max-runtime") {

@@ -13,7 +13,9 @@ foreach(t
     boot:HilBootEnablesBothDrivesOrNamesTheMissingOne:200
     watchdog:HilWatchdogsStopTheOtherSideWhenOneIsKilled:200
     interop:HilCaptureReplaysWithCanplayerAndDecodesInTshark:200
-    realtime:HilRealTimeRunReportsLatencyAndDeadlineMisses:200)
+    realtime:HilRealTimeRunReportsLatencyAndDeadlineMisses:200
+    conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
+    docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 script)
   list(GET parts 1 name)

@@ -10,6 +10,7 @@
 
 #include "closed_loop.hpp"
 #include "drive_core.hpp"
+#include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
 
@@ -551,4 +552,66 @@ TEST(ControlTask, MissingStatuswordPdoIsMissingFeedbackAfterTheLockstepTimeout) 
   EXPECT_GE(dt, 1'000'000u);
   EXPECT_LT(dt, 1'010'000u);
   r.expect_zero_torque_quick_stop();
+}
+
+// Controller telemetry (task/telemetry.hpp): TPDO1 of node 127 at k % 20 == 0
+// with phase, S (1e-3 per LSB), time to tf; TPDO2 at k % 20 == 10 with the
+// fault and the counters (0x2FF); and one TPDO2 at once when a fault latches.
+TEST(ControlTask, TelemetryTpdosCarryPhaseSTimeToTfAtTheDividerAndTheFaultAtOnce) {
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_EQ(c.telemetry_divider, 20u);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 100; }, 3'000'000));
+  std::vector<hal::CanFrame> tel1, tel2;
+  for (const auto& f : r.tapped) {
+    if (f.id == 0x1FF) tel1.push_back(f);
+    if (f.id == 0x2FF) tel2.push_back(f);
+  }
+  // Cycles 0, 20, .., (and 10, 30, ..) among the >= 100 done so far.
+  const size_t n = r.obs.cycles.size();
+  EXPECT_EQ(tel1.size(), (n + 19) / 20);
+  EXPECT_EQ(tel2.size(), (n + 9) / 20);
+  for (size_t j = 0; j < tel1.size(); ++j) {
+    const CycleRecord& rec = r.obs.cycles[20 * j];
+    const hal::CanFrame& f = tel1[j];
+    ASSERT_EQ(f.dlc, 8);
+    EXPECT_EQ(f.data[0], static_cast<uint8_t>(rec.cmd.phase));
+    for (int i = 0; i < 2; ++i) {
+      const float s = static_cast<int16_t>(get_u16(&f.data[1 + 2 * i])) * 1e-3f;
+      EXPECT_NEAR(s, rec.cmd.s[i], 0.5e-3f + 1e-6f) << "cycle " << 20 * j;
+    }
+    const float ttf_ms = (c.law.tf_s - rec.t_s) * 1000.0f;
+    EXPECT_NEAR(get_u16(&f.data[5]), ttf_ms, 0.51f);
+    EXPECT_EQ(f.data[7], 0) << "bus error active";
+  }
+  for (const auto& f : tel2) {
+    EXPECT_EQ(f.data[0], 0);  // no fault yet
+    EXPECT_EQ(f.data[1], 0);
+  }
+  // A fault (third-party shutdown of node 2) is on the bus at once.
+  const size_t before = r.tapped.size();
+  r.inject(encode_sdo_download(2, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  bool seen = false;
+  for (size_t k = before; k < r.tapped.size(); ++k) {
+    const hal::CanFrame& f = r.tapped[k];
+    if (f.id == 0x2FF && f.data[0] == static_cast<uint8_t>(TaskFault::kDriveLeftOperationEnabled)) {
+      EXPECT_EQ(f.data[1], 2);
+      seen = true;
+    }
+  }
+  EXPECT_TRUE(seen) << "no telemetry TPDO2 with the fault";
+}
+
+TEST(ControlTask, TelemetryDividerBelowTheBusBudgetIsRejected) {
+  ControlConfig c = lockstep_config(10);
+  c.telemetry_divider = kTelemetryMinDivider - 1;
+  EXPECT_EQ(validate(c), ConfigStatus::kTelemetryDividerTooSmall);
+  c.telemetry_divider = kTelemetryMinDivider;
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  c.telemetry_divider = 0;
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  EXPECT_LT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider), 70.0f);
+  EXPECT_GT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider - 1), 70.0f);
 }

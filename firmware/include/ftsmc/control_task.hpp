@@ -21,6 +21,7 @@
 //   cyclic_exchange.hpp which TPDO1s the open SYNC cycle has, misses
 //   feedback_check.hpp  plausibility of the feedback
 //   output_guard.hpp    non-finite -> 0, clamp
+//   telemetry.hpp       the controller's own TPDOs (phase, S, time to tf, fault, ages)
 // This class only sequences them and owns the fault latch.
 //
 // Call graph: acyclic. Nothing below latch() can call latch() again (the TX
@@ -47,6 +48,7 @@
 #include "ftsmc/task/feedback_check.hpp"
 #include "ftsmc/task/output_guard.hpp"
 #include "ftsmc/task/sdo_client.hpp"
+#include "ftsmc/task/telemetry.hpp"
 #include "ftsmc/task/tx_queue.hpp"
 #include "ftsmc/task/types.hpp"
 #include "ftsmc/wire_units.hpp"
@@ -161,6 +163,11 @@ class ControlTask {
     fault_.state = state_;
     obs_.on_fault(fault_);
     if (state_ == TaskState::kConfigure || state_ == TaskState::kRunning) quick_stop_drives();
+    if (cfg_.telemetry_divider != 0 && state_ != TaskState::kIdle) {
+      // The fault on the bus at once (best effort, like the quick stop).
+      (void)tx_.push(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(0)));
+      (void)tx_.flush();
+    }
     enter(TaskState::kFaulted, clock_.now_us());
   }
 
@@ -358,6 +365,7 @@ class ControlTask {
     }
     r.command_us = clock_.now_us();
     if (r.command_us - r.sync_us > period_us_) ++late_cycles_;
+    send_telemetry(r, now);
     ++cycles_done_;
     if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
@@ -371,6 +379,33 @@ class ControlTask {
       return;
     }
     if (cfg_.lockstep) send_sync(clock_.now_us());
+  }
+
+  // ---- telemetry (task/telemetry.hpp)
+  task::TelemetryStatus telemetry_status(uint64_t feedback_age_us) const {
+    task::TelemetryStatus t;
+    t.fault_code = static_cast<uint8_t>(fault_.fault);
+    t.fault_node = fault_.node;
+    t.feedback_age_us = feedback_age_us;
+    t.late_cycles = late_cycles_;
+    t.skipped_syncs = skipped_syncs_;
+    return t;
+  }
+
+  void send_telemetry(const CycleRecord& r, uint64_t now) {
+    const uint32_t d = cfg_.telemetry_divider;
+    if (d == 0) return;
+    const uint32_t phase = r.k % d;
+    if (phase == 0) {
+      task::TelemetryCycle t;
+      t.phase = r.cmd.phase;
+      t.s = r.cmd.s;
+      t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
+      t.bus = port_.bus_state();
+      send(task::encode_telemetry_cycle(cfg_.own_node_id, t));
+    } else if (phase == d / 2) {
+      send(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(now - r.sync_us)));
+    }
   }
 
   // ---- timeouts, producer heartbeat, period tick

@@ -58,7 +58,13 @@ enum class ConfigStatus : uint8_t {
   kTorqueLimitInvalid = 4,   // finite, > 0
   kTimeoutInvalid = 5,       // every timeout > 0
   kTooManyCycles = 6,        // cycles <= 2^24: float(k) stays exact
+  kTelemetryDividerTooSmall = 7,  // telemetry_divider 0 (off) or >= kTelemetryMinDivider
 };
+
+// Telemetry (task/telemetry.hpp): 2 frames of 135 bit per divider cycles. At
+// 8 that is 33.75 bit per cycle: 665 + 33.75 = 69.9 % of 1 Mbit/s at 1 kHz,
+// just inside the 70 % budget (bus_load.hpp).
+constexpr uint32_t kTelemetryMinDivider = 8;
 const char* to_string(ConfigStatus s);
 
 struct ControlConfig {
@@ -88,6 +94,9 @@ struct ControlConfig {
   float torque_limit_Nm = 300.0f;
   law::Params law = law::kPaperParams;
   WireUnits wire = kDefaultWireUnits;
+  // Telemetry TPDOs of own_node_id every this many cycles (task/telemetry.hpp);
+  // 0 = off. Default 20: 50 Hz at 1 kHz, 13.5 bit per cycle.
+  uint32_t telemetry_divider = 20;
 };
 
 inline ConfigStatus validate(const ControlConfig& c) {
@@ -110,6 +119,9 @@ inline ConfigStatus validate(const ControlConfig& c) {
     return ConfigStatus::kTimeoutInvalid;
   }
   if (c.cycles > (1u << 24)) return ConfigStatus::kTooManyCycles;
+  if (c.telemetry_divider != 0 && c.telemetry_divider < kTelemetryMinDivider) {
+    return ConfigStatus::kTelemetryDividerTooSmall;
+  }
   return ConfigStatus::kOk;
 }
 

@@ -1,0 +1,83 @@
+#!/usr/bin/python3
+"""Docs examples run as printed (issue 8, defect 9).
+
+Extracts the rig examples from README.md and docs/hil.md and runs them
+here (inside the VM: the vcan exists): every ```sh block that starts
+ftsmc-drive-sim, minus the set-up lines (sudo/cmake) and the interactive
+`candump`, and the command inside `host_sim/scripts/vcan-run -- bash -c '...'`.
+Each must exit 0 with no drive EMCY (other than 0x0000 error reset) and no
+controller fault. Before the fix the documented 2 s example ended in EMCY
+0x8611 (position limit) with the default parameters.
+usage: hil_docs_examples.py BIN_DIR OUT_DIR"""
+import os
+import re
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import hil_common as h
+
+# FTSMC_DOCS_ROOT: read the docs from another checkout (to show that an old
+# text fails); default: this source tree.
+ROOT = os.environ.get("FTSMC_DOCS_ROOT") or os.path.abspath(
+    os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+
+def sh_blocks(text):
+    return re.findall(r"```sh\n(.*?)```", text, re.S)
+
+
+def examples(path):
+    text = open(path).read()
+    out = []
+    for block in sh_blocks(text):
+        if "ftsmc-drive-sim" not in block:
+            continue
+        m = re.search(r"vcan-run -- bash -c '(.*?)'", block, re.S)
+        if m:
+            out.append(("vcan-run", m.group(1)))
+            continue
+        lines = []
+        for ln in block.replace("\\\n", " ").splitlines():
+            cmd = ln.split(" #")[0].strip()
+            if not cmd or cmd.startswith(("sudo ", "cmake ", "candump ")):
+                continue
+            lines.append(cmd)
+        out.append(("workstation", "\n".join(lines)))
+    return out
+
+
+def main():
+    bin_dir, out, ifname, _, _ = h.setup()
+    build = os.path.dirname(os.path.abspath(bin_dir))  # .../build/default
+    found = []
+    for doc in ("README.md", "docs/hil.md"):
+        for kind, script in examples(os.path.join(ROOT, doc)):
+            found.append((doc, kind, script))
+    h.check(len(found) >= 3, f"expected the README and docs/hil.md rig examples, found {len(found)}")
+    for n, (doc, kind, script) in enumerate(found):
+        # A scratch directory where build/default is the tree under test, so
+        # that the example's relative paths and output files work as printed.
+        work = os.path.join(out, f"docs-example-{n}")
+        os.makedirs(os.path.join(work, "build"), exist_ok=True)
+        link = os.path.join(work, "build", "default")
+        if not os.path.islink(link):
+            os.symlink(build, link)
+        print(f"--- {doc} ({kind}):\n{script}")
+        # set -e: a failing command is the example's exit status; the trap
+        # takes the background drive sim down whatever happens.
+        full = "set -e\ntrap 'kill $(jobs -p) 2>/dev/null || true' EXIT\n" + script + "\n"
+        env = dict(os.environ, FTSMC_CAN_IFACE=ifname)
+        r = subprocess.run(["bash", "-c", full], cwd=work, capture_output=True, text=True,
+                           timeout=240, env=env)
+        log = r.stdout + r.stderr
+        with open(os.path.join(out, f"docs-example-{n}.log"), "w") as f:
+            f.write(log)
+        emcy = [m for m in re.findall(r"EMCY 0x([0-9A-F]{4})", log) if m != "0000"]
+        h.check(r.returncode == 0, f"{doc} example exits {r.returncode}:\n{log[-3000:]}")
+        h.check(not emcy, f"{doc} example: drive EMCY {emcy}:\n{log[-3000:]}")
+        h.check("ftsmc-controller: fault" not in log, f"{doc} example: controller fault:\n{log[-3000:]}")
+        print(f"{doc} ({kind}): exit 0, no EMCY, no fault")
+
+
+h.run_main(main)
