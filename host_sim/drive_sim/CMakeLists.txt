@@ -15,11 +15,12 @@ endif()
 
 # The EDS is generated from the object dictionary table (object_dictionary.hpp).
 # `--target update-eds` rewrites the checked-in file; the unit test
-# DriveEds.FileOnDiskIsTheGeneratorOutput fails when it is stale.
+# DriveEds.FileOnDiskIsTheGeneratorOutput / ControllerEds.* fail when they are stale.
 add_executable(ftsmc-eds-gen eds_gen.cpp)
 target_link_libraries(ftsmc-eds-gen PRIVATE ftsmc::drive_core)
 target_compile_options(ftsmc-eds-gen PRIVATE -Wall -Wextra -Werror)
 add_custom_target(update-eds
   COMMAND ftsmc-eds-gen ${CMAKE_CURRENT_SOURCE_DIR}/ftsmc-drive.eds
+  COMMAND ftsmc-eds-gen --controller ${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds
   DEPENDS ftsmc-eds-gen
-  COMMENT "Regenerating host_sim/drive_sim/ftsmc-drive.eds from object_dictionary.hpp")
+  COMMENT "Regenerating ftsmc-drive.eds and ftsmc-controller.eds from their object dictionary tables")

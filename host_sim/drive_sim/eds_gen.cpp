@@ -1,18 +1,27 @@
-// ftsmc-eds-gen [FILE]: writes the drive's EDS (generated from
-// object_dictionary.hpp) to FILE, or to stdout.
+// ftsmc-eds-gen [--controller] [FILE]: writes the drive's EDS (generated
+// from object_dictionary.hpp) or, with --controller, the controller's
+// (controller_od.hpp) to FILE, or to stdout.
 #include <cstdio>
+#include <cstring>
 
 #include "eds.hpp"
 
 int main(int argc, char** argv) {
-  const std::string text = ftsmc::drive::generate_eds();
-  if (argc > 2) {
-    std::fprintf(stderr, "usage: ftsmc-eds-gen [FILE]\n");
+  int a = 1;
+  bool controller = false;
+  if (a < argc && std::strcmp(argv[a], "--controller") == 0) {
+    controller = true;
+    ++a;
+  }
+  if (argc - a > 1) {
+    std::fprintf(stderr, "usage: ftsmc-eds-gen [--controller] [FILE]\n");
     return 2;
   }
-  std::FILE* f = argc == 2 ? std::fopen(argv[1], "wb") : stdout;
+  const std::string text = ftsmc::drive::generate_eds(controller ? ftsmc::drive::controller_eds_device()
+                                                                 : ftsmc::drive::drive_eds_device());
+  std::FILE* f = a < argc ? std::fopen(argv[a], "wb") : stdout;
   if (f == nullptr) {
-    std::perror(argv[1]);
+    std::perror(argv[a]);
     return 1;
   }
   const bool ok = std::fwrite(text.data(), 1, text.size(), f) == text.size();

@@ -4,6 +4,7 @@
 // a counter byte, and every entry of the EDS file checked over SDO.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -435,4 +436,99 @@ TEST(DriveEds, FileOnDiskIsTheGeneratorOutput) {
   const std::string gen = drive::generate_eds();
   EXPECT_EQ(disk, gen) << "host_sim/drive_sim/ftsmc-drive.eds is stale: run "
                           "cmake --build build/default --target update-eds";
+}
+
+#include "controller_od.hpp"
+#include "ftsmc/control_task.hpp"
+
+TEST(ControllerEds, FileOnDiskIsTheGeneratorOutput) {
+  std::ifstream in(FTSMC_CONTROLLER_EDS, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), drive::generate_eds(drive::controller_eds_device()))
+      << "host_sim/controller/ftsmc-controller.eds is stale: run "
+         "cmake --build build/default --target update-eds";
+}
+
+namespace {
+// Field `sub` of a frame mapped by `mapping` (table entries), little-endian,
+// sign-extended when the mapped object is signed.
+int64_t mapped_field(const hal::CanFrame& f, uint16_t mapping, uint8_t sub) {
+  namespace c = drive::od::controller;
+  uint32_t off = 0;
+  for (const auto& e : c::kTable) {
+    if (e.index != mapping || e.sub == 0) continue;
+    const uint32_t m = e.default_value;
+    const uint32_t bits = m & 0xFFu;
+    if (e.sub == sub) {
+      uint64_t v = 0;
+      for (uint32_t b = 0; b < bits / 8; ++b) v |= uint64_t{f.data[off / 8 + b]} << (8 * b);
+      const drive::od::Entry* obj = nullptr;
+      for (const auto& o : c::kTable) {
+        if (o.index == (m >> 16) && o.sub == ((m >> 8) & 0xFFu)) obj = &o;
+      }
+      EXPECT_NE(obj, nullptr) << std::hex << m;
+      EXPECT_EQ(drive::od::size_of(obj->type) * 8u, bits) << std::hex << m;
+      const bool sgn = obj->type == drive::od::DataType::kInteger16 ||
+                       obj->type == drive::od::DataType::kInteger8 ||
+                       obj->type == drive::od::DataType::kInteger32;
+      if (sgn && (v >> (bits - 1)) & 1u) return static_cast<int64_t>(v) - (int64_t{1} << bits);
+      return static_cast<int64_t>(v);
+    }
+    off += bits;
+  }
+  ADD_FAILURE() << "no sub " << int(sub) << " in 0x" << std::hex << mapping;
+  return 0;
+}
+}  // namespace
+
+// The EDS's telemetry mapping describes the frames the control task sends:
+// decode encoded frames through the table and get the values back.
+TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
+  namespace c = drive::od::controller;
+  const ControlConfig cfg;
+  task::TelemetryCycle t;
+  t.phase = law::Phase::kTvsmc;
+  t.s = Vec2{-1.234f, 0.5f};
+  t.time_to_tf_s = 2.5f;
+  t.bus = hal::BusState::kErrorPassive;
+  const hal::CanFrame f1 = task::encode_telemetry_cycle(cfg.own_node_id, t);
+  EXPECT_EQ(f1.id, 0x1FFu);
+  uint32_t bits = 0;
+  for (const auto& e : c::kTable) {
+    if (e.index == 0x1A02 && e.sub != 0) bits += e.default_value & 0xFFu;
+    if (e.index == 0x1802 && e.sub == 1) {
+      EXPECT_EQ(e.default_value + cfg.own_node_id, f1.id);
+    }
+    if (e.index == 0x1803 && e.sub == 1) {
+      EXPECT_EQ(e.default_value + cfg.own_node_id, task::encode_telemetry_status(cfg.own_node_id, {}).id);
+    }
+  }
+  EXPECT_EQ(bits, f1.dlc * 8u);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 1), 2);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 2), -1234);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 3), 500);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 4), 2500);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 5), 2);
+  task::TelemetryStatus st;
+  st.fault_code = 16;
+  st.fault_node = 2;
+  st.feedback_age_us = 1234;
+  st.late_cycles = 70000;  // saturates
+  st.skipped_syncs = 7;
+  const hal::CanFrame f2 = task::encode_telemetry_status(cfg.own_node_id, st);
+  EXPECT_EQ(mapped_field(f2, 0x1A03, 1), 16);
+  EXPECT_EQ(mapped_field(f2, 0x1A03, 2), 2);
+  EXPECT_EQ(mapped_field(f2, 0x1A03, 3), 1234);
+  EXPECT_EQ(mapped_field(f2, 0x1A03, 4), 65535);
+  EXPECT_EQ(mapped_field(f2, 0x1A03, 5), 7);
+  // The configuration values the EDS states are the controller's defaults.
+  EXPECT_EQ(drive::od::default_for(*std::find_if(std::begin(c::kTable), std::end(c::kTable),
+                                                 [](const auto& e) { return e.index == 0x1017; }), 0),
+            cfg.heartbeat_period_ms);
+  EXPECT_EQ(c::kConsumerTime_ms, cfg.heartbeat_timeout_ms);
+  EXPECT_EQ(c::kNode[0], cfg.node_id[0]);
+  EXPECT_EQ(c::kNode[1], cfg.node_id[1]);
+  EXPECT_EQ(c::kCyclePeriod_us, 1000000u / cfg.rate_hz);
+  EXPECT_EQ(c::kTelemetryType, cfg.telemetry_divider);
 }

@@ -1,0 +1,148 @@
+// The controller's object dictionary (node 127), as one constexpr table from
+// which host_sim/controller/ftsmc-controller.eds is generated (ftsmc-eds-gen).
+// The controller is the NMT master and serves no SDO: the values are its
+// default configuration (ControlConfig, telemetry.hpp), checked against the
+// firmware's constants by the static_asserts below and by
+// ControllerEds.TelemetryMappingDescribesTheFramesTheTaskSends.
+#pragma once
+
+#include <cstdint>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/canopen/cia402.hpp"
+#include "ftsmc/task/telemetry.hpp"
+#include "object_dictionary.hpp"
+
+namespace ftsmc::drive::od::controller {
+
+constexpr uint32_t kProductCode = 0x00000002;
+constexpr uint8_t kNode[2] = {1, 2};  // ControlConfig::node_id default
+constexpr uint32_t kSyncProducer = 0x40000000u | canopen::kCobSync;  // 0x1005 bit 30: generates SYNC
+constexpr uint32_t kCyclePeriod_us = 1000;  // 0x1006 at --rate-hz 1000
+constexpr uint32_t kConsumerTime_ms = 1000; // ControlConfig::heartbeat_timeout_ms
+constexpr uint32_t kProducerTime_ms = 50;   // ControlConfig::heartbeat_period_ms
+constexpr uint32_t hb(uint8_t node) { return (uint32_t{node} << 16) | kConsumerTime_ms; }
+// Telemetry: transmission type N = every Nth SYNC (TPDO4 half a divider later).
+constexpr uint8_t kTelemetryType = static_cast<uint8_t>(task::kTelemetryDefaultDivider);
+// Event-driven (manufacturer specific): once per cycle, after both feedback sets.
+constexpr uint8_t kEventDriven = 0xFE;
+
+using DT = DataType;
+using AC = Access;
+using OC = ObjectCode;
+
+// clang-format off
+constexpr Entry kTable[] = {
+  {0x1000, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, 0, false, "Device type", "Device type"},
+  {0x1001, 0, OC::kVar, DT::kUnsigned8, AC::kRo, false, 0, false, "Error register", "Error register"},
+  {0x1005, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kSyncProducer, false, "COB-ID SYNC", "COB-ID SYNC"},
+  {0x1006, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kCyclePeriod_us, false, "Communication cycle period", "Communication cycle period"},
+  {0x1016, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Consumer heartbeat time", "Highest sub-index supported"},
+  {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kConst, false, hb(kNode[0]), false, "Consumer heartbeat time", "Consumer heartbeat time 1"},
+  {0x1016, 2, OC::kArray, DT::kUnsigned32, AC::kConst, false, hb(kNode[1]), false, "Consumer heartbeat time", "Consumer heartbeat time 2"},
+  {0x1017, 0, OC::kVar, DT::kUnsigned16, AC::kConst, false, kProducerTime_ms, false, "Producer heartbeat time", "Producer heartbeat time"},
+  {0x1018, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 4, false, "Identity object", "Highest sub-index supported"},
+  {0x1018, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kVendorId, false, "Identity object", "Vendor-ID"},
+  {0x1018, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kProductCode, false, "Identity object", "Product code"},
+  {0x1018, 3, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kRevision, false, "Identity object", "Revision number"},
+  {0x1018, 4, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kSerial, false, "Identity object", "Serial number"},
+  // ---- RPDO1..4: the drives' TPDO1 (feedback) and TPDO2 (statusword)
+  {0x1400, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO1 communication parameter", "Highest sub-index supported"},
+  {0x1400, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1 + kNode[0], false, "RPDO1 communication parameter", "COB-ID used by RPDO"},
+  {0x1400, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO1 communication parameter", "Transmission type"},
+  {0x1401, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO2 communication parameter", "Highest sub-index supported"},
+  {0x1401, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1 + kNode[1], false, "RPDO2 communication parameter", "COB-ID used by RPDO"},
+  {0x1401, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO2 communication parameter", "Transmission type"},
+  {0x1402, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO3 communication parameter", "Highest sub-index supported"},
+  {0x1402, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2 + kNode[0], false, "RPDO3 communication parameter", "COB-ID used by RPDO"},
+  {0x1402, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO3 communication parameter", "Transmission type"},
+  {0x1403, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO4 communication parameter", "Highest sub-index supported"},
+  {0x1403, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2 + kNode[1], false, "RPDO4 communication parameter", "COB-ID used by RPDO"},
+  {0x1403, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO4 communication parameter", "Transmission type"},
+  {0x1600, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO1 mapping parameter", "Number of mapped objects"},
+  {0x1600, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2001, 1, 32), false, "RPDO1 mapping parameter", "Mapped object 1"},
+  {0x1600, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2002, 1, 32), false, "RPDO1 mapping parameter", "Mapped object 2"},
+  {0x1601, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO2 mapping parameter", "Number of mapped objects"},
+  {0x1601, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2001, 2, 32), false, "RPDO2 mapping parameter", "Mapped object 1"},
+  {0x1601, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2002, 2, 32), false, "RPDO2 mapping parameter", "Mapped object 2"},
+  {0x1602, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO3 mapping parameter", "Number of mapped objects"},
+  {0x1602, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2003, 1, 16), false, "RPDO3 mapping parameter", "Mapped object 1"},
+  {0x1603, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO4 mapping parameter", "Number of mapped objects"},
+  {0x1603, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2003, 2, 16), false, "RPDO4 mapping parameter", "Mapped object 1"},
+  // ---- TPDO1/2: the drives' RPDO1 (target torque, controlword); TPDO3/4: telemetry
+  {0x1800, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO1 communication parameter", "Highest sub-index supported"},
+  {0x1800, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobRpdo1 + kNode[0], false, "TPDO1 communication parameter", "COB-ID used by TPDO"},
+  {0x1800, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "TPDO1 communication parameter", "Transmission type"},
+  {0x1801, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO2 communication parameter", "Highest sub-index supported"},
+  {0x1801, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobRpdo1 + kNode[1], false, "TPDO2 communication parameter", "COB-ID used by TPDO"},
+  {0x1801, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "TPDO2 communication parameter", "Transmission type"},
+  {0x1802, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO3 communication parameter (telemetry)", "Highest sub-index supported"},
+  {0x1802, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1, true, "TPDO3 communication parameter (telemetry)", "COB-ID used by TPDO"},
+  {0x1802, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kTelemetryType, false, "TPDO3 communication parameter (telemetry)", "Transmission type"},
+  {0x1803, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO4 communication parameter (telemetry)", "Highest sub-index supported"},
+  {0x1803, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2, true, "TPDO4 communication parameter (telemetry)", "COB-ID used by TPDO"},
+  {0x1803, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kTelemetryType, false, "TPDO4 communication parameter (telemetry)", "Transmission type"},
+  {0x1A00, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO1 mapping parameter", "Number of mapped objects"},
+  {0x1A00, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2004, 1, 16), false, "TPDO1 mapping parameter", "Mapped object 1"},
+  {0x1A00, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2005, 1, 16), false, "TPDO1 mapping parameter", "Mapped object 2"},
+  {0x1A01, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO2 mapping parameter", "Number of mapped objects"},
+  {0x1A01, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2004, 2, 16), false, "TPDO2 mapping parameter", "Mapped object 1"},
+  {0x1A01, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2005, 2, 16), false, "TPDO2 mapping parameter", "Mapped object 2"},
+  {0x1A02, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "TPDO3 mapping parameter (telemetry)", "Number of mapped objects"},
+  {0x1A02, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2100, 1, 8), false, "TPDO3 mapping parameter (telemetry)", "Mapped object 1"},
+  {0x1A02, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2100, 2, 16), false, "TPDO3 mapping parameter (telemetry)", "Mapped object 2"},
+  {0x1A02, 3, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2100, 3, 16), false, "TPDO3 mapping parameter (telemetry)", "Mapped object 3"},
+  {0x1A02, 4, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2100, 4, 16), false, "TPDO3 mapping parameter (telemetry)", "Mapped object 4"},
+  {0x1A02, 5, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2100, 5, 8), false, "TPDO3 mapping parameter (telemetry)", "Mapped object 5"},
+  {0x1A03, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "TPDO4 mapping parameter (telemetry)", "Number of mapped objects"},
+  {0x1A03, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2101, 1, 8), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 1"},
+  {0x1A03, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2101, 2, 8), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 2"},
+  {0x1A03, 3, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2101, 3, 16), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 3"},
+  {0x1A03, 4, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2101, 4, 16), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 4"},
+  {0x1A03, 5, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2101, 5, 16), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 5"},
+  // ---- manufacturer objects: what the PDOs carry (sub-index = joint)
+  {0x2001, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint position actual value", "Highest sub-index supported"},
+  {0x2001, 1, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint position actual value", "Joint 1 position [counts]"},
+  {0x2001, 2, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint position actual value", "Joint 2 position [counts]"},
+  {0x2002, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint velocity actual value", "Highest sub-index supported"},
+  {0x2002, 1, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint velocity actual value", "Joint 1 velocity [1e-4 rad/s]"},
+  {0x2002, 2, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint velocity actual value", "Joint 2 velocity [1e-4 rad/s]"},
+  {0x2003, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint drive statusword", "Highest sub-index supported"},
+  {0x2003, 1, OC::kArray, DT::kUnsigned16, AC::kRo, true, 0, false, "Joint drive statusword", "Joint 1 statusword"},
+  {0x2003, 2, OC::kArray, DT::kUnsigned16, AC::kRo, true, 0, false, "Joint drive statusword", "Joint 2 statusword"},
+  {0x2004, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint target torque", "Highest sub-index supported"},
+  {0x2004, 1, OC::kArray, DT::kInteger16, AC::kRo, true, 0, false, "Joint target torque", "Joint 1 target torque [0.01 N m]"},
+  {0x2004, 2, OC::kArray, DT::kInteger16, AC::kRo, true, 0, false, "Joint target torque", "Joint 2 target torque [0.01 N m]"},
+  {0x2005, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint controlword", "Highest sub-index supported"},
+  {0x2005, 1, OC::kArray, DT::kUnsigned16, AC::kRo, true, 0, false, "Joint controlword", "Joint 1 controlword"},
+  {0x2005, 2, OC::kArray, DT::kUnsigned16, AC::kRo, true, 0, false, "Joint controlword", "Joint 2 controlword"},
+  {0x2100, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "Telemetry cycle", "Highest sub-index supported"},
+  {0x2100, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry cycle", "Phase (1 TVSMC+alpha, 2 TVSMC, 3 NTSMC)"},
+  {0x2100, 2, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Telemetry cycle", "S joint 1 [1e-3]"},
+  {0x2100, 3, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Telemetry cycle", "S joint 2 [1e-3]"},
+  {0x2100, 4, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry cycle", "Time to tf [ms]"},
+  {0x2100, 5, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry cycle", "Bus state (0 active 1 warning 2 passive 3 off)"},
+  {0x2101, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "Telemetry status", "Highest sub-index supported"},
+  {0x2101, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry status", "Fault code (TaskFault)"},
+  {0x2101, 2, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry status", "Fault node"},
+  {0x2101, 3, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Feedback age [us]"},
+  {0x2101, 4, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Late cycles"},
+  {0x2101, 5, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Skipped SYNCs"},
+  {0x2110, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, task::kTelemetryDefaultDivider, false, "Telemetry divider", "Telemetry divider"},
+};
+// clang-format on
+
+constexpr size_t kEntries = sizeof(kTable) / sizeof(kTable[0]);
+
+constexpr bool well_formed() {
+  for (size_t k = 1; k < kEntries; ++k) {
+    const Entry& p = kTable[k - 1];
+    const Entry& e = kTable[k];
+    if (p.index > e.index || (p.index == e.index && p.sub >= e.sub)) return false;
+    if (e.object == ObjectCode::kVar && e.sub != 0) return false;
+  }
+  return true;
+}
+static_assert(well_formed(), "controller object dictionary: ordered, VAR sub 0");
+
+}  // namespace ftsmc::drive::od::controller
