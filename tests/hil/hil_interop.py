@@ -102,17 +102,8 @@ def main():
         h.check(all(ln.endswith(want) for ln in rows), f"telemetry 0x{cid:03X} not decoded as {want}: {rows[:2]}")
     print("tshark decodes the controller telemetry 0x1FF / 0x2FF as PDO1 (tx) / PDO2 (tx)")
 
-    # The plotting tool turns the same capture into PNGs (decoding through the EDS files).
-    tool = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "host_sim", "scripts",
-                        "telemetry-plot")
-    plots = f"{out}/interop-plots"
-    r = subprocess.run(["/usr/bin/python3", tool, cap, plots], capture_output=True, text=True, timeout=120)
-    print(r.stdout.strip())
-    h.check(r.returncode == 0, f"telemetry-plot failed: {r.stderr}")
-    n = int(r.stdout.split("telemetry: ", 1)[1].split()[0])
-    h.check(n >= 1, "telemetry-plot decoded no telemetry frame")
-    for png in ("telemetry.png", "drives.png"):
-        h.check(os.path.getsize(f"{plots}/{png}") > 10000, f"{png} missing or empty")
+    # host_sim/scripts/telemetry-plot is checked on the host (unit label,
+    # TelemetryPlotDecodesACandumpLogOfTheRig): matplotlib under TCG takes minutes.
     print("tshark decode (first cycle):")
     for ln in lines:
         if "SYNC" in ln:

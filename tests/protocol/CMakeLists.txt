@@ -10,5 +10,18 @@ target_link_libraries(ftsmc_protocol_tests PRIVATE ftsmc::firmware ftsmc::drive_
 target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
   FTSMC_DRIVE_EDS="${PROJECT_SOURCE_DIR}/host_sim/drive_sim/ftsmc-drive.eds"
-  FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds")
+  FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds"
+  FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}")
 gtest_discover_tests(ftsmc_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# host_sim/scripts/telemetry-plot on a candump log of the in-process rig
+# (written by the gtest below, run explicitly as the fixture's set-up).
+add_test(NAME TelemetryCandumpSampleOfTheRig
+  COMMAND ftsmc_protocol_tests --gtest_filter=ControlTask.WritesACandumpLogOfALockstepRunForTheTelemetryPlotTool)
+set_tests_properties(TelemetryCandumpSampleOfTheRig PROPERTIES LABELS unit FIXTURES_SETUP telemetry_sample)
+add_test(NAME TelemetryPlotDecodesACandumpLogOfTheRig
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/telemetry_plot_test.py
+          ${PROJECT_SOURCE_DIR}/host_sim/scripts/telemetry-plot
+          ${CMAKE_CURRENT_BINARY_DIR}/telemetry-sample.candump ${CMAKE_CURRENT_BINARY_DIR}/telemetry-plots)
+set_tests_properties(TelemetryPlotDecodesACandumpLogOfTheRig PROPERTIES
+  LABELS unit FIXTURES_REQUIRED telemetry_sample TIMEOUT 120)

@@ -4,6 +4,7 @@
 // fault path ending in zero torque with a quick-stop controlword.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -614,4 +615,34 @@ TEST(ControlTask, TelemetryDividerBelowTheBusBudgetIsRejected) {
   EXPECT_EQ(validate(c), ConfigStatus::kOk);
   EXPECT_LT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider), 70.0f);
   EXPECT_GT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider - 1), 70.0f);
+}
+
+// A candump -L log of a lockstep run (every frame on the bus, 0.5 s of law
+// time with v = 20 and a fault at the end), for the telemetry-plot test
+// (tests/protocol/CMakeLists.txt: TelemetryPlotDecodesACandumpLogOfTheRig).
+TEST(ControlTask, WritesACandumpLogOfALockstepRunForTheTelemetryPlotTool) {
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 500; }, 5'000'000));
+  r.inject(encode_sdo_download(2, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  r.step();
+  const std::string path = std::string(FTSMC_TEST_OUT_DIR) + "/telemetry-sample.candump";
+  const std::string tmp = path + ".tmp" + std::to_string(::testing::UnitTest::GetInstance()->random_seed());
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  ASSERT_NE(f, nullptr) << tmp;
+  // The tap sees every frame but has no timestamps: 10 us per frame in order.
+  uint64_t t_us = 1'000'000;
+  for (const hal::CanFrame& fr : r.tapped) {
+    std::fprintf(f, "(%llu.%06llu) vcan0 %03X#", static_cast<unsigned long long>(t_us / 1000000),
+                 static_cast<unsigned long long>(t_us % 1000000), static_cast<unsigned>(fr.id));
+    for (int b = 0; b < fr.dlc; ++b) std::fprintf(f, "%02X", fr.data[b]);
+    std::fprintf(f, "\n");
+    t_us += 10;
+  }
+  ASSERT_EQ(std::fclose(f), 0);
+  ASSERT_EQ(std::rename(tmp.c_str(), path.c_str()), 0);
+  std::printf("wrote %s: %zu frames, %zu cycles, fault %s\n", path.c_str(), r.tapped.size(),
+              r.obs.cycles.size(), to_string(r.task->fault().fault));
 }
