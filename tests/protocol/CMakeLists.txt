@@ -11,7 +11,8 @@ target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
   FTSMC_DRIVE_EDS="${PROJECT_SOURCE_DIR}/host_sim/drive_sim/ftsmc-drive.eds"
   FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds"
-  FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}")
+  FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}"
+  FTSMC_DOCS_HIL="${PROJECT_SOURCE_DIR}/docs/hil.md")
 gtest_discover_tests(ftsmc_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # host_sim/scripts/telemetry-plot on a candump log of the in-process rig

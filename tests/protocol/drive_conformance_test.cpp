@@ -532,3 +532,57 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   EXPECT_EQ(c::kCyclePeriod_us, 1000000u / cfg.rate_hz);
   EXPECT_EQ(c::kTelemetryType, cfg.telemetry_divider);
 }
+
+// The docs' object table (docs/hil.md, "Drive (ftsmc-drive.eds): objects")
+// is checked against the object dictionary table: every index it names
+// exists with the access it states (of sub 0 for a VAR, sub 1 for an
+// ARRAY/RECORD) and "mappable" exactly when the entry is PDO-mappable, and
+// every index of the dictionary has a row.
+TEST(DriveDocs, ObjectTableMatchesTheObjectDictionary) {
+  std::ifstream in(FTSMC_DOCS_HIL);
+  ASSERT_TRUE(in.good()) << FTSMC_DOCS_HIL;
+  std::string line;
+  bool in_table = false;
+  std::set<uint16_t> documented;
+  int rows = 0;
+  const auto split = [](const std::string& s, const std::string& sep) {
+    std::vector<std::string> out;
+    size_t a = 0;
+    for (size_t b; (b = s.find(sep, a)) != std::string::npos; a = b + sep.size()) out.push_back(s.substr(a, b - a));
+    out.push_back(s.substr(a));
+    return out;
+  };
+  const auto trim = [](std::string s) {
+    while (!s.empty() && s.front() == ' ') s.erase(0, 1);
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    return s;
+  };
+  while (std::getline(in, line)) {
+    if (line.rfind("### Drive (ftsmc-drive.eds): objects", 0) == 0) in_table = true;
+    else if (in_table && line.rfind("###", 0) == 0) break;
+    if (!in_table || line.rfind("| 0x", 0) != 0) continue;
+    const std::vector<std::string> cells = split(line, "|");
+    ASSERT_GE(cells.size(), 5u) << line;
+    const std::vector<std::string> idx = split(trim(cells[1]), " / ");
+    std::string acc_cell = trim(cells[3]);
+    const bool mappable = acc_cell.find("mappable") != std::string::npos;
+    acc_cell = acc_cell.substr(0, acc_cell.find(','));
+    std::vector<std::string> acc = split(acc_cell, " / ");
+    ++rows;
+    for (size_t k = 0; k < idx.size(); ++k) {
+      const uint16_t index = static_cast<uint16_t>(std::stoul(idx[k], nullptr, 16));
+      documented.insert(index);
+      const drive::od::Entry* e = drive::od::find(index, 0);
+      ASSERT_NE(e, nullptr) << "docs name 0x" << hex4(index) << ", not in the dictionary";
+      if (e->object != drive::od::ObjectCode::kVar) e = drive::od::find(index, 1);
+      ASSERT_NE(e, nullptr) << hex4(index);
+      const std::string want = trim(acc.size() == idx.size() ? acc[k] : acc[0]);
+      EXPECT_EQ(want, drive::od::to_eds(e->access)) << "0x" << hex4(index) << ": " << line;
+      EXPECT_EQ(mappable, e->pdo_mappable) << "0x" << hex4(index) << ": " << line;
+    }
+  }
+  EXPECT_GT(rows, 10);
+  for (const auto& e : drive::od::kTable) {
+    EXPECT_TRUE(documented.count(e.index)) << "0x" << hex4(e.index) << " has no row in docs/hil.md";
+  }
+}
