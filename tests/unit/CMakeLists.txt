@@ -13,6 +13,14 @@ add_test(NAME CliRejectsEachInvalidParameter
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_rejects.sh $<TARGET_FILE:ftsmc-sim>)
 set_tests_properties(CliRejectsEachInvalidParameter PROPERTIES LABELS unit)
 
+# ftsmc-controller --telemetry-divider and ftsmc-drive-sim --boot-delay-ms (issue 8).
+if(TARGET ftsmc-controller AND TARGET ftsmc-drive-sim)
+  add_test(NAME RigFlagsRejectTelemetryDividerBelowBudgetAndBadBootDelay
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rig_flags_reject.sh $<TARGET_FILE:ftsmc-controller>
+            $<TARGET_FILE:ftsmc-drive-sim>)
+  set_tests_properties(RigFlagsRejectTelemetryDividerBelowBudgetAndBadBootDelay PROPERTIES LABELS unit)
+endif()
+
 # firmware/ is float-only and heap-free, checked in its sources (the
 # compiler flags -Wdouble-promotion -Werror catch implicit promotions).
 add_test(NAME FirmwareSourcesAreFloatOnlyAndHeapFree
