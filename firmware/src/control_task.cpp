@@ -21,6 +21,7 @@ const char* to_string(TaskFault f) {
     case TaskFault::kSendFailed: return "send_failed";
     case TaskFault::kDriveNotOperational: return "drive_not_operational";
     case TaskFault::kDriveLeftOperationEnabled: return "drive_left_operation_enabled";
+    case TaskFault::kFramesLost: return "frames_lost";
   }
   return "unknown";
 }

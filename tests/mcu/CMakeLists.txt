@@ -20,7 +20,7 @@ set(_target ${CMAKE_SOURCE_DIR}/toolchain/target)
 # as the MCU presets (x86-64 without -march has no FMA to contract into).
 add_executable(ftsmc-mcu-scenario-host scenario_host_main.cpp ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 
 # The yardstick for the tolerance: every libm result moved by +-1 ulp
@@ -28,32 +28,77 @@ target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 add_executable(ftsmc-mcu-scenario-host-ulp scenario_host_main.cpp ulp_perturb.cpp
   ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host-ulp PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host-ulp PRIVATE -ffp-contract=off)
 target_link_options(ftsmc-mcu-scenario-host-ulp PRIVATE
-  -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf)
+  -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf
+  -Wl,--wrap=_ZN5ftsmc5exp_fEf,--wrap=_ZN5ftsmc9pow_ratioEfRKNS_13RatioExponentE
+  -Wl,--wrap=_ZN5ftsmc7sin_cosEf)
+
+# The control-task image's cases on the host (same sources as the image).
+add_library(ftsmc_task_scenario_host STATIC ${_target}/task_scenario.cpp ${_target}/scenario.cpp)
+target_include_directories(ftsmc_task_scenario_host PUBLIC ${_target})
+target_link_libraries(ftsmc_task_scenario_host PUBLIC ftsmc::firmware ftsmc::float_plant PRIVATE ftsmc::firmware_flags)
+target_compile_options(ftsmc_task_scenario_host PRIVATE -ffp-contract=off)
+add_executable(ftsmc-mcu-task-host task_host_main.cpp)
+target_link_libraries(ftsmc-mcu-task-host PRIVATE ftsmc_task_scenario_host ftsmc::firmware_flags)
+target_compile_options(ftsmc-mcu-task-host PRIVATE -ffp-contract=off)
+# ... and against ftsmc-sim's loop with the float plant (label unit).
+add_executable(ftsmc_task_equivalence_tests task_equivalence_test.cpp)
+target_link_libraries(ftsmc_task_equivalence_tests PRIVATE ftsmc_task_scenario_host ftsmc::simcore GTest::gtest_main)
+gtest_discover_tests(ftsmc_task_equivalence_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
   --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
 set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
 set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
 set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
+set(_fdcanlib ${FTSMC_MCU_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)  # STM32G4 FDCAN driver (docs/fdcan.md)
 
+# The scenario calls no libm (trig, e^x and the NTSMC power are ftsmc's own
+# float code) and both sides build with -ffp-contract=off: every field must
+# be bit-identical, a stricter check than the ulp-derived tolerances, which
+# still apply to an FMA-contracted cross build (FTSMC_MCU_FP_CONTRACT=fast,
+# checked by hand without the flag: docs/mcu.md).
+set(_bit_identical --require-bit-identical)
 add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
-  --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host>)
+  --image ${_tc}/ftsmc-mcu-image.elf --host $<TARGET_FILE:ftsmc-mcu-scenario-host> ${_bit_identical})
+add_test(NAME mcu.control_task_host_vs_target COMMAND ${_checks} task
+  --image ${_tc}/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+add_test(NAME mcu.control_task_m7_host_vs_target COMMAND ${FTSMC_PYTHON3}
+  ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM}
+  task --machine mps2-an500
+  --image ${FTSMC_MCU_M7_BUILD_DIR}/toolchain/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware)
+add_test(NAME mcu.firmware_footprint COMMAND ${_checks} footprint
+  --image ${_tc}/ftsmc-mcu-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/hal)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
-  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf --lib ${_lib} --optional-lib ${_fwlib})
+  --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf
+  --image ${_tc}/ftsmc-mcu-task-image.elf --image ${_tc}/ftsmc-mcu-footprint.elf
+  --lib ${_lib} --lib ${_fdcanlib}
+  --optional-lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
-  --lib ${_lib} --lib ${_fwlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+  --lib ${_lib} --lib ${_fwlib} --lib ${_fdcanlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
 add_test(NAME mcu.step_trace COMMAND ${_checks} trace
-  --image ${_tc}/ftsmc-mcu-bench-trace.elf)
+  --image ${_tc}/ftsmc-mcu-bench-trace.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt)
+# Every step of the 10 s closed loop, maximum per phase against the same
+# budget (QEMU -icount: a deterministic instruction count, not a timing).
+add_test(NAME mcu.step_insns_closed_loop COMMAND ${_checks} bench
+  --image ${_tc}/ftsmc-mcu-bench.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt)
 add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
-  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a)
-set_tests_properties(mcu.scenario_host_vs_target mcu.exit_status_propagates mcu.symbols
-  mcu.budgets mcu.step_trace mcu.m7_library_symbols
+  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
+  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
+set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
+  mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.exit_status_propagates mcu.symbols
+  mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -34,6 +34,7 @@
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/canopen/cia402.hpp"
@@ -55,13 +56,18 @@
 
 namespace ftsmc {
 
-template <class Port, class Clock, class Observer = NullObserver>
+// Ref: the Reference interface (a virtual call per cycle, any trajectory
+// chosen at run time) or a final implementation such as PaperReference (a
+// direct call: the cycle's call graph then has no indirect call, and its
+// stack is bounded by analysis; the MCU image does this).
+template <class Port, class Clock, class Observer = NullObserver, class Ref = Reference>
 class ControlTask {
   static_assert(hal::is_can_port_v<Port>, "Port must satisfy the CanPort contract (hal/can.hpp)");
   static_assert(hal::is_clock_v<Clock>, "Clock must provide uint64_t now_us() const");
+  static_assert(std::is_base_of_v<Reference, Ref>, "Ref must implement ftsmc::Reference");
 
  public:
-  ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Reference& ref,
+  ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Ref& ref,
               Observer& obs)
       : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs), tx_(port) {}
 
@@ -76,6 +82,7 @@ class ControlTask {
     period_us_ = 1000000u / cfg_.rate_hz;
     const uint64_t now = clock_.now_us();
     next_heartbeat_us_ = now;
+    if constexpr (hal::has_rx_lost_v<Port>) rx_lost_at_start_ = port_.rx_lost();
     monitor_.reset(now);
     // Whatever is queued was sent before the reset below (a previous run's
     // heartbeats, a boot-up from power-on): it proves nothing about the
@@ -97,7 +104,9 @@ class ControlTask {
   }
 
   // Non-blocking: drains the port, advances the state machine, checks timeouts.
-  void poll() {
+  // Never inlined: it is the root of the per-cycle stack analysis
+  // (tests/mcu/mcu_checks.py task) and of the cycle's cost.
+  __attribute__((noinline)) void poll() {
     if (state_ == TaskState::kIdle) return;
     hal::CanFrame f;
     // Bounded so that a flooded bus cannot starve the timeout checks: at
@@ -106,6 +115,12 @@ class ControlTask {
       const hal::CanStatus s = port_.receive(f);
       if (s != hal::CanStatus::kOk) break;
       on_frame(f, clock_.now_us());
+    }
+    if constexpr (hal::has_rx_lost_v<Port>) {
+      // A frame the port dropped is a gap in the protocol (a TPDO1, an EMCY,
+      // a boot-up) that no later frame repairs: the port is overloaded.
+      const uint32_t lost = port_.rx_lost() - rx_lost_at_start_;
+      if (lost != 0 && !done()) latch(TaskFault::kFramesLost, 0, lost);
     }
     flush();
     service(clock_.now_us());
@@ -484,7 +499,7 @@ class ControlTask {
   Port& port_;
   const Clock& clock_;
   ControlConfig cfg_;
-  const Reference& ref_;
+  const Ref& ref_;
   Observer& obs_;
 
   TaskState state_ = TaskState::kIdle;
@@ -514,6 +529,7 @@ class ControlTask {
   bool first_sync_ = true;
   uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
+  uint32_t rx_lost_at_start_ = 0;
 };
 
 }  // namespace ftsmc

@@ -35,6 +35,8 @@ enum class TaskFault : uint8_t {
   kSendFailed = 14,          // the port refused a frame (hard error or TX queue full); detail: CanStatus
   kDriveNotOperational = 15, // `node` left NMT operational (heartbeat/boot-up); detail: NMT state
   kDriveLeftOperationEnabled = 16,  // TPDO2 statusword of `node` is not operation enabled; detail: statusword
+  kFramesLost = 17,          // the port dropped received frames (ISR ring / hardware FIFO overflow,
+                             // hal::has_rx_lost_v); detail: frames lost since start()
 };
 const char* to_string(TaskFault f);
 
