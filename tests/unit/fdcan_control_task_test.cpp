@@ -196,7 +196,7 @@ TEST(FdcanControlTask, AFilterListWithoutTheHeartbeatIdsMakesTheBootFail) {
   for (uint32_t k = 0; k < full.count; ++k) {
     if ((full.id[k] & 0x780u) != canopen::kCobHeartbeat) no_hb.add(full.id[k]);
   }
-  ASSERT_EQ(no_hb.count, 6u);
+  ASSERT_EQ(no_hb.count, 8u);  // 10 ids (5 per node) minus the two heartbeat ids
   ControlConfig c2 = c;
   c2.boot_timeout_ms = 300;
   G4Rig r(c2, no_hb);

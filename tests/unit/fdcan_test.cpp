@@ -309,7 +309,7 @@ TEST_F(FakeFdcan, InitLeavesAClassicCanControllerOnTheBusWithFifo0InterruptsOnLi
   EXPECT_EQ(cccr & (1u << cmsis::FDCAN_CCCR_CSR_Pos), 0u);
   EXPECT_EQ(regs.TXBC & (1u << cmsis::FDCAN_TXBC_TFQM_Pos), 0u);  // TX FIFO, not queue
   const uint32_t g = regs.RXGFC;
-  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_LSS_Msk) >> cmsis::FDCAN_RXGFC_LSS_Pos, 4u);  // 8 ids, 2 per element
+  EXPECT_EQ((g & cmsis::FDCAN_RXGFC_LSS_Msk) >> cmsis::FDCAN_RXGFC_LSS_Pos, 5u);  // 10 ids, 2 per element
   EXPECT_EQ((g & cmsis::FDCAN_RXGFC_LSE_Msk) >> cmsis::FDCAN_RXGFC_LSE_Pos, 0u);
   EXPECT_EQ((g & cmsis::FDCAN_RXGFC_ANFS_Msk) >> cmsis::FDCAN_RXGFC_ANFS_Pos, 2u);  // reject
   EXPECT_EQ((g & cmsis::FDCAN_RXGFC_ANFE_Msk) >> cmsis::FDCAN_RXGFC_ANFE_Pos, 2u);  // reject
@@ -322,25 +322,28 @@ TEST_F(FakeFdcan, InitLeavesAClassicCanControllerOnTheBusWithFifo0InterruptsOnLi
   EXPECT_EQ(regs.IR, 0x00FFFFFFu);  // every flag of bits 23:0 written 1 = cleared
   EXPECT_EQ(regs.ILS, 0u);  // everything on line 0
   EXPECT_EQ(regs.ILE, 1u << cmsis::FDCAN_ILE_EINT0_Pos);
-  // The message RAM is cleared except the 4 filter elements.
-  for (uint32_t i = 4; i < ram::kWords; ++i) ASSERT_EQ(ram[i], 0u) << "word " << i;
+  // The message RAM is cleared except the 5 filter elements.
+  for (uint32_t i = 5; i < ram::kWords; ++i) ASSERT_EQ(ram[i], 0u) << "word " << i;
 }
 
 // ---- acceptance filters (RM0440 44.3.6 "Acceptance filter", 44.3.11) ----
 // The ids the control task receives for drives 1 and 2, written out from
 // CiA 301's predefined connection set (not from the firmware's constants).
-const std::set<uint32_t> kTaskIds = {0x181, 0x182, 0x581, 0x582, 0x701, 0x702, 0x081, 0x082};
+const std::set<uint32_t> kTaskIds = {0x181, 0x182, 0x581, 0x582, 0x701, 0x702, 0x081, 0x082,
+                                     0x281, 0x282};
 
 TEST_F(FakeFdcan, FiltersStoreExactlyTheTaskIdsInFifo0AndRejectEveryOtherId) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
   // The elements as RM0440 table 417 lays them out: SFT[31:30] = 01 dual
   // id, SFEC[29:27] = 001 FIFO 0, SFID1[26:16], SFID2[10:0].
   auto dual = [](uint32_t a, uint32_t b) { return (1u << 30) | (1u << 27) | (a << 16) | b; };
+  // Per node: TPDO1, SDO response, heartbeat, EMCY, TPDO2, two ids per element.
   EXPECT_EQ(ram[0], dual(0x181, 0x581));
   EXPECT_EQ(ram[1], dual(0x701, 0x081));
-  EXPECT_EQ(ram[2], dual(0x182, 0x582));
-  EXPECT_EQ(ram[3], dual(0x702, 0x082));
-  for (uint32_t k = 4; k < 28; ++k) EXPECT_EQ(ram[k], 0u) << k;  // disabled (SFEC = 000)
+  EXPECT_EQ(ram[2], dual(0x281, 0x182));
+  EXPECT_EQ(ram[3], dual(0x582, 0x702));
+  EXPECT_EQ(ram[4], dual(0x082, 0x282));
+  for (uint32_t k = 5; k < 28; ++k) EXPECT_EQ(ram[k], 0u) << k;  // disabled (SFEC = 000)
   for (uint32_t id = 0; id <= 0x7FF; ++id) {
     const Dest d = filter_std(regs, ram, id, false);
     EXPECT_EQ(d == Dest::kFifo0, kTaskIds.count(id) == 1) << std::hex << id;
@@ -355,17 +358,17 @@ TEST_F(FakeFdcan, FiltersStoreExactlyTheTaskIdsInFifo0AndRejectEveryOtherId) {
 TEST(FdcanFilterIds, TheListComesFromTheNodeIdsAndRefusesInvalidNodes) {
   const uint8_t nodes[2] = {1, 2};
   const StdIdList l = controller_rx_ids(nodes);
-  ASSERT_EQ(l.count, 8u);
+  ASSERT_EQ(l.count, 10u);
   EXPECT_EQ(std::set<uint32_t>(l.id, l.id + l.count), kTaskIds);
   const uint8_t other[2] = {5, 127};
   const StdIdList m = controller_rx_ids(other);
   EXPECT_EQ(std::set<uint32_t>(m.id, m.id + m.count),
-            (std::set<uint32_t>{0x185, 0x1FF, 0x585, 0x5FF, 0x705, 0x77F, 0x085, 0x0FF}));
+            (std::set<uint32_t>{0x185, 0x1FF, 0x585, 0x5FF, 0x705, 0x77F, 0x085, 0x0FF, 0x285, 0x2FF}));
   const uint8_t bad0[2] = {0, 2}, bad128[2] = {1, 128};
   EXPECT_EQ(controller_rx_ids(bad0).count, 0u);
   EXPECT_EQ(controller_rx_ids(bad128).count, 0u);
   static constexpr uint8_t kNodes[2] = {1, 2};
-  static_assert(controller_rx_ids(kNodes).count == 8, "usable at compile time");
+  static_assert(controller_rx_ids(kNodes).count == 10, "usable at compile time");
 }
 
 TEST_F(FakeFdcan, AnEmptyOrOverlongFilterListIsRefused) {

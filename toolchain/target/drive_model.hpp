@@ -194,6 +194,8 @@ class DriveModel {
       p.position_counts = plant::encoder_counts_f(x.q_rad[i], cfg_.wire);
       p.velocity_raw = plant::velocity_raw_f(x.dq_radps[i], cfg_.wire);
       send(canopen::encode_tpdo1(cfg_.node_id[i], p));
+      // The statusword at the same SYNC (TPDO2): the control task requires it every cycle.
+      send(canopen::encode_tpdo2(cfg_.node_id[i], d_[i].cia402.statusword()));
     }
     // 3. apply what arrived since the previous SYNC
     for (int i = 0; i < 2; ++i) {

@@ -1,6 +1,7 @@
 // The 11-bit ids the control task receives, as one list for the FDCAN
 // acceptance filters: for each drive node n, TPDO1 (0x180 + n), SDO server
-// response (0x580 + n), heartbeat/boot-up (0x700 + n) and EMCY (0x080 + n).
+// response (0x580 + n), heartbeat/boot-up (0x700 + n), EMCY (0x080 + n) and
+// TPDO2 (0x280 + n, the statusword the task checks every cycle).
 // The function codes are the firmware's (canopen/cia301.hpp), the node ids
 // the task's (ControlConfig::node_id): one source for both. SYNC (0x080) is
 // sent by the task, not received; RPDO1/SDO requests/NMT are sent only.
@@ -22,7 +23,8 @@ namespace ftsmc::hal::stm32g4 {
 // Function codes of the frames the control task consumes (its on_frame
 // dispatch): the list the filters are built from.
 constexpr uint32_t kControllerRxFunctionCodes[] = {canopen::kCobTpdo1, canopen::kCobSdoTx,
-                                                   canopen::kCobHeartbeat, canopen::kCobEmcy};
+                                                   canopen::kCobHeartbeat, canopen::kCobEmcy,
+                                                   canopen::kCobTpdo2};
 
 // An empty list (count 0, which FdcanPort::init refuses) when a node id is
 // outside 1..127.
