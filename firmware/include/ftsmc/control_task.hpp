@@ -111,10 +111,13 @@ class ControlTask {
     hal::CanFrame f;
     // Bounded so that a flooded bus cannot starve the timeout checks: at
     // 1 kHz a cycle has 2 TPDOs; 64 frames is 30 cycles' worth.
+    // One clock read per poll: every frame drained here was already queued
+    // when the poll began (and a cycle now has 4 feedback frames, not 2).
+    const uint64_t rx_us = clock_.now_us();
     for (int n = 0; n < 64; ++n) {
       const hal::CanStatus s = port_.receive(f);
       if (s != hal::CanStatus::kOk) break;
-      on_frame(f, clock_.now_us());
+      on_frame(f, rx_us);
     }
     if constexpr (hal::has_rx_lost_v<Port>) {
       // A frame the port dropped is a gap in the protocol (a TPDO1, an EMCY,
@@ -206,7 +209,9 @@ class ControlTask {
   }
 
   // ---- receive side
-  void on_frame(const hal::CanFrame& f, uint64_t now) {
+  // always_inline: one frame for poll + on_frame, as before TPDO2 made it
+  // too big for the inliner (the cycle stack budget, 512 B).
+  __attribute__((always_inline)) void on_frame(const hal::CanFrame& f, uint64_t now) {
     if (f.error()) {
       ++error_frames_;
       if (port_.bus_state() == hal::BusState::kBusOff) latch(TaskFault::kBusOff, 0, f.id);
@@ -294,6 +299,7 @@ class ControlTask {
     cycle_ = 0;
     cycles_done_ = 0;
     cyc_.reset(/*require_status=*/true);
+    tel_phase_ = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
     first_sync_ = true;
@@ -313,7 +319,9 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
+    if (cyc_.on_feedback(i, p) == task::CyclicExchange::Accept::kComplete && drives_enabled()) {
+      complete_cycle(now);
+    }
   }
 
   void on_tpdo2(const hal::CanFrame& f, int i, uint64_t now) {
@@ -324,7 +332,25 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
+    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete && drives_enabled()) {
+      complete_cycle(now);
+    }
+  }
+
+  // A drive that left operation enabled (a third party's controlword, a
+  // drive-side stop) is a fault, latched before the cycle runs: the cyclic
+  // 0x000F must not silently re-enable it. noinline and called before
+  // complete_cycle, not from it: the latch path stays off the law's stack.
+  __attribute__((noinline)) bool drives_enabled() {
+    for (int i = 0; i < kDrives; ++i) {
+      const uint16_t sw = cyc_.statusword(i);
+      if (!canopen::statusword_operation_enabled(sw)) {
+        cyc_.close();
+        latch(TaskFault::kDriveLeftOperationEnabled, cfg_.node_id[i], sw);
+        return false;
+      }
+    }
+    return true;
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
@@ -332,16 +358,6 @@ class ControlTask {
   // law's step runs below it) and costs RAM once.
   void complete_cycle(uint64_t now) {
     cyc_.close();
-    // A drive that left operation enabled (a third party's controlword, a
-    // drive-side stop) is a fault: the cyclic 0x000F must not silently
-    // re-enable it.
-    for (int i = 0; i < kDrives; ++i) {
-      const uint16_t sw = cyc_.statusword(i);
-      if (canopen::decode_statusword(sw) != canopen::DriveState::kOperationEnabled) {
-        latch(TaskFault::kDriveLeftOperationEnabled, cfg_.node_id[i], sw);
-        return;
-      }
-    }
     CycleRecord& r = rec_;
     r.k = cycle_;
     r.t_s = static_cast<float>(cycle_) * dt_s_;
@@ -407,19 +423,26 @@ class ControlTask {
     return t;
   }
 
-  void send_telemetry(const CycleRecord& r, uint64_t now) {
+  // Best effort, like the quick stop: telemetry never latches a fault itself
+  // (a full TX queue shows up as send_failed on the next control frame), so
+  // nothing below it can call latch() and the cycle's stack stays bounded.
+  // A countdown instead of k % divider: no division on the cycle path.
+  // noinline: its frames' locals stay out of complete_cycle's frame, which
+  // the law's step sits below (the cycle's stack budget).
+  __attribute__((noinline)) void send_telemetry(const CycleRecord& r, uint64_t now) {
     const uint32_t d = cfg_.telemetry_divider;
     if (d == 0) return;
-    const uint32_t phase = r.k % d;
+    const uint32_t phase = tel_phase_;
+    tel_phase_ = phase + 1u == d ? 0u : phase + 1u;
     if (phase == 0) {
       task::TelemetryCycle t;
       t.phase = r.cmd.phase;
       t.s = r.cmd.s;
       t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
       t.bus = port_.bus_state();
-      send(task::encode_telemetry_cycle(cfg_.own_node_id, t));
+      (void)tx_.push(task::encode_telemetry_cycle(cfg_.own_node_id, t));
     } else if (phase == d / 2) {
-      send(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(now - r.sync_us)));
+      (void)tx_.push(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(now - r.sync_us)));
     }
   }
 
@@ -518,6 +541,7 @@ class ControlTask {
   int setup_drive_ = 0;
 
   task::CyclicExchange cyc_;
+  uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider
   CycleRecord rec_;
   uint32_t cycle_ = 0;
   uint32_t cycles_done_ = 0;

@@ -40,13 +40,6 @@ CanFrame encode_tpdo2(uint8_t node, uint16_t statusword) {
   return f;
 }
 
-DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& statusword) {
-  const DecodeStatus s = check(f, cob_id(kCobTpdo2, node), 2);
-  if (s != DecodeStatus::kOk) return s;
-  statusword = get_u16(&f.data[0]);
-  return DecodeStatus::kOk;
-}
-
 CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p) {
   CanFrame f;
   f.id = cob_id(kCobRpdo1, node);

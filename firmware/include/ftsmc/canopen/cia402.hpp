@@ -49,6 +49,9 @@ const char* to_string(DriveState s);
 // Statusword bits 0..3, 5, 6 per CiA 402 table 30. Bit 4 (voltage enabled),
 // 7 (warning), 9 (remote) and up do not take part in the state.
 DriveState decode_statusword(uint16_t statusword);
+// decode_statusword(sw) == kOperationEnabled, without the call (checked every
+// control cycle): table 30's pattern xxxx xxxx x01x 0111.
+constexpr bool statusword_operation_enabled(uint16_t sw) { return (sw & 0x006Fu) == 0x0027u; }
 uint16_t statusword_for(DriveState s);  // the canonical pattern (remote bit 9 set)
 
 // Master side: the controlword that moves a drive in state `s` one step

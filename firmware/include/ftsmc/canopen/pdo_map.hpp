@@ -35,7 +35,14 @@ struct CommandPdo {
 CanFrame encode_tpdo1(uint8_t node, const FeedbackPdo& p);
 DecodeStatus decode_tpdo1(const CanFrame& f, uint8_t node, FeedbackPdo& p);
 CanFrame encode_tpdo2(uint8_t node, uint16_t statusword);
-DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& statusword);
+// Inline: decoded twice per control cycle.
+inline DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& statusword) {
+  if (f.flags != 0) return DecodeStatus::kBadFlags;
+  if (f.id != cob_id(kCobTpdo2, node)) return DecodeStatus::kWrongId;
+  if (f.dlc != 2) return DecodeStatus::kWrongDlc;
+  statusword = get_u16(&f.data[0]);
+  return DecodeStatus::kOk;
+}
 CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p);
 DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p);
 
