@@ -179,8 +179,8 @@ EdsDevice controller_eds_device() {
       "No SDO server: the object values are the controller's configuration (a DCF).",
       "RPDO1..4 receive the drives' TPDO1 (position, velocity) and TPDO2 (statusword).",
       "TPDO1/2 go to the drives' RPDO1 once per cycle, after both feedback sets arrived.",
-      "TPDO3/4 are the telemetry: TPDO3 at SYNC k with k % 20 == 0, TPDO4 at k % 20 == 10 "
-      "and at once when a fault latches."};
+      "TPDO3/4 are the telemetry: every 20 completed cycles, TPDO3 at cycle k with k % 20 == 0, "
+      "TPDO4 at k % 20 == 10 (while no cycle is skipped), and TPDO4 at once when a fault latches."};
   return d;
 }
 

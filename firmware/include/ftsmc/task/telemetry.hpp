@@ -3,14 +3,15 @@
 // Described in host_sim/controller/ftsmc-controller.eds; decoded by
 // host_sim/scripts/telemetry-plot and by Wireshark as PDO1/PDO2 (tx) of node 127.
 //
-//   TPDO1 0x180 + own node, 8 bytes, every `divider` cycles (cycle k % divider == 0):
+//   TPDO1 0x180 + own node, 8 bytes, every `divider` completed cycles from the
+//   first (k % divider == 0 while no cycle is skipped):
 //     u8  phase (law::Phase: 1 TVSMC with alpha, 2 TVSMC, 3 NTSMC)
 //     i16 S of joint 1, i16 S of joint 2: the active sliding variable,
 //         kTelemetrySLsb (1e-3) per LSB, saturated to int16
 //     u16 time to tf [ms], saturated (0 after tf)
 //     u8  bus state (hal::BusState: 0 error active .. 3 bus off)
-//   TPDO2 0x280 + own node, 8 bytes, every `divider` cycles, half a divider
-//   later (k % divider == divider / 2), and once at once when a fault latches:
+//   TPDO2 0x280 + own node, 8 bytes, every `divider` completed cycles, half a
+//   divider later (k % divider == divider / 2), and at once when a fault latches:
 //     u8  fault code (TaskFault), u8 fault node (0 = none / not node specific)
 //     u16 feedback age [us]: SYNC sent -> both drives' feedback complete, saturated
 //     u16 late cycles, u16 skipped SYNCs (saturating counters since the start)
