@@ -20,6 +20,7 @@ const char* to_string(TaskFault f) {
     case TaskFault::kBusOff: return "bus_off";
     case TaskFault::kSendFailed: return "send_failed";
     case TaskFault::kDriveNotOperational: return "drive_not_operational";
+    case TaskFault::kDriveLeftOperationEnabled: return "drive_left_operation_enabled";
     case TaskFault::kFramesLost: return "frames_lost";
   }
   return "unknown";
@@ -46,6 +47,7 @@ const char* to_string(ConfigStatus s) {
     case ConfigStatus::kTorqueLimitInvalid: return "torque_limit_invalid";
     case ConfigStatus::kTimeoutInvalid: return "timeout_invalid";
     case ConfigStatus::kTooManyCycles: return "too_many_cycles";
+    case ConfigStatus::kTelemetryDividerTooSmall: return "telemetry_divider_too_small";
   }
   return "unknown";
 }

@@ -42,6 +42,7 @@ const char* kUsage =
     "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
+    "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [20]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
@@ -216,6 +217,11 @@ int main(int argc, char** argv) {
     } else if (flag == "--sched-fifo") {
       if (!cli::parse_int(value, n) || n < 1 || n > 99) return fail("--sched-fifo: priority in [1, 99]");
       fifo_prio = static_cast<int>(n);
+    } else if (flag == "--telemetry-divider") {
+      if (!cli::parse_int(value, n) || n < 0 || n > 1000000 || (n > 0 && n < kTelemetryMinDivider)) {
+        return fail(flag + ": must be 0 (off) or in [8, 1000000] (bus budget, docs/hil.md)");
+      }
+      cfg.telemetry_divider = static_cast<uint32_t>(n);
     } else if (flag == "--csv") {
       csv_path = value;
     } else if (flag == "--summary-json") {
@@ -233,6 +239,7 @@ int main(int argc, char** argv) {
   hal::SocketCanPort port;
   for (uint8_t node : cfg.node_id) {
     port.add_filter(canopen::cob_id(canopen::kCobTpdo1, node));
+    port.add_filter(canopen::cob_id(canopen::kCobTpdo2, node));  // statusword, every cycle
     port.add_filter(canopen::cob_id(canopen::kCobSdoTx, node));
     port.add_filter(canopen::cob_id(canopen::kCobHeartbeat, node));
     port.add_filter(canopen::cob_id(canopen::kCobEmcy, node));

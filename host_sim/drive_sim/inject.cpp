@@ -270,7 +270,7 @@ void InjectingPort::service(uint64_t now_us) {
         break;
       }
       case FaultKind::kReboot:
-        if (sim_ != nullptr) sim_->inject_reboot(sim_->index_of_node(e.node));
+        if (sim_ != nullptr) sim_->inject_reboot(sim_->index_of_node(e.node), now_us);
         break;
       case FaultKind::kPreOperational:
         if (sim_ != nullptr)

@@ -4,6 +4,7 @@
 // fault path ending in zero torque with a quick-stop controlword.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "closed_loop.hpp"
 #include "drive_core.hpp"
 #include "inject.hpp"
+#include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
 
@@ -23,10 +25,14 @@ using Bus = hal::LoopbackBus<3, 256>;  // 0 controller, 1 drives, 2 test tap
 
 struct Adapter final : hal::CanPortInterface {
   explicit Adapter(Bus::Port& p) : port(p) {}
-  hal::CanStatus send(const hal::CanFrame& f) override { return port.send(f); }
+  hal::CanStatus send(const hal::CanFrame& f) override {
+    if (f.id == drop_id) return hal::CanStatus::kOk;  // lost on the wire
+    return port.send(f);
+  }
   hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
   hal::BusState bus_state() const override { return port.bus_state(); }
   Bus::Port& port;
+  uint32_t drop_id = 0xFFFFFFFFu;
 };
 
 struct Recorder {
@@ -43,7 +49,7 @@ using Task = ControlTask<Bus::Port, hal::ManualClock, Recorder>;
 
 struct Rig {
   explicit Rig(ControlConfig c, drive::DriveConfig d = {}, bool with_drive = true,
-               std::vector<drive::FaultSpec> faults = {})
+               std::vector<drive::FaultSpec> faults = {}, bool start = true)
       : cfg(c) {
     d.lockstep = c.lockstep;
     d.rate_hz = c.rate_hz;
@@ -55,7 +61,7 @@ struct Rig {
       injector->attach(drives.get());
       drives->power_on(clock.now_us());
     }
-    task->start();
+    if (start) task->start();
   }
   // One scheduling round: controller, tap, drives; then 10 us pass.
   void step(uint64_t us = 10) {
@@ -399,8 +405,9 @@ TEST(ControlTask, DelayedAndDuplicatedTpdosNeverPairWithTheWrongSync) {
   ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
   EXPECT_EQ(r.task->incomplete_cycles(), 1u);  // cycle 100 had no node-1 frame
   // The late frame was replaced by the on-time one; node 2's duplicate came
-  // after its original had completed cycle 150 and was ignored.
-  EXPECT_EQ(r.task->replaced_feedback(), 1u);
+  // right after its original, while cycle 150 still waited for the TPDO2s,
+  // and replaced it with the same values: two replacements.
+  EXPECT_EQ(r.task->replaced_feedback(), 2u);
   // What the drive sampled at SYNC k: the last TPDO1 of each node before
   // SYNC k+1 on the tap.
   const std::vector<size_t> syncs = sync_positions(r.tapped);
@@ -809,4 +816,187 @@ TEST(DriveSim, SyncWatchdogIsOffInLockstep) {
     r.clock.advance_us(100);
   }
   EXPECT_EQ(r.drives->state(0), DriveState::kOperationEnabled);
+}
+
+// Defect 1 of issue 8: drives that finish an NMT reset 50..300 ms after the
+// command (as real drives do), with their boot-up and heartbeats from before
+// the reset still queued at the controller and a heartbeat in flight while
+// the reset goes out. Before the fix the stale frames counted as "drive
+// present": NMT start and the SDO configuration went out while the drives
+// were still resetting, and the boot ended in sdo_timeout.
+TEST(ControlTask, BootWaitsForTheBootUpOfSlowResettingDrivesDespiteStaleHeartbeats) {
+  for (uint32_t delay_ms : {50u, 120u, 200u, 300u}) {
+    drive::DriveConfig d;
+    d.boot_delay_ms = delay_ms;
+    Rig r(lockstep_config(20), d, true, {}, /*start=*/false);
+    // The drives have been up for 250 ms: boot-up and two heartbeats each
+    // wait in the controller's receive queue.
+    for (int n = 0; n < 25'000; ++n) {
+      r.drives->poll(r.clock.now_us());
+      r.clock.advance_us(10);
+    }
+    ASSERT_GE(r.bus.port(0).pending(), 6u);
+    const uint64_t t_reset = r.clock.now_us();
+    r.task->start();
+    // Sent before the drives heard the reset: in flight.
+    r.inject(encode_heartbeat(1, NmtState::kOperational));
+    r.inject(encode_heartbeat(2, NmtState::kPreOperational));
+    uint64_t t_start = 0;
+    r.on_tap = [&](const hal::CanFrame& f) {
+      NmtCommand c{};
+      uint8_t node = 0;
+      if (t_start == 0 && decode_nmt(f, c, node) == DecodeStatus::kOk && c == NmtCommand::kStart) {
+        t_start = r.clock.now_us();
+      }
+    };
+    ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 5'000'000)) << delay_ms << " ms";
+    EXPECT_EQ(r.task->fault().fault, TaskFault::kNone)
+        << delay_ms << " ms: " << to_string(r.task->fault().fault) << " node "
+        << int(r.task->fault().node);
+    EXPECT_EQ(r.obs.cycles.size(), 20u) << delay_ms << " ms";
+    // NMT start only after the boot-ups, which come delay_ms after the reset.
+    EXPECT_GE(t_start - t_reset, uint64_t{delay_ms} * 1000u) << delay_ms << " ms";
+  }
+}
+
+// Defect 8 of issue 8: a third party takes drive 1 out of operation enabled
+// mid-run by SDO (controlword 0x0006, shutdown). The statusword arrives in
+// TPDO2 with the next SYNC; the controller latches the fault before its next
+// RPDO1 could re-enable the drive with 0x000F (before the fix it did exactly
+// that, and logged nothing).
+TEST(ControlTask, ADriveThatLeavesOperationEnabledMidRunIsALatchedFault) {
+  // v = 20 (above max |M0^-1 d|): the run would go on without a fault;
+  // the paper's v = 5 hits the drives' position limit at 1.9 s.
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 3'000'000));
+  r.inject(encode_sdo_download(1, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kDriveLeftOperationEnabled);
+  EXPECT_EQ(r.task->fault().node, 1);
+  EXPECT_EQ(decode_statusword(static_cast<uint16_t>(r.task->fault().detail)),
+            DriveState::kReadyToSwitchOn);
+  r.expect_zero_torque_quick_stop();
+  // Never re-enabled: no RPDO1 with 0x000F reached node 1 after the SDO.
+  EXPECT_NE(r.drives->state(0), DriveState::kOperationEnabled);
+}
+
+// The statusword is part of the cycle: a drive whose TPDO2 stays away is
+// missing feedback like one whose TPDO1 does (lockstep: 20 cycles that each
+// wait 50 ms, then count as missed: 1 s).
+TEST(ControlTask, MissingStatuswordPdoIsMissingFeedbackAfterTheLockstepTimeout) {
+  // v = 20 (above max |M0^-1 d|): the run would go on without a fault;
+  // the paper's v = 5 hits the drives' position limit at 1.9 s.
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  c.lockstep_feedback_timeout_ms = 50;
+  c.feedback_miss_limit = 20;
+  drive::DriveConfig d;
+  d.watchdog_ms = 0;  // the drives' 500 ms command watchdog would stop them first
+  Rig r(c, d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 5; }, 3'000'000));
+  r.drive_port->drop_id = cob_id(kCobTpdo2, 2);
+  const uint64_t t0 = r.clock.now_us();
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 3'000'000));
+  const uint64_t dt = r.clock.now_us() - t0;
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kFeedbackMissing)
+      << to_string(r.task->fault().fault) << " detail 0x" << std::hex << r.task->fault().detail
+      << std::dec << " after " << r.obs.cycles.size() << " cycles";
+  EXPECT_EQ(r.task->fault().node, 2);
+  EXPECT_GE(dt, 1'000'000u);
+  EXPECT_LT(dt, 1'010'000u);
+  r.expect_zero_torque_quick_stop();
+}
+
+// Controller telemetry (task/telemetry.hpp): TPDO1 of node 127 at k % 20 == 0
+// with phase, S (1e-3 per LSB), time to tf; TPDO2 at k % 20 == 10 with the
+// fault and the counters (0x2FF); and one TPDO2 at once when a fault latches.
+TEST(ControlTask, TelemetryTpdosCarryPhaseSTimeToTfAtTheDividerAndTheFaultAtOnce) {
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_EQ(c.telemetry_divider, 20u);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 100; }, 3'000'000));
+  std::vector<hal::CanFrame> tel1, tel2;
+  for (const auto& f : r.tapped) {
+    if (f.id == 0x1FF) tel1.push_back(f);
+    if (f.id == 0x2FF) tel2.push_back(f);
+  }
+  // Cycles 0, 20, .., (and 10, 30, ..) among the >= 100 done so far.
+  const size_t n = r.obs.cycles.size();
+  EXPECT_EQ(tel1.size(), (n + 19) / 20);
+  EXPECT_EQ(tel2.size(), (n + 9) / 20);
+  for (size_t j = 0; j < tel1.size(); ++j) {
+    const CycleRecord& rec = r.obs.cycles[20 * j];
+    const hal::CanFrame& f = tel1[j];
+    ASSERT_EQ(f.dlc, 8);
+    EXPECT_EQ(f.data[0], static_cast<uint8_t>(rec.cmd.phase));
+    for (int i = 0; i < 2; ++i) {
+      const float s = static_cast<int16_t>(get_u16(&f.data[1 + 2 * i])) * 1e-3f;
+      EXPECT_NEAR(s, rec.cmd.s[i], 0.5e-3f + 1e-6f) << "cycle " << 20 * j;
+    }
+    const float ttf_ms = (c.law.tf_s - rec.t_s) * 1000.0f;
+    EXPECT_NEAR(get_u16(&f.data[5]), ttf_ms, 0.51f);
+    EXPECT_EQ(f.data[7], 0) << "bus error active";
+  }
+  for (const auto& f : tel2) {
+    EXPECT_EQ(f.data[0], 0);  // no fault yet
+    EXPECT_EQ(f.data[1], 0);
+  }
+  // A fault (third-party shutdown of node 2) is on the bus at once.
+  const size_t before = r.tapped.size();
+  r.inject(encode_sdo_download(2, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  bool seen = false;
+  for (size_t k = before; k < r.tapped.size(); ++k) {
+    const hal::CanFrame& f = r.tapped[k];
+    if (f.id == 0x2FF && f.data[0] == static_cast<uint8_t>(TaskFault::kDriveLeftOperationEnabled)) {
+      EXPECT_EQ(f.data[1], 2);
+      seen = true;
+    }
+  }
+  EXPECT_TRUE(seen) << "no telemetry TPDO2 with the fault";
+}
+
+TEST(ControlTask, TelemetryDividerBelowTheBusBudgetIsRejected) {
+  ControlConfig c = lockstep_config(10);
+  c.telemetry_divider = kTelemetryMinDivider - 1;
+  EXPECT_EQ(validate(c), ConfigStatus::kTelemetryDividerTooSmall);
+  c.telemetry_divider = kTelemetryMinDivider;
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  c.telemetry_divider = 0;
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  EXPECT_LT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider), 70.0f);
+  EXPECT_GT(bus_load_percent(2, 1000, 1000000, kTelemetryMinDivider - 1), 70.0f);
+}
+
+// A candump -L log of a lockstep run (every frame on the bus, 0.5 s of law
+// time with v = 20 and a fault at the end), for the telemetry-plot test
+// (tests/protocol/CMakeLists.txt: TelemetryPlotDecodesACandumpLogOfTheRig).
+TEST(ControlTask, WritesACandumpLogOfALockstepRunForTheTelemetryPlotTool) {
+  ControlConfig c = lockstep_config(0);
+  c.law.v = 20.0f;
+  Rig r(c);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 500; }, 5'000'000));
+  r.inject(encode_sdo_download(2, kObjControlword, 0, kCwShutdown, 2));
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  r.step();
+  const std::string path = std::string(FTSMC_TEST_OUT_DIR) + "/telemetry-sample.candump";
+  const std::string tmp = path + ".tmp" + std::to_string(::testing::UnitTest::GetInstance()->random_seed());
+  std::FILE* f = std::fopen(tmp.c_str(), "w");
+  ASSERT_NE(f, nullptr) << tmp;
+  // The tap sees every frame but has no timestamps: 10 us per frame in order.
+  uint64_t t_us = 1'000'000;
+  for (const hal::CanFrame& fr : r.tapped) {
+    std::fprintf(f, "(%llu.%06llu) vcan0 %03X#", static_cast<unsigned long long>(t_us / 1000000),
+                 static_cast<unsigned long long>(t_us % 1000000), static_cast<unsigned>(fr.id));
+    for (int b = 0; b < fr.dlc; ++b) std::fprintf(f, "%02X", fr.data[b]);
+    std::fprintf(f, "\n");
+    t_us += 10;
+  }
+  ASSERT_EQ(std::fclose(f), 0);
+  ASSERT_EQ(std::rename(tmp.c_str(), path.c_str()), 0);
+  std::printf("wrote %s: %zu frames, %zu cycles, fault %s\n", path.c_str(), r.tapped.size(),
+              r.obs.cycles.size(), to_string(r.task->fault().fault));
 }

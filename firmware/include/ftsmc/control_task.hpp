@@ -1,11 +1,12 @@
 // The controller's task: the only firmware part that talks to hal/.
 //
-// Boot:    NMT reset communication -> wait for boot-up/heartbeat of every
-//          drive (timeout) -> NMT start -> SDO 0x6060 = 10 (CST), read back
+// Boot:    drop what is queued -> NMT reset communication -> wait for the
+//          boot-up of every drive (timeout; a heartbeat does not count, it
+//          may predate the reset) -> NMT start -> SDO 0x6060 = 10 (CST), read back
 //          0x6061 -> walk CiA 402 to "operation enabled" by SDO (0x6041 read,
 //          0x6040 write) -> running.
-// Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) -> decode ->
-//          validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
+// Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) and both TPDO2
+//          (statusword: still operation enabled?) -> decode -> validate -> law::step(t_k = k * dt_s) -> guard -> RPDO1 to each
 //          drive (applied by the drive at SYNC k+1). The law is armed on the
 //          feedback of cycle 0. A cycle without both TPDO1s by the next SYNC
 //          (real time: the next tick; lockstep: the feedback timeout) holds
@@ -23,6 +24,7 @@
 //   cyclic_exchange.hpp which TPDO1s the open SYNC cycle has, misses
 //   feedback_check.hpp  plausibility of the feedback
 //   output_guard.hpp    non-finite -> 0, clamp
+//   telemetry.hpp       the controller's own TPDOs (phase, S, time to tf, fault, ages)
 // This class only sequences them and owns the fault latch.
 //
 // Call graph: acyclic. Nothing below latch() can call latch() again (the TX
@@ -50,6 +52,7 @@
 #include "ftsmc/task/feedback_check.hpp"
 #include "ftsmc/task/output_guard.hpp"
 #include "ftsmc/task/sdo_client.hpp"
+#include "ftsmc/task/telemetry.hpp"
 #include "ftsmc/task/tx_queue.hpp"
 #include "ftsmc/task/types.hpp"
 #include "ftsmc/wire_units.hpp"
@@ -84,6 +87,12 @@ class ControlTask {
     next_heartbeat_us_ = now;
     if constexpr (hal::has_rx_lost_v<Port>) rx_lost_at_start_ = port_.rx_lost();
     monitor_.reset(now);
+    // Whatever is queued was sent before the reset below (a previous run's
+    // heartbeats, a boot-up from power-on): it proves nothing about the
+    // drives after it. Bounded: at most one receive queue's worth.
+    hal::CanFrame stale;
+    for (int n = 0; n < 1024 && port_.receive(stale) == hal::CanStatus::kOk; ++n) {
+    }
     enter(TaskState::kWaitBoot, now);
     // Reset communication makes every drive announce itself with a boot-up
     // frame, so the wait does not depend on who started first.
@@ -105,10 +114,13 @@ class ControlTask {
     hal::CanFrame f;
     // Bounded so that a flooded bus cannot starve the timeout checks: at
     // 1 kHz a cycle has 2 TPDOs; 64 frames is 30 cycles' worth.
+    // One clock read per poll: every frame drained here was already queued
+    // when the poll began (and a cycle now has 4 feedback frames, not 2).
+    const uint64_t rx_us = clock_.now_us();
     for (int n = 0; n < 64; ++n) {
       const hal::CanStatus s = port_.receive(f);
       if (s != hal::CanStatus::kOk) break;
-      on_frame(f, clock_.now_us());
+      on_frame(f, rx_us);
     }
     if constexpr (hal::has_rx_lost_v<Port>) {
       // A frame the port dropped is a gap in the protocol (a TPDO1, an EMCY,
@@ -178,6 +190,11 @@ class ControlTask {
     fault_.state = state_;
     obs_.on_fault(fault_);
     if (state_ == TaskState::kConfigure || state_ == TaskState::kRunning) quick_stop_drives();
+    if (cfg_.telemetry_divider != 0 && state_ != TaskState::kIdle) {
+      // The fault on the bus at once (best effort, like the quick stop).
+      (void)tx_.push(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(0)));
+      (void)tx_.flush();
+    }
     enter(TaskState::kFaulted, clock_.now_us());
   }
 
@@ -201,7 +218,9 @@ class ControlTask {
   }
 
   // ---- receive side
-  void on_frame(const hal::CanFrame& f, uint64_t now) {
+  // always_inline: one frame for poll + on_frame, as before TPDO2 made it
+  // too big for the inliner (the cycle stack budget, 512 B).
+  __attribute__((always_inline)) void on_frame(const hal::CanFrame& f, uint64_t now) {
     if (f.error()) {
       ++error_frames_;
       if (port_.bus_state() == hal::BusState::kBusOff) latch(TaskFault::kBusOff, 0, f.id);
@@ -217,6 +236,7 @@ class ControlTask {
       case canopen::kCobEmcy: on_emcy(f, i); break;
       case canopen::kCobSdoTx: on_sdo(f, i, now); break;
       case canopen::kCobTpdo1: on_tpdo(f, i, now); break;
+      case canopen::kCobTpdo2: on_tpdo2(f, i, now); break;
       default: break;
     }
   }
@@ -225,7 +245,7 @@ class ControlTask {
     uint8_t node = 0;
     canopen::NmtState st{};
     if (canopen::decode_heartbeat(f, node, st) != canopen::DecodeStatus::kOk) return;
-    const bool first = monitor_.on_heartbeat(i, now);
+    const bool first = monitor_.on_heartbeat(i, now, st == canopen::NmtState::kBootUp);
     if (state_ == TaskState::kWaitBoot && first) {
       obs_.on_note("drive present", node, static_cast<uint32_t>(st));
     }
@@ -287,7 +307,8 @@ class ControlTask {
     enter(TaskState::kRunning, now);
     cycle_ = 0;
     cycles_done_ = 0;
-    cyc_.reset();
+    cyc_.reset(/*require_status=*/true);
+    tel_phase_ = 0;
     armed_ = false;
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
@@ -317,7 +338,9 @@ class ControlTask {
     // normal path (the cycle's instruction budget).
     if (armed_ && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) return;
     switch (cyc_.on_feedback(i, p)) {
-      case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
+      case task::CyclicExchange::Accept::kComplete:
+        if (drives_enabled()) complete_cycle(now);
+        break;
       case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
       default: break;
     }
@@ -349,6 +372,35 @@ class ControlTask {
   __attribute__((noinline)) bool other_frame_plausible(int i, const canopen::FeedbackPdo& p) {
     if (cyc_.is_open() && !arrival_plausible(i, cyc_.feedback(i))) return false;
     return arrival_plausible(i, p);
+  }
+
+  void on_tpdo2(const hal::CanFrame& f, int i, uint64_t now) {
+    if (state_ != TaskState::kRunning) return;
+    uint16_t sw = 0;
+    const canopen::DecodeStatus ds = canopen::decode_tpdo2(f, cfg_.node_id[i], sw);
+    if (ds != canopen::DecodeStatus::kOk) {
+      latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
+      return;
+    }
+    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete && drives_enabled()) {
+      complete_cycle(now);
+    }
+  }
+
+  // A drive that left operation enabled (a third party's controlword, a
+  // drive-side stop) is a fault, latched before the cycle runs: the cyclic
+  // 0x000F must not silently re-enable it. noinline and called before
+  // complete_cycle, not from it: the latch path stays off the law's stack.
+  __attribute__((noinline)) bool drives_enabled() {
+    for (int i = 0; i < kDrives; ++i) {
+      const uint16_t sw = cyc_.statusword(i);
+      if (!canopen::statusword_operation_enabled(sw)) {
+        cyc_.close();
+        latch(TaskFault::kDriveLeftOperationEnabled, cfg_.node_id[i], sw);
+        return false;
+      }
+    }
+    return true;
   }
 
   // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
@@ -396,6 +448,7 @@ class ControlTask {
     }
     r.command_us = clock_.now_us();
     if (r.command_us - r.sync_us > period_us_) ++late_cycles_;
+    send_telemetry(r, now);
     ++cycles_done_;
     if (cfg_.lockstep) ++cycle_;  // real time: set from the tick at the next SYNC
     obs_.on_cycle(r);
@@ -410,6 +463,40 @@ class ControlTask {
       return;
     }
     if (cfg_.lockstep) send_sync(clock_.now_us());
+  }
+
+  // ---- telemetry (task/telemetry.hpp)
+  task::TelemetryStatus telemetry_status(uint64_t feedback_age_us) const {
+    task::TelemetryStatus t;
+    t.fault_code = static_cast<uint8_t>(fault_.fault);
+    t.fault_node = fault_.node;
+    t.feedback_age_us = feedback_age_us;
+    t.late_cycles = late_cycles_;
+    t.incomplete_cycles = incomplete_cycles_;
+    return t;
+  }
+
+  // Best effort, like the quick stop: telemetry never latches a fault itself
+  // (a full TX queue shows up as send_failed on the next control frame), so
+  // nothing below it can call latch() and the cycle's stack stays bounded.
+  // A countdown instead of k % divider: no division on the cycle path.
+  // noinline: its frames' locals stay out of complete_cycle's frame, which
+  // the law's step sits below (the cycle's stack budget).
+  __attribute__((noinline)) void send_telemetry(const CycleRecord& r, uint64_t now) {
+    const uint32_t d = cfg_.telemetry_divider;
+    if (d == 0) return;
+    const uint32_t phase = tel_phase_;
+    tel_phase_ = phase + 1u == d ? 0u : phase + 1u;
+    if (phase == 0) {
+      task::TelemetryCycle t;
+      t.phase = r.cmd.phase;
+      t.s = r.cmd.s;
+      t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
+      t.bus = port_.bus_state();
+      (void)tx_.push(task::encode_telemetry_cycle(cfg_.own_node_id, t));
+    } else if (phase == d / 2) {
+      (void)tx_.push(task::encode_telemetry_status(cfg_.own_node_id, telemetry_status(now - r.sync_us)));
+    }
   }
 
   // ---- timeouts, producer heartbeat, period tick
@@ -532,6 +619,7 @@ class ControlTask {
   int setup_drive_ = 0;
 
   task::CyclicExchange cyc_;
+  uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider
   CycleRecord rec_;
   uint32_t cycle_ = 0;
   uint32_t cycles_done_ = 0;

@@ -1,0 +1,187 @@
+#include "eds.hpp"
+
+#include <cstdio>
+#include <vector>
+
+#include "controller_od.hpp"
+#include "object_dictionary.hpp"
+
+namespace ftsmc::drive {
+
+namespace {
+
+std::string hex(uint32_t v, int digits) {
+  char b[16];
+  std::snprintf(b, sizeof b, "0x%0*X", digits, v);
+  return b;
+}
+
+std::string default_text(const od::Entry& e) {
+  const uint32_t v = e.default_value;
+  if (e.node_relative) return "$NODEID+" + hex(v, 0);
+  switch (e.type) {
+    case od::DataType::kInteger8: return std::to_string(static_cast<int8_t>(v & 0xFFu));
+    case od::DataType::kInteger16: return std::to_string(static_cast<int16_t>(v & 0xFFFFu));
+    case od::DataType::kInteger32: return std::to_string(static_cast<int32_t>(v));
+    case od::DataType::kUnsigned32: return hex(v, 8);
+    default: return std::to_string(v);
+  }
+}
+
+void var_body(std::string& o, const od::Entry& e) {
+  o += "ObjectType=0x7\n";
+  o += "DataType=" + hex(static_cast<uint16_t>(e.type), 4) + "\n";
+  o += std::string("AccessType=") + od::to_eds(e.access) + "\n";
+  o += "DefaultValue=" + default_text(e) + "\n";
+  o += std::string("PDOMapping=") + (e.pdo_mappable ? "1" : "0") + "\n";
+}
+
+void object_list(std::string& o, const EdsDevice& dev, const char* section, bool (*pick)(uint16_t)) {
+  std::vector<uint16_t> idx;
+  for (const od::Entry& e : dev.table) {
+    if (pick(e.index) && (idx.empty() || idx.back() != e.index)) idx.push_back(e.index);
+  }
+  o += std::string("[") + section + "]\n";
+  o += "SupportedObjects=" + std::to_string(idx.size()) + "\n";
+  for (size_t k = 0; k < idx.size(); ++k) o += std::to_string(k + 1) + "=" + hex(idx[k], 4) + "\n";
+  o += "\n";
+}
+
+bool mandatory(uint16_t i) { return i == 0x1000 || i == 0x1001 || i == 0x1018; }
+bool manufacturer(uint16_t i) { return i >= 0x2000 && i <= 0x5FFF; }
+bool optional_obj(uint16_t i) { return !mandatory(i) && !manufacturer(i); }
+
+}  // namespace
+
+std::string generate_eds(const EdsDevice& dev) {
+  std::string o;
+  for (const char* line : dev.header) o += std::string("; ") + line + "\n";
+  o += "\n[FileInfo]\n";
+  o += std::string("FileName=") + dev.file_name + "\nFileVersion=" + std::to_string(dev.file_version) +
+       "\nFileRevision=0\nEDSVersion=4.0\n";
+  o += std::string("Description=") + dev.description + "\n";
+  o += std::string("CreationTime=09:00AM\nCreationDate=") + dev.creation_date + "\nCreatedBy=ftsmc\n";
+  o += std::string("ModificationTime=04:00PM\nModificationDate=") + dev.modification_date +
+       "\nModifiedBy=ftsmc\n";
+  o += "\n[DeviceInfo]\n";
+  o += "VendorName=ftsmc\n";
+  o += "VendorNumber=" + hex(dev.vendor_id, 8) + "\n";
+  o += std::string("ProductName=") + dev.product_name + "\n";
+  o += "ProductNumber=" + hex(dev.product_code, 8) + "\n";
+  o += "RevisionNumber=" + hex(dev.revision, 8) + "\n";
+  o += std::string("OrderCode=") + dev.order_code + "\n";
+  o += "BaudRate_10=0\nBaudRate_20=0\nBaudRate_50=0\nBaudRate_125=0\nBaudRate_250=0\n";
+  o += "BaudRate_500=0\nBaudRate_800=0\nBaudRate_1000=1\n";
+  o += std::string("SimpleBootUpMaster=") + (dev.master ? "1" : "0") + "\nSimpleBootUpSlave=" +
+       (dev.master ? "0" : "1") + "\nGranularity=0\nDynamicChannelsSupported=0\n";
+  o += "GroupMessaging=0\n";
+  int rx = 0, tx = 0;
+  for (const od::Entry& e : dev.table) {
+    if (e.sub != 0) continue;
+    if (e.index >= 0x1400 && e.index <= 0x15FF) ++rx;
+    if (e.index >= 0x1800 && e.index <= 0x19FF) ++tx;
+  }
+  o += "NrOfRXPDO=" + std::to_string(rx) + "\nNrOfTXPDO=" + std::to_string(tx) + "\n";
+  o += "LSS_Supported=0\n";
+  o += "\n[DummyUsage]\n";
+  for (int k = 1; k <= 7; ++k) o += "Dummy000" + std::to_string(k) + "=0\n";
+  o += "\n[Comments]\nLines=" + std::to_string(dev.comments.size()) + "\n";
+  for (size_t k = 0; k < dev.comments.size(); ++k) {
+    o += "Line" + std::to_string(k + 1) + "=" + dev.comments[k] + "\n";
+  }
+  o += "\n";
+  object_list(o, dev, "MandatoryObjects", mandatory);
+  object_list(o, dev, "OptionalObjects", optional_obj);
+  object_list(o, dev, "ManufacturerObjects", manufacturer);
+  for (size_t k = 0; k < dev.table.size(); ++k) {
+    const od::Entry& e = dev.table[k];
+    if (e.object == od::ObjectCode::kVar) {
+      o += "[" + hex(e.index, 4).substr(2) + "]\n";
+      o += std::string("ParameterName=") + e.name + "\n";
+      var_body(o, e);
+      o += "\n";
+      continue;
+    }
+    if (e.sub == 0) {
+      int n = 0;
+      for (const od::Entry& s : dev.table) n += s.index == e.index ? 1 : 0;
+      o += "[" + hex(e.index, 4).substr(2) + "]\n";
+      o += std::string("ParameterName=") + e.object_name + "\n";
+      o += "ObjectType=" + hex(static_cast<uint8_t>(e.object), 1) + "\n";
+      o += "SubNumber=" + std::to_string(n) + "\n\n";
+    }
+    char sub[8];
+    std::snprintf(sub, sizeof sub, "%X", e.sub);
+    o += "[" + hex(e.index, 4).substr(2) + "sub" + sub + "]\n";
+    o += std::string("ParameterName=") + e.name + "\n";
+    var_body(o, e);
+    o += "\n";
+  }
+  while (o.size() > 1 && o[o.size() - 1] == '\n' && o[o.size() - 2] == '\n') o.pop_back();
+  return o;
+}
+
+EdsDevice drive_eds_device() {
+  EdsDevice d;
+  d.table = {od::kTable, od::kTable + od::kEntries};
+  d.header = {
+      "ftsmc joint drive (simulated by ftsmc-drive-sim): CiA 402 servo drive,",
+      "cyclic synchronous torque mode only. Fixed PDO mapping (docs/hil.md).",
+      "GENERATED by ftsmc-eds-gen from host_sim/drive_sim/object_dictionary.hpp:",
+      "edit the table, then `cmake --build build/default --target update-eds`.",
+      "Units: 0x6064 encoder counts (65536/rev), 0x606C 1e-4 rad/s,",
+      "0x6071/0x6072/0x6077 per mille of 0x6076 = 10000 mN m (0.01 N m per LSB).",
+      "0x6060 accepts 10 (CST) and 0 (no mode, no torque); others abort 0x06090030.",
+      "0x6040 over SDO acts at once; over RPDO1 at the next SYNC.",
+      "$NODEID defaults (COB-IDs) are the node id plus the predefined connection set base."};
+  d.file_name = "ftsmc-drive.eds";
+  d.file_version = 2;
+  d.description = "ftsmc simulated two-link joint drive (CiA 402 CST)";
+  d.creation_date = "11-02-2026";
+  d.modification_date = "12-15-2026";
+  d.vendor_id = od::kVendorId;
+  d.product_name = "ftsmc-drive-sim";
+  d.product_code = od::kProductCode;
+  d.revision = od::kRevision;
+  d.order_code = "ftsmc-drive";
+  d.master = false;
+  d.comments = {
+      "Expedited SDO only; segmented/block transfers are aborted (0x05040001).",
+      "EMCY: 0x0000 error reset, 0x8100 NMT, 0x8130 heartbeat lost, 0x8240 SYNC length, "
+      "0x8250 command watchdog, 0x8400 velocity limit, 0x8611 position limit.",
+      "TPDO2 (statusword) is sent at every SYNC right after TPDO1."};
+  return d;
+}
+
+EdsDevice controller_eds_device() {
+  EdsDevice d;
+  d.table = {od::controller::kTable, od::controller::kTable + od::controller::kEntries};
+  d.header = {
+      "ftsmc controller (ftsmc-controller / the MCU image), node 127: NMT master, SYNC",
+      "producer, heartbeat producer and consumer, and the PDOs it exchanges with the two",
+      "joint drives, plus its telemetry TPDOs (firmware/include/ftsmc/task/telemetry.hpp).",
+      "GENERATED by ftsmc-eds-gen from host_sim/drive_sim/controller_od.hpp:",
+      "edit the table, then `cmake --build build/default --target update-eds`.",
+      "The controller is the master: it serves no SDO. Values are its defaults",
+      "(--rate-hz 1000, drives 1 and 2, --telemetry-divider 20); read them as a DCF."};
+  d.file_name = "ftsmc-controller.eds";
+  d.file_version = 1;
+  d.description = "ftsmc two-link arm controller (CiA 301 master, CiA 402 CST client)";
+  d.creation_date = "12-15-2026";
+  d.modification_date = "12-15-2026";
+  d.vendor_id = od::kVendorId;
+  d.product_name = "ftsmc-controller";
+  d.product_code = od::controller::kProductCode;
+  d.revision = od::kRevision;
+  d.order_code = "ftsmc-controller";
+  d.master = true;
+  d.comments = {
+      "No SDO server: the object values are the controller's configuration (a DCF).",
+      "RPDO1..4 receive the drives' TPDO1 (position, velocity) and TPDO2 (statusword).",
+      "TPDO1/2 go to the drives' RPDO1 once per cycle, after both feedback sets arrived.",
+      "TPDO3/4 are the telemetry: every 20 completed cycles, TPDO3 at cycle k with k % 20 == 0, "
+      "TPDO4 at k % 20 == 10 (while no cycle is skipped), and TPDO4 at once when a fault latches."};
+  return d;
+}
+
+}  // namespace ftsmc::drive
