@@ -598,11 +598,14 @@ def cmd_cycles(args):
 
 
 def deepest_from(args, image, ci_dirs, root_rx):
+    """The deepest stack path from the function(s) matching root_rx (every
+    instantiation of a template: the worst one), the indirect calls and the
+    functions reachable from any of them."""
     ci_frames, ci_edges = parse_ci(ci_dirs)
     od_frames, od_calls, indirect = objdump_graph(args.objdump, image)
-    roots = [f for f in od_frames if re.fullmatch(root_rx, f)]
-    if len(roots) != 1:
-        raise RuntimeError("expected one function matching %s in %s, found %r" % (root_rx, image, roots))
+    roots = sorted(f for f in od_frames if re.fullmatch(root_rx, f))
+    if not roots:
+        raise RuntimeError("no function matching %s in %s" % (root_rx, image))
 
     def frame(f):
         return ci_frames[f][0] if f in ci_frames else od_frames.get(f, 0)
@@ -610,14 +613,18 @@ def deepest_from(args, image, ci_dirs, root_rx):
     def callees(f):
         return (od_calls.get(f, set()) | ci_edges.get(f, set())) & (set(od_frames) | set(ci_frames))
 
-    total, path = deepest(roots[0], frame, callees)
-    reach, todo = set(), [roots[0]]
+    best_total, best_path = -1, ()
+    reach, todo = set(), list(roots)
+    for r in roots:
+        total, path = deepest(r, frame, callees)
+        if total > best_total:
+            best_total, best_path = total, path
     while todo:
         f = todo.pop()
         if f not in reach:
             reach.add(f)
             todo.extend(callees(f))
-    return total, [(f, frame(f)) for f in path], sorted(reach & indirect), reach
+    return best_total, [(f, frame(f)) for f in best_path], sorted(reach & indirect), reach
 
 
 # Software 64-bit division (libgcc): ~100+ cycles a call on Cortex-M; the

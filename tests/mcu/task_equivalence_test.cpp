@@ -25,6 +25,7 @@ struct Row {
 
 struct Recorder {
   std::vector<Row> rows;
+  void enter() {}
   void on_cycle(const CycleRecord& r) { rows.push_back(Row{r.m, r.torque_Nm}); }
 };
 

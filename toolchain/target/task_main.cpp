@@ -47,7 +47,8 @@ class CycleMeter {
   void end(bool worked, uint32_t cycles_done, ftsmc::TaskState st) {
     const uint32_t d = static_cast<uint32_t>(systick_abs() - t0_);
     if (st != ftsmc::TaskState::kRunning && st != ftsmc::TaskState::kStopped) return;
-    if (worked) acc_ += d;
+    if (worked) acc_ += d - (d >= observer_ ? observer_ : d);
+    observer_ = 0;
     if (cycles_done != seen_) {  // this poll completed cycle seen_
       const float t = static_cast<float>(seen_) * dt_s_;
       stat_[t <= T_s_ ? 0 : (t <= tf_s_ ? 1 : 2)].add(acc_);
@@ -55,6 +56,10 @@ class CycleMeter {
       seen_ = cycles_done;
     }
   }
+  // The image's observer runs inside the poll (statistics for the summary):
+  // timed by ObserverTimer and left out of the firmware's figure.
+  void add_observer_ticks(uint32_t t) { observer_ += t; }
+
   // The measurement's own cost: begin() and end() with nothing between.
   uint32_t empty_bracket() {
     begin();
@@ -87,8 +92,20 @@ class CycleMeter {
   float dt_s_, T_s_, tf_s_;
   uint64_t t0_ = 0;
   uint32_t acc_ = 0;
+  uint32_t observer_ = 0;
   uint32_t seen_ = 0;
   Stat stat_[3];
+};
+
+// Times the observer's on_cycle (TaskObserver hook: enter() first,
+// on_cycle() last) for CycleMeter.
+struct ObserverTimer {
+  CycleMeter* meter;
+  uint64_t t0 = 0;
+  void enter() { t0 = systick_abs(); }
+  void on_cycle(const ftsmc::CycleRecord&) {
+    meter->add_observer_ticks(static_cast<uint32_t>(systick_abs() - t0));
+  }
 };
 
 void wait_for_interrupt(uint64_t) { __asm volatile("wfi" ::: "memory"); }
@@ -109,7 +126,8 @@ int main() {
   mcu::write_task_summary("task_paper", sp, put_line, nullptr);
   const ControlConfig bus = mcu::task_bus_config();
   CycleMeter meter(1.0f / static_cast<float>(bus.rate_hz), bus.law.T_s, bus.law.tf_s);
-  const mcu::TaskSummary sb = mcu::run_task_case(bus, clock, wait_for_interrupt, &meter);
+  ObserverTimer obs_timer{&meter};
+  const mcu::TaskSummary sb = mcu::run_task_case(bus, clock, wait_for_interrupt, &meter, &obs_timer);
   mcu::write_task_summary("task_bus", sb, put_line, nullptr);
   meter.print(put_line);
   mcu::SummaryLines("meter", put_line, nullptr).u32("empty_bracket_ticks", meter.empty_bracket());

@@ -56,7 +56,10 @@ struct TaskSummary {
 // A hook sees every cycle record (the host tests record them); a template
 // parameter, not a function pointer, so that the target's cycle has no
 // indirect call (its stack is bounded by analysis).
+// enter() runs first in the observer's on_cycle, on_cycle() last: a hook can
+// time the observer (the image's own statistics, not the firmware's work).
 struct NoHook {
+  void enter() {}
   void on_cycle(const CycleRecord&) {}
 };
 
@@ -65,6 +68,7 @@ class TaskObserver {
  public:
   TaskObserver(float tf_s, float dt_s, Hook* hook) : tf_s_(tf_s), dt_s_(dt_s), hook_(hook) {}
   void on_cycle(const CycleRecord& r) {
+    if (hook_ != nullptr) hook_->enter();
     ++s.cycles;
     for (int i = 0; i < 2; ++i) {
       const float e = r.m.q_rad[i] - r.ref.q_rad[i];
