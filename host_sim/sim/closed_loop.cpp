@@ -73,21 +73,21 @@ plant::Vec2d actuate(const Config& c, const Vec2& u) {
 
 }  // namespace
 
-baselines::CtcPdParams ctc_params(const Config& c) {
-  baselines::CtcPdParams p = c.ctc;
+namespace {
+// One nominal model and one set of input limits for every controller: the
+// law's (a fair comparison).
+template <class P>
+P with_law_model(P p, const Config& c) {
   p.nominal = c.law.nominal;
   p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
   p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
   return p;
 }
+}  // namespace
 
-baselines::BlSmcParams bl_params(const Config& c) {
-  baselines::BlSmcParams p = c.bl;
-  p.nominal = c.law.nominal;
-  p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
-  p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
-  return p;
-}
+baselines::CtcPdParams ctc_params(const Config& c) { return with_law_model(c.ctc, c); }
+
+baselines::BlSmcParams bl_params(const Config& c) { return with_law_model(c.bl, c); }
 
 baselines::NtsmcParams ntsmc_params(const Config& c) {
   baselines::NtsmcParams p;
@@ -96,10 +96,7 @@ baselines::NtsmcParams ntsmc_params(const Config& c) {
   p.K = c.law.K;
   p.eps = c.law.eps;
   p.v = c.law.v;
-  p.nominal = c.law.nominal;
-  p.limits.max_abs_error_rad = c.law.max_abs_error_rad;
-  p.limits.max_abs_velocity_radps = c.law.max_abs_velocity_radps;
-  return p;
+  return with_law_model(p, c);
 }
 
 double switching_gain(const Config& c) {

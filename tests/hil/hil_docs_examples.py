@@ -6,7 +6,9 @@ here (inside the VM: the vcan exists): every ```sh block that starts
 ftsmc-drive-sim, minus the set-up lines (sudo/cmake) and the interactive
 `candump`, and the command inside `host_sim/scripts/vcan-run -- bash -c '...'`.
 Each must exit 0 with no drive EMCY (other than 0x0000 error reset) and no
-controller fault. Before the fix the documented 2 s example ended in EMCY
+controller fault, unless the block says what it demonstrates with a line
+`# expect: exit N, fault NAME` (the fault-injection example): then it must
+end exactly so. Before the fix the documented 2 s example ended in EMCY
 0x8611 (position limit) with the default parameters.
 usage: hil_docs_examples.py BIN_DIR OUT_DIR"""
 import os
@@ -27,15 +29,22 @@ def sh_blocks(text):
     return re.findall(r"```sh\n(.*?)```", text, re.S)
 
 
+def expectation(block):
+    """(exit status, fault name) a block declares with `# expect: exit N, fault NAME`, or (0, None)."""
+    m = re.search(r"#\s*expect:\s*exit\s+(\d+),\s*fault\s+([a-z_]+)", block)
+    return (int(m.group(1)), m.group(2)) if m else (0, None)
+
+
 def examples(path):
     text = open(path).read()
     out = []
     for block in sh_blocks(text):
         if "ftsmc-drive-sim" not in block:
             continue
+        expect = expectation(block)
         m = re.search(r"vcan-run -- bash -c '(.*?)'", block, re.S)
         if m:
-            out.append(("vcan-run", m.group(1)))
+            out.append(("vcan-run", m.group(1), expect))
             continue
         lines = []
         for ln in block.replace("\\\n", " ").splitlines():
@@ -43,7 +52,7 @@ def examples(path):
             if not cmd or cmd.startswith(("sudo ", "cmake ", "candump ")):
                 continue
             lines.append(cmd)
-        out.append(("workstation", "\n".join(lines)))
+        out.append(("workstation", "\n".join(lines), expect))
     return out
 
 
@@ -52,10 +61,12 @@ def main():
     build = os.path.dirname(os.path.abspath(bin_dir))  # .../build/default
     found = []
     for doc in ("README.md", "docs/hil.md"):
-        for kind, script in examples(os.path.join(ROOT, doc)):
-            found.append((doc, kind, script))
+        for kind, script, expect in examples(os.path.join(ROOT, doc)):
+            found.append((doc, kind, script, expect))
     h.check(len(found) >= 3, f"expected the README and docs/hil.md rig examples, found {len(found)}")
-    for n, (doc, kind, script) in enumerate(found):
+    h.check(any(e[1] for _, _, _, e in found),
+            "expected the docs/hil.md fault-injection example (`# expect: exit N, fault NAME`)")
+    for n, (doc, kind, script, (want_rc, want_fault)) in enumerate(found):
         # A scratch directory where build/default is the tree under test, so
         # that the example's relative paths and output files work as printed.
         work = os.path.join(out, f"docs-example-{n}")
@@ -73,6 +84,13 @@ def main():
         log = r.stdout + r.stderr
         with open(os.path.join(out, f"docs-example-{n}.log"), "w") as f:
             f.write(log)
+        if want_fault is not None:
+            # A demonstration of a fault: it must end in exactly that one.
+            h.check(r.returncode == want_rc, f"{doc} example exits {r.returncode}, expected {want_rc}:\n{log[-3000:]}")
+            h.check(f"ftsmc-controller: fault " in log and f"({want_fault})" in log,
+                    f"{doc} example: expected controller fault {want_fault}:\n{log[-3000:]}")
+            print(f"{doc} ({kind}): exit {want_rc}, fault {want_fault}, as the example says")
+            continue
         emcy = [m for m in re.findall(r"EMCY 0x([0-9A-F]{4})", log) if m != "0000"]
         h.check(r.returncode == 0, f"{doc} example exits {r.returncode}:\n{log[-3000:]}")
         h.check(not emcy, f"{doc} example: drive EMCY {emcy}:\n{log[-3000:]}")

@@ -355,6 +355,18 @@ def step_stack(args, exclude=()):
     return total, rows, sorted(reach & indirect)
 
 
+def check_figures(figures, budgets, budgets_path, width):
+    """Prints (key, bytes, what) rows against budgets.txt's <key>_max; returns the failures."""
+    fails = []
+    print("%-*s %8s %8s  %s" % (width, "figure", "bytes", "budget", "what"))
+    for key, val, what in figures:
+        bud = budgets.get(key + "_max")
+        print("%-*s %8d %8s  %s" % (width, key, val, bud if bud is not None else "-", what))
+        if bud is not None and val > bud:
+            fails.append("%s = %d B exceeds the budget %d B (%s)" % (key, val, bud, budgets_path))
+    return fails
+
+
 def cmd_budgets(args):
     need_cross(args, args.image, args.lib[0])
     budgets = read_budgets(args.budgets)
@@ -387,12 +399,7 @@ def cmd_budgets(args):
         ("step_stack", total, "deepest stack path from ftsmc::law::step"),
         ("step_stack_small_angle", bounded, "the same without __kernel_rem_pio2f (|q| < 201 rad)"),
     ]
-    print("%-12s %8s %8s  %s" % ("figure", "bytes", "budget", "what"))
-    for key, val, what in figures:
-        bud = budgets.get(key + "_max")
-        print("%-12s %8d %8s  %s" % (key, val, bud if bud is not None else "-", what))
-        if bud is not None and val > bud:
-            fails.append("%s = %d B exceeds the budget %d B (%s)" % (key, val, bud, args.budgets))
+    fails += check_figures(figures, budgets, args.budgets, 12)
     print("\nstep stack, deepest path (frame bytes; source; objdump estimate):")
     for f, fr, src, od in rows:
         print("  %5d  %-7s %5s  %s" % (fr, src, "" if od is None else od, demangle.get(f, f)))
@@ -732,12 +739,7 @@ def cmd_footprint(args):
         ("firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
         ("cycle_stack", total, "deepest stack below ControlTask::poll() (one poll does a cycle's work)"),
     ]
-    print("%-16s %8s %8s  %s" % ("figure", "bytes", "budget", "what"))
-    for key, val, what in figures:
-        bud = budgets.get(key + "_max")
-        print("%-16s %8d %8s  %s" % (key, val, bud if bud is not None else "-", what))
-        if bud is not None and val > bud:
-            fails.append("%s = %d B exceeds the budget %d B" % (key, val, bud))
+    fails += check_figures(figures, budgets, args.budgets, 16)
     print("interrupts: " + ", ".join("%s %d B" % kv for kv in sorted(isr.items())) +
           "; a cycle preempted by the deepest: %d + %d (FP exception frame) + %d = %d B"
           % (total, EXCEPTION_FRAME_FP_BYTES, worst_isr, total + EXCEPTION_FRAME_FP_BYTES + worst_isr))
