@@ -363,9 +363,8 @@ def emcy(r):
     r = r("emcy", inj(2, kAt, "emcy", "0x1000"), []).run(rearm=True)
     r.expect_fault("emcy_received", node=2, detail=0x1000)
     n = next(i for i, (_, _, cid, _) in enumerate(r.frames) if cid == EMCY[2])
-    qs = r.first_quick_stop()
-    c = r.cycles_between(n, qs)
-    h.check(qs > n and c <= 1, f"quick stop {c} cycles after the EMCY")
+    c = r.reaction_after_frame(n)
+    h.check(c <= 1, f"quick stop {c} cycles after the EMCY")
     r.expect_rearm()
     report("drive EMCY", f"emcy_received 0x1000, quick stop {c} cycles after the EMCY")
 
@@ -375,9 +374,8 @@ def reboot(r):
     r.expect_fault("drive_not_operational", node=1, detail=0)
     n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == 0x701 and d == "00"
              and i > r.sync_index(0))
-    qs = r.first_quick_stop()
-    c = r.cycles_between(n, qs)
-    h.check(qs > n and c <= 1, f"quick stop {c} cycles after the boot-up")
+    c = r.reaction_after_frame(n)
+    h.check(c <= 1, f"quick stop {c} cycles after the boot-up")
     r.expect_rearm()
     report("drive reboots (boot-up mid-run)", f"drive_not_operational, {c} cycles after the boot-up")
 

@@ -31,14 +31,19 @@ inline volatile uint32_t g_ticks_100us = 0;
 // interrupt) shows as a changed count and the read is retried. The 32-bit
 // count (5 days at 100 us) is extended to 64 bits here (main context only).
 // 32-bit divide only: (kReload - v) / kSysclkPerUs.
+// One consistent reading of (interrupt count, down-counter).
+inline void read_systick(uint32_t& count, uint32_t& value) {
+  do {
+    count = g_ticks_100us;
+    value = *kSystCvr;
+  } while (count != g_ticks_100us);
+}
+
 class SysTickClock {
  public:
   uint64_t now_us() const {
     uint32_t t1, v;
-    do {
-      t1 = g_ticks_100us;
-      v = *kSystCvr;
-    } while (t1 != g_ticks_100us);
+    read_systick(t1, v);
     if (t1 < last_) high_ += 1u;
     last_ = t1;
     const uint64_t ticks = (static_cast<uint64_t>(high_) << 32) | t1;

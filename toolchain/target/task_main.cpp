@@ -21,18 +21,13 @@ namespace {
 
 using ftsmc::mcu::SysTickClock;
 using ftsmc::mcu::systick_start;
-using ftsmc::mcu::kSystCvr;
 using ftsmc::mcu::kReload;
-using ftsmc::mcu::g_ticks_100us;
 
 // SysTick time in SYSCLK ticks since start (count of reloads and the
 // down-counter, read as in SysTickClock).
 uint64_t systick_abs() {
   uint32_t t1, v;
-  do {
-    t1 = g_ticks_100us;
-    v = *kSystCvr;
-  } while (t1 != g_ticks_100us);
+  ftsmc::mcu::read_systick(t1, v);
   return static_cast<uint64_t>(t1) * (kReload + 1u) + (kReload - v);
 }
 
