@@ -42,6 +42,8 @@ const char* kUsage =
     "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
+    "  --spin-us N             busy-poll the socket up to N us before sleeping (0..100000; a vCPU\n"
+    "                          busy while waiting; pays only with the drives on another CPU) [0]\n"
     "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [20]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
@@ -151,6 +153,7 @@ int main(int argc, char** argv) {
   int fifo_prio = 0;
   bool want_mlockall = false;
   bool batching = true;
+  uint32_t spin_us = 0;
   auto fail = [](const std::string& m) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", m.c_str());
     return 2;
@@ -214,6 +217,9 @@ int main(int argc, char** argv) {
       if (flag == "--sdo-timeout-ms") cfg.sdo_timeout_ms = u;
       if (flag == "--feedback-timeout-ms") cfg.lockstep_feedback_timeout_ms = u;
       if (flag == "--miss-limit") cfg.feedback_miss_limit = u;
+    } else if (flag == "--spin-us") {
+      if (!cli::parse_int(value, n) || n < 0 || n > 100000) return fail("--spin-us: must be in [0, 100000]");
+      spin_us = static_cast<uint32_t>(n);
     } else if (flag == "--sched-fifo") {
       if (!cli::parse_int(value, n) || n < 1 || n > 99) return fail("--sched-fifo: priority in [1, 99]");
       fifo_prio = static_cast<int>(n);
@@ -291,7 +297,9 @@ int main(int argc, char** argv) {
           load > 70.0f ? " -- ABOVE the 70 % budget" : "");
   task.start();
   bool by_signal = false;
-  uint64_t waits = 0, wakeups = 0;  // sleeps on the socket, and those ended by a frame
+  // Waits for a frame, those that had to sleep (the spin, if any, saw
+  // nothing), and those ended by a frame.
+  uint64_t waits = 0, sleeps = 0, wakeups = 0;
   while (!task.done()) {
     if (g_stop) {
       by_signal = true;
@@ -305,7 +313,9 @@ int main(int argc, char** argv) {
     if (task.done()) break;
     if (!port.rx_pending()) {
       ++waits;
-      if (hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock)) ++wakeups;
+      bool slept = false;
+      if (hal::wait_readable_spin(port.fd(), task.next_deadline_us(), clock, spin_us, &slept)) ++wakeups;
+      if (slept) ++sleeps;
     }
   }
   // Let the quick-stop frames leave the socket before it closes.
@@ -350,7 +360,7 @@ int main(int argc, char** argv) {
         "  \"replaced_feedback\": %u, \"syncs_sent\": %u,\n"
         "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g,\n"
         "  \"sched_fifo_prio\": %d, \"mlockall\": %s, \"batched_io\": %s,\n"
-        "  \"waits\": %llu, \"wakeups_by_frame\": %llu\n}\n",
+        "  \"spin_us\": %u, \"waits\": %llu, \"sleeps\": %llu, \"wakeups_by_frame\": %llu\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
         to_string(task.state()), by_signal ? "true" : "false",
         static_cast<unsigned long long>(obs.boot_ms), run_s,
@@ -361,7 +371,8 @@ int main(int argc, char** argv) {
         static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.syncs_sent(), task.error_frames(),
         static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
         mlock_ok ? "true" : "false", batching ? "true" : "false",
-        static_cast<unsigned long long>(waits), static_cast<unsigned long long>(wakeups));
+        spin_us, static_cast<unsigned long long>(waits), static_cast<unsigned long long>(sleeps),
+        static_cast<unsigned long long>(wakeups));
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {
       std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
       if (rc == 0) rc = 1;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 
 #include "drive_io.hpp"
 #include "object_dictionary.hpp"
@@ -23,6 +24,16 @@ constexpr uint32_t kDeviceType = 0x00020192;  // CiA 402, servo drive
 constexpr uint32_t kRatedTorque_mNm = 10000;  // 0x6076: 10 N m
 constexpr uint8_t kReasonSyncLength = 8;
 constexpr uint8_t kReasonErrorReset = 0;
+
+// Bit-for-bit equality (not ==: -0.0 == 0.0, NaN != NaN; the speculative
+// result may replace step() only for the very same input bits).
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const plant::Vec2d& a, const plant::Vec2d& b) {
+  return same_bits(a[0], b[0]) && same_bits(a[1], b[1]);
+}
+bool same_bits(const plant::TwoLinkPlant::State& a, const plant::TwoLinkPlant::State& b) {
+  return same_bits(a.q_rad, b.q_rad) && same_bits(a.dq_radps, b.dq_radps) && same_bits(a.t_s, b.t_s);
+}
 }  // namespace
 
 DriveSim::DriveSim(hal::CanPortInterface& port, const DriveConfig& cfg, Log log)
@@ -305,6 +316,36 @@ void DriveSim::on_nmt(NmtCommand c, uint8_t target, uint64_t now_us) {
   log(b);
 }
 
+void DriveSim::step_plant(double dt, const plant::Vec2d& u) {
+  if (spec_valid_) {
+    spec_valid_ = false;
+    if (same_bits(spec_dt_, dt) && same_bits(spec_u_, u) && same_bits(spec_from_, plant_.state())) {
+      plant_.set_state(spec_to_);
+      ++spec_hits_;
+      return;
+    }
+    ++spec_misses_;
+  }
+  plant_.step(dt, u);
+}
+
+bool DriveSim::speculate() {
+  if (!spec_due_) return false;
+  spec_due_ = false;
+  // The conditions under which the next SYNC integrates (on_sync, step 1),
+  // as they stand now; re-checked there, with the inputs.
+  const bool enabled = d_[0].cia402.torque_enabled() && d_[1].cia402.torque_enabled();
+  if (!cfg_.lockstep || !cfg_.speculate || !enabled || !started_) return false;
+  plant::TwoLinkPlant p = plant_;
+  spec_from_ = p.state();
+  spec_u_ = {d_[0].applied_Nm, d_[1].applied_Nm};
+  spec_dt_ = 1.0 / cfg_.rate_hz;  // on_sync's lockstep dt, the same expression
+  p.step(spec_dt_, spec_u_);
+  spec_to_ = p.state();
+  spec_valid_ = true;
+  return true;
+}
+
 void DriveSim::on_sync(uint64_t now_us) {
   ++syncs_;
   const bool enabled = d_[0].cia402.torque_enabled() && d_[1].cia402.torque_enabled();
@@ -316,9 +357,10 @@ void DriveSim::on_sync(uint64_t now_us) {
       const double max_dt = 10.0 / cfg_.rate_hz;  // a stalled host must not explode the RK4
       if (dt > max_dt) dt = max_dt;
     }
-    plant_.step(dt, {d_[0].applied_Nm, d_[1].applied_Nm});
+    step_plant(dt, {d_[0].applied_Nm, d_[1].applied_Nm});
     ++steps_;
   }
+  spec_valid_ = false;  // it was for the period that ended at this SYNC
   if (enabled && !started_) {
     started_ = true;
     // The time watchdog runs from the first cyclic SYNC, not from the SDO
@@ -375,6 +417,7 @@ void DriveSim::on_sync(uint64_t now_us) {
       d.applied_Nm = 0.0;
     }
   }
+  spec_due_ = true;
 }
 
 void DriveSim::service(uint64_t now_us) {

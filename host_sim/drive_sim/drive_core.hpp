@@ -57,6 +57,9 @@ struct DriveConfig {
   // then sends its boot-up (real drives take 50-300 ms). 0 = at once.
   uint32_t boot_delay_ms = 0;
   WireUnits wire = kDefaultWireUnits;
+  // Lockstep only: integrate the next period ahead of its SYNC
+  // (DriveSim::speculate); off = integrate at the SYNC (for benchmarks).
+  bool speculate = true;
   plant::TwoLinkPlant::Params plant = plant::TwoLinkPlant::Params::from(kPaperTrueModel);
   plant::TwoLinkPlant::State x0 = plant::TwoLinkPlant::paper_initial_state();
 };
@@ -89,6 +92,26 @@ class DriveSim {
   int index_of_node(uint8_t node) const { return index_of(node); }
   // Applied torque over the current period.
   double applied_Nm(int i) const { return d_[i].applied_Nm; }
+
+  // Lockstep: integrates the period that the next SYNC will end, now, from
+  // the plant's state and the torques that the last SYNC applied (in
+  // lockstep dt is fixed, so both are known as soon as on_sync returns).
+  // The caller runs it once the SYNC's frames have left (ftsmc-drive-sim:
+  // after port.flush()), so the RK4 overlaps the controller's cycle instead
+  // of delaying the next TPDO1. At the next SYNC the result replaces
+  // plant().step() only if the inputs that step would get are bit for bit
+  // the ones integrated here (state incl. t, both torques, dt); anything
+  // that changed them in between (quick stop, fault, reset, an SDO) makes
+  // the SYNC integrate as without speculation. step() is a pure function of
+  // (params, state, dt, torques), so the trajectory is the same bit for bit
+  // (unit test DriveSpeculation.*, HilLockstepRunEqualsFtsmcSimBitForBit).
+  // Returns true when it integrated; a no-op in real time, with
+  // DriveConfig::speculate off, before the plant has started, while a drive
+  // is not enabled, and when it already ran since the last SYNC.
+  bool speculate();
+  // Speculative periods used at their SYNC / thrown away (inputs changed).
+  uint64_t speculation_hits() const { return spec_hits_; }
+  uint64_t speculation_misses() const { return spec_misses_; }
 
  private:
   struct Drive {
@@ -132,6 +155,9 @@ class DriveSim {
 
   void send(const hal::CanFrame& f);
   void log(const std::string& s);
+  // Advances the plant by dt with u: the speculative result if its inputs
+  // match bit for bit, else plant_.step().
+  void step_plant(double dt, const plant::Vec2d& u);
   void on_sync(uint64_t now_us);
   void on_nmt(canopen::NmtCommand c, uint8_t target, uint64_t now_us);
   void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);
@@ -155,6 +181,16 @@ class DriveSim {
   uint64_t syncs_ = 0;
   uint64_t steps_ = 0;
   uint32_t emcy_sent_ = 0;
+  // speculate(): may run once after each SYNC; the period it integrated
+  // (inputs and result).
+  bool spec_due_ = false;
+  bool spec_valid_ = false;
+  plant::TwoLinkPlant::State spec_from_;
+  plant::Vec2d spec_u_{0.0, 0.0};
+  double spec_dt_ = 0.0;
+  plant::TwoLinkPlant::State spec_to_;
+  uint64_t spec_hits_ = 0;
+  uint64_t spec_misses_ = 0;
 };
 
 }  // namespace ftsmc::drive

@@ -41,6 +41,9 @@ const char* kUsage =
     "  --max-runtime S           exit after S seconds (safety net for tests) [0 = never]\n"
     "  --exit-on-stop            exit (status 3) once both drives have quick-stopped or faulted after running\n"
     "  --no-batch                one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
+    "  --no-speculate            lockstep: integrate the plant at the SYNC, not ahead of it (for benchmarks)\n"
+    "  --spin-us N               busy-poll the socket up to N us before sleeping (a vCPU busy while\n"
+    "                            waiting; pays only with the controller on another CPU) [0]\n"
     "  --inject NODE:CYCLE:KIND[:ARG]  fault injection on the TX path (repeatable; host_sim/drive_sim/inject.hpp):\n"
     "                            drop[:N] delay:D dup dlc:L garbage jump:COUNTS cobid:NODE hbstop emcy:CODE\n"
     "                            reboot preop sdo-silent exit; CYCLE = index of the node's TPDO1\n"
@@ -72,6 +75,7 @@ int main(int argc, char** argv) {
   double max_runtime_s = 0.0;
   bool exit_on_stop = false;
   bool batching = true;
+  uint32_t spin_us = 0;
   bool sync_period_set = false;
   std::vector<drive::FaultSpec> faults;
   uint32_t seed = 1;
@@ -177,6 +181,12 @@ int main(int argc, char** argv) {
       exit_on_stop = true;
     } else if (f == "--no-batch") {
       batching = false;
+    } else if (f == "--no-speculate") {
+      cfg.speculate = false;
+    } else if (f == "--spin-us") {
+      const char* v = need("us");
+      if (!parse_u32(v, u) || u > 100000) bad(v);
+      spin_us = u;
     } else {
       std::fprintf(stderr, "ftsmc-drive-sim: unknown flag '%s' (see --help)\n", f.c_str());
       return 2;
@@ -237,6 +247,10 @@ int main(int argc, char** argv) {
       std::_Exit(4);
     }
     port.flush();
+    // Lockstep: the next period's RK4 now, while the controller works on
+    // the TPDO1s just sent (DriveSim::speculate); its RPDO1s and SYNC queue
+    // meanwhile and are read in one go.
+    sim.speculate();
     const bool running = sim.state(0) == canopen::DriveState::kOperationEnabled &&
                          sim.state(1) == canopen::DriveState::kOperationEnabled && sim.steps() > 0;
     if (running) was_running = true;
@@ -246,14 +260,17 @@ int main(int argc, char** argv) {
       rc = 3;
       break;
     }
-    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), clock.now_us() + 1000, clock);
+    if (!port.rx_pending()) hal::wait_readable_spin(port.fd(), clock.now_us() + 1000, clock, spin_us);
   }
   char b[256];
   const auto& x = sim.plant().state();
   std::snprintf(b, sizeof b,
-                "exit: syncs=%llu steps=%llu emcy=%u node%u=%s node%u=%s t=%.6f q=[%.6f, %.6f]",
+                "exit: syncs=%llu steps=%llu (speculated %llu, redone %llu) emcy=%u node%u=%s node%u=%s "
+                "t=%.6f q=[%.6f, %.6f]",
                 static_cast<unsigned long long>(sim.syncs()),
-                static_cast<unsigned long long>(sim.steps()), sim.emcy_sent(), cfg.node_id[0],
+                static_cast<unsigned long long>(sim.steps()),
+                static_cast<unsigned long long>(sim.speculation_hits()),
+                static_cast<unsigned long long>(sim.speculation_misses()), sim.emcy_sent(), cfg.node_id[0],
                 canopen::to_string(sim.state(0)), cfg.node_id[1], canopen::to_string(sim.state(1)),
                 x.t_s, x.q_rad[0], x.q_rad[1]);
   log(b);

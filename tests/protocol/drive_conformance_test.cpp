@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstring>
+#include <memory>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -46,6 +48,7 @@ struct Master {
     const uint64_t end = now_us + us;
     do {
       sim->poll(now_us);
+      if (speculate) sim->speculate();  // as ftsmc-drive-sim's loop, after the flush
       hal::CanFrame f;
       while (bus.port(0).receive(f) == hal::CanStatus::kOk) rx.push_back(f);
       now_us += 100;
@@ -121,6 +124,7 @@ struct Master {
   std::unique_ptr<drive::DriveSim> sim;
   uint64_t now_us = 0;
   std::vector<hal::CanFrame> rx;
+  bool speculate = false;
 };
 
 // ---- a minimal EDS (CiA 306) reader: sections of key=value.
@@ -319,6 +323,105 @@ TEST(DriveConformance, SyncCounterIsAcceptedOnceTheOverflowValueIsConfigured) {
   m.send(encode_sync());  // now a SYNC without counter is the mismatch
   ASSERT_EQ(m.emcys_from(1, from).size(), 1u);
   EXPECT_EQ(m.emcys_from(1, from)[0].error_code, 0x8240);
+}
+
+// ---- lockstep speculation (DriveSim::speculate): the period integrated
+// ahead of its SYNC replaces the SYNC's own step only for the same inputs.
+
+bool same_bits(const plant::TwoLinkPlant::State& a, const plant::TwoLinkPlant::State& b) {
+  return std::memcmp(a.q_rad.data(), b.q_rad.data(), sizeof a.q_rad) == 0 &&
+         std::memcmp(a.dq_radps.data(), b.dq_radps.data(), sizeof a.dq_radps) == 0 &&
+         std::memcmp(&a.t_s, &b.t_s, sizeof a.t_s) == 0;
+}
+
+// Two drive sims, one speculating and one not, fed the same frames.
+struct SpeculationPair {
+  SpeculationPair() {
+    drive::DriveConfig off;
+    off.speculate = false;
+    plain = std::make_unique<Master>(off);
+    spec = std::make_unique<Master>();
+    spec->speculate = true;
+    for (Master* m : {plain.get(), spec.get()}) {
+      for (uint8_t n : {1, 2}) m->enable(n);
+    }
+  }
+  void send(const hal::CanFrame& f) {
+    plain->send(f);
+    spec->send(f);
+  }
+  // One controller cycle: both RPDO1s (CST torque, enable operation), then
+  // the SYNC that ends the period.
+  void cycle(int16_t raw1, int16_t raw2) {
+    send(encode_rpdo1(1, CommandPdo{raw1, kCwEnableOperation}));
+    send(encode_rpdo1(2, CommandPdo{raw2, kCwEnableOperation}));
+    send(encode_sync());
+  }
+  std::unique_ptr<Master> plain, spec;
+};
+
+TEST(DriveSpeculation, LockstepTrajectoryWithSpeculationEqualsTheOneWithoutBitForBit) {
+  SpeculationPair p;
+  constexpr int kCycles = 300;
+  for (int k = 0; k < kCycles; ++k) {
+    // Torques that change every cycle (a speculation that used the torque
+    // of the wrong period would drift from the reference at once).
+    p.cycle(static_cast<int16_t>(500 + 37 * (k % 50)), static_cast<int16_t>(-300 + 23 * (k % 40)));
+    ASSERT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state()))
+        << "cycle " << k << ": q1 " << p.spec->sim->plant().state().q_rad[0] << " vs "
+        << p.plain->sim->plant().state().q_rad[0];
+  }
+  EXPECT_GT(p.plain->sim->plant().state().t_s, 0.25) << "the plant ran";
+  EXPECT_EQ(p.plain->sim->speculation_hits() + p.plain->sim->speculation_misses(), 0u)
+      << "--no-speculate integrates at the SYNC";
+  // The first SYNC starts the plant (no step; the speculation after it
+  // integrates the first period): every later SYNC takes the speculated
+  // period, none integrates itself.
+  EXPECT_EQ(p.spec->sim->steps(), static_cast<uint64_t>(kCycles - 1));
+  EXPECT_EQ(p.spec->sim->speculation_hits(), static_cast<uint64_t>(kCycles - 1));
+  EXPECT_EQ(p.spec->sim->speculation_misses(), 0u);
+}
+
+TEST(DriveSpeculation, ATorqueChangedBetweenSpeculationAndSyncIsIntegratedNotTheSpeculatedOne) {
+  SpeculationPair p;
+  for (int k = 0; k < 5; ++k) p.cycle(2000, -1500);
+  ASSERT_GE(p.spec->sim->speculation_hits(), 3u);
+  // After the speculation for the next period: drive 1 quick-stops (its
+  // applied torque drops to 0) and is enabled again before the SYNC, so
+  // that SYNC integrates with the new torque (0 on joint 1), not with the
+  // speculated 2000 raw.
+  p.send(encode_nmt(NmtCommand::kEnterPreOperational, 1));
+  ASSERT_EQ(p.spec->sim->applied_Nm(0), 0.0);
+  for (Master* m : {p.plain.get(), p.spec.get()}) {
+    m->write_ok(1, kObjControlword, 0, kCwDisableVoltage, 2);
+    m->enable(1);
+  }
+  const uint64_t misses = p.spec->sim->speculation_misses();
+  const uint64_t steps = p.spec->sim->steps();
+  p.send(encode_sync());
+  EXPECT_EQ(p.spec->sim->steps(), steps + 1) << "both enabled again: the SYNC integrates";
+  EXPECT_EQ(p.spec->sim->speculation_misses(), misses + 1) << "the speculated period was thrown away";
+  EXPECT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state()));
+  for (int k = 0; k < 20; ++k) {
+    p.cycle(1000, 800);
+    ASSERT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state())) << k;
+  }
+  EXPECT_EQ(p.spec->sim->speculation_misses(), misses + 1);
+}
+
+TEST(DriveSpeculation, RealTimeDrivesDoNotSpeculate) {
+  drive::DriveConfig c;
+  c.lockstep = false;
+  Master m(c);
+  m.speculate = true;
+  m.enable(1);
+  m.enable(2);
+  for (int k = 0; k < 5; ++k) {
+    m.send(encode_sync());
+    EXPECT_FALSE(m.sim->speculate());
+  }
+  EXPECT_GT(m.sim->steps(), 0u);
+  EXPECT_EQ(m.sim->speculation_hits() + m.sim->speculation_misses(), 0u);
 }
 
 // Every object of the EDS, over SDO, on both nodes: it exists, its size

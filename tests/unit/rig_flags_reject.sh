@@ -2,7 +2,8 @@
 # The rig's issue-8 flags reject invalid values before touching CAN: exit 2
 # and a message naming the flag. ftsmc-controller --telemetry-divider below 8
 # (the bus budget) or negative; ftsmc-drive-sim --boot-delay-ms not a number
-# or above 10 s. Valid values are not rejected as usage errors (exit != 2).
+# or above 10 s. --spin-us (both tools, issue 9) not a number, negative or
+# above 100000. Valid values are not rejected as usage errors (exit != 2).
 set -u
 ctrl=$1 drive=$2
 fail=0
@@ -24,4 +25,12 @@ expect ok --telemetry-divider "$ctrl" --telemetry-divider 0
 expect 2 --boot-delay-ms "$drive" --boot-delay-ms x
 expect 2 --boot-delay-ms "$drive" --boot-delay-ms 10001
 expect ok --boot-delay-ms "$drive" --boot-delay-ms 300 --max-runtime 0.1
+for tool in "$ctrl" "$drive"; do
+  expect 2 --spin-us "$tool" --spin-us x
+  expect 2 --spin-us "$tool" --spin-us -1
+  expect 2 --spin-us "$tool" --spin-us 100001
+done
+expect ok --spin-us "$ctrl" --spin-us 200
+expect ok --spin-us "$drive" --spin-us 200 --max-runtime 0.1
+expect ok --no-speculate "$drive" --no-speculate --max-runtime 0.1
 exit $fail

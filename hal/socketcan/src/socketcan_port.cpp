@@ -279,4 +279,28 @@ bool wait_readable_until(int fd, uint64_t deadline_us, const PosixMonotonicClock
   return r > 0 && (p.revents & POLLIN) != 0;
 }
 
+bool wait_readable_spin(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock,
+                        uint32_t spin_us, bool* slept) {
+  if (slept) *slept = false;
+  if (spin_us > 0) {
+    const uint64_t start = clock.now_us();
+    uint64_t end = start + spin_us;
+    if (end > deadline_us) end = deadline_us;
+    pollfd p{};
+    p.fd = fd;
+    p.events = POLLIN;
+    const timespec zero{};
+    for (uint64_t now = start;; now = clock.now_us()) {
+      p.revents = 0;
+      const int r = ppoll(&p, 1, &zero, nullptr);
+      if (r > 0 && (p.revents & POLLIN) != 0) return true;
+      if (r < 0 && errno == EINTR) return false;
+      if (now >= end) break;
+    }
+    if (clock.now_us() >= deadline_us) return false;
+  }
+  if (slept) *slept = true;
+  return wait_readable_until(fd, deadline_us, clock);
+}
+
 }  // namespace ftsmc::hal

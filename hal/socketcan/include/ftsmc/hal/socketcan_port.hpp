@@ -108,4 +108,19 @@ class PosixMonotonicClock {
 // returns false (the caller re-checks its stop flag).
 bool wait_readable_until(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock);
 
+// As above, but first busy-polls the fd (ppoll with a zero timeout) for up
+// to `spin_us` before it sleeps (`--spin-us` of the rig's tools). In the VM
+// a sleeping process is woken by an IPI to its vCPU, which TCG turns into a
+// host thread wake-up: tens of microseconds, more than a lockstep cycle's
+// work. Spinning keeps the vCPU running, so a frame that comes within
+// spin_us is seen without that wake-up. The cost: the vCPU (and the host
+// thread behind it) is busy for up to spin_us per wait, and on one CPU a
+// spinning waiter keeps the peer it waits for off the CPU until the spin
+// ends (under SCHED_FIFO the peer of the same priority cannot run at all
+// during it), so spinning pays only when the two sides run on different
+// CPUs. spin_us = 0 is wait_readable_until. `slept` (optional) says whether
+// it had to sleep (the spin did not see a frame).
+bool wait_readable_spin(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock,
+                        uint32_t spin_us, bool* slept = nullptr);
+
 }  // namespace ftsmc::hal
