@@ -1,12 +1,14 @@
 #include "two_link_plant.hpp"
 
 #include <cmath>
+#include <cstring>
 
 namespace ftsmc::plant {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 }  // namespace
 
 TwoLinkPlant::Params TwoLinkPlant::Params::from(const TwoLinkParams& p, bool disturbance) {
@@ -53,8 +55,12 @@ Vec2d TwoLinkPlant::disturbance(double t_s) const {
 
 Vec2d TwoLinkPlant::acceleration(double t_s, const Vec2d& q, const Vec2d& dq,
                                  const Vec2d& u_Nm) const {
+  return acceleration_with(disturbance(t_s), q, dq, u_Nm);
+}
+
+Vec2d TwoLinkPlant::acceleration_with(const Vec2d& ud, const Vec2d& q, const Vec2d& dq,
+                                      const Vec2d& u_Nm) const {
   const Terms t = terms(q, dq);
-  const Vec2d ud = disturbance(t_s);
   const double r0 = u_Nm[0] + ud[0] - t.Cdq[0] - t.G[0] - p_.friction_Nms * dq[0];
   const double r1 = u_Nm[1] + ud[1] - t.Cdq[1] - t.G[1] - p_.friction_Nms * dq[1];
   // M is positive definite for positive masses and lengths: det > 0.
@@ -66,20 +72,33 @@ void TwoLinkPlant::step(double dt_s, const Vec2d& u_Nm) {
   const uint32_t n = p_.substeps == 0 ? 1 : p_.substeps;
   const double h = dt_s / static_cast<double>(n);
   const double t0 = s_.t_s;
+  // u_d(t) is a pure function of t: k2 and k3 share their time, and the end
+  // of one sub-step is often (not always: t0 + k h + h vs t0 + (k + 1) h)
+  // the start of the next. Each is computed once per distinct time, compared
+  // bit for bit, so the result is the same as calling disturbance() at each
+  // of the four evaluations (two libm sin per call; docs/benchmarks.md).
+  double ud_end_t = 0.0;
+  Vec2d ud_end{0.0, 0.0};
+  bool have_end = false;
   for (uint32_t k = 0; k < n; ++k) {
     const double t = t0 + static_cast<double>(k) * h;
     const Vec2d q = s_.q_rad, dq = s_.dq_radps;
     auto add = [](const Vec2d& a, const Vec2d& b, double s) {
       return Vec2d{a[0] + s * b[0], a[1] + s * b[1]};
     };
+    const Vec2d ud_t = have_end && same_bits(ud_end_t, t) ? ud_end : disturbance(t);
+    const Vec2d ud_mid = disturbance(t + h / 2);
+    ud_end_t = t + h;
+    ud_end = disturbance(ud_end_t);
+    have_end = true;
     const Vec2d k1q = dq;
-    const Vec2d k1v = acceleration(t, q, dq, u_Nm);
+    const Vec2d k1v = acceleration_with(ud_t, q, dq, u_Nm);
     const Vec2d k2q = add(dq, k1v, h / 2);
-    const Vec2d k2v = acceleration(t + h / 2, add(q, k1q, h / 2), k2q, u_Nm);
+    const Vec2d k2v = acceleration_with(ud_mid, add(q, k1q, h / 2), k2q, u_Nm);
     const Vec2d k3q = add(dq, k2v, h / 2);
-    const Vec2d k3v = acceleration(t + h / 2, add(q, k2q, h / 2), k3q, u_Nm);
+    const Vec2d k3v = acceleration_with(ud_mid, add(q, k2q, h / 2), k3q, u_Nm);
     const Vec2d k4q = add(dq, k3v, h);
-    const Vec2d k4v = acceleration(t + h, add(q, k3q, h), k4q, u_Nm);
+    const Vec2d k4v = acceleration_with(ud_end, add(q, k3q, h), k4q, u_Nm);
     for (int i = 0; i < 2; ++i) {
       s_.q_rad[i] = q[i] + h / 6.0 * (k1q[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i]);
       s_.dq_radps[i] = dq[i] + h / 6.0 * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i]);

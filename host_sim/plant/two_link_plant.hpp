@@ -74,6 +74,9 @@ class TwoLinkPlant {
   double energy_J() const;  // kinetic + potential
 
  private:
+  // acceleration() with u_d given (step() computes it once per distinct time).
+  Vec2d acceleration_with(const Vec2d& ud, const Vec2d& q, const Vec2d& dq, const Vec2d& u_Nm) const;
+
   Params p_;
   State s_;
 };

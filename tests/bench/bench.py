@@ -199,8 +199,11 @@ def report_md(r):
         L.append("")
         L.append("| configuration | cycles/s, median (runs) | controller sleeps per cycle | guest CPU us per cycle (both processes) |")
         L.append("|---|---|---|---|")
-        for cfg, label in (("unbatched", "before: one syscall per frame (`--no-batch`)"),
-                           ("batched", "as shipped: recvmmsg/sendmmsg, a cycle's frames in one call"),
+        spin = vm.get("spin_us")
+        for cfg, label in (("unbatched", "before: one syscall per frame, plant at the SYNC (`--no-batch`, drive `--no-speculate`)"),
+                           ("batched_nospec", "before: recvmmsg/sendmmsg, plant at the SYNC (drive `--no-speculate`)"),
+                           ("batched", "as shipped: batched, the drive integrates the next period while the controller computes"),
+                           ("spin", f"as shipped + `--spin-us {spin}` on both (busy-poll before sleeping)"),
                            ("pinned_fifo", "as shipped, both on CPU 0 under SCHED_FIFO (`taskset -c 0 chrt -f 10`)")):
             L.append(f"| {label} | {fmt(vm.get(f'lockstep_{cfg}_cycles_per_s'))} "
                      f"({', '.join(str(x) for x in vm.get(f'lockstep_{cfg}_cycles_per_s_runs', []))}) | "
@@ -340,7 +343,7 @@ def main():
         # The headline: the fastest configuration's median (how to run the
         # rig in the VM: docs/hil.md).
         best = max(((r["vm"].get(f"lockstep_{c}_cycles_per_s") or 0, c)
-                    for c in ("batched", "unbatched", "pinned_fifo")))
+                    for c in ("unbatched", "batched_nospec", "batched", "spin", "pinned_fifo")))
         r["lockstep_cycles_per_s"] = best[0] or None
         r["lockstep_cycles_per_s_config"] = best[1]
     r["load_end"] = os.getloadavg()[0]

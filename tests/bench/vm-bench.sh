@@ -9,11 +9,21 @@
 #   --smoke  a few hundred cycles of each (HilBenchRigSmoke: the script
 #            cannot rot); the figures then mean nothing.
 # Configurations, interleaved run by run so that load changes hit all:
-#   batched      the tools as shipped: recvmmsg/sendmmsg, one wake-up per
-#                cycle and side (hal/socketcan)
-#   unbatched    --no-batch on both: one syscall per frame (before)
-#   pinned_fifo  batched, both on CPU 0 under SCHED_FIFO 10: each wake-up is
-#                a switch on the same vCPU, not an IPI to another host thread
+#   unbatched    --no-batch on both, --no-speculate on the drive sim: one
+#                syscall per frame, the plant integrated at the SYNC (before
+#                both)
+#   batched_nospec  recvmmsg/sendmmsg (hal/socketcan), the plant integrated
+#                at the SYNC (--no-speculate: before the speculation)
+#   batched      the tools as shipped: batched, and the drive sim integrates
+#                the next period while the controller computes
+#                (DriveSim::speculate)
+#   spin         as shipped plus --spin-us $SPIN_US on both: each side
+#                busy-polls its socket before it sleeps, so a frame does not
+#                have to wake a halted vCPU (costs a busy vCPU per side while
+#                waiting; docs/hil.md)
+#   pinned_fifo  as shipped, both on CPU 0 under SCHED_FIFO 10: each wake-up
+#                is a switch on the same vCPU, not an IPI to another host
+#                thread
 set -uo pipefail
 build=$1 out=$2 smoke=${3:-}
 if [ -z "${FTSMC_CAN_IFACE:-}" ]; then
@@ -28,6 +38,7 @@ rm -rf "$work"; mkdir -p "$work"
 runs=$work/runs.jsonl
 : > "$runs"
 LAW=(--v 19.5 --ntsmc-layer bumpless --eps 0.01 --layer-dt 0.004)
+SPIN_US=${FTSMC_BENCH_SPIN_US:-1000}
 if [ "$smoke" = --smoke ]; then
   ls_dur=0.2 ls_runs=1 st_dur=0.1 rt_dur=0.3 mb_time=0.01
 else
@@ -70,8 +81,10 @@ echo "vm-bench: $(nproc) vCPUs, $(grep -m1 'model name' /proc/cpuinfo | cut -d: 
 
 for i in $(seq "$ls_runs"); do
   LS=(--lockstep --duration "$ls_dur" --feedback-timeout-ms 10000)
+  run lockstep batched_nospec "ls-n$i" "" "" --lockstep --no-speculate -- "${LS[@]}"
   run lockstep batched "ls-b$i" "" "" --lockstep -- "${LS[@]}"
-  run lockstep unbatched "ls-u$i" "" "" --lockstep --no-batch -- "${LS[@]}" --no-batch
+  run lockstep spin "ls-s$i" "" "" --lockstep --spin-us "$SPIN_US" -- "${LS[@]}" --spin-us "$SPIN_US"
+  run lockstep unbatched "ls-u$i" "" "" --lockstep --no-batch --no-speculate -- "${LS[@]}" --no-batch
   run lockstep pinned_fifo "ls-p$i" "taskset -c 0 chrt -f 10" "taskset -c 0 chrt -f 10" --lockstep -- "${LS[@]}"
 done
 
@@ -92,9 +105,9 @@ run realtime unbatched rt-u "" "" --no-batch -- "${RT[@]}" --no-batch
 run realtime batched rt-b "" "" -- "${RT[@]}"
 run realtime fifo_mlockall rt-f "" "chrt -f 50" -- "${RT[@]}" --sched-fifo 50 --mlockall
 
-/usr/bin/python3 - "$work" "$out" <<'PY'
+/usr/bin/python3 - "$work" "$out" "$SPIN_US" <<'PY'
 import json, re, statistics, sys
-work, out = sys.argv[1:]
+work, out = sys.argv[1:3]
 def record(tag, kind, config, load, rc):
     def t(name):
         try:
@@ -109,9 +122,16 @@ def record(tag, kind, config, load, rc):
                  deadline_misses=d["deadline_misses"], late_cycles=d["late_cycles"],
                  incomplete_cycles=d["incomplete_cycles"], missed_ticks=d["missed_ticks"],
                  sched_fifo_prio=d.get("sched_fifo_prio", 0), mlockall=d.get("mlockall", False),
-                 fault=d["fault"]["name"], waits=d.get("waits"), wakeups_by_frame=d.get("wakeups_by_frame"))
+                 fault=d["fault"]["name"], waits=d.get("waits"), sleeps=d.get("sleeps", d.get("waits")),
+                 wakeups_by_frame=d.get("wakeups_by_frame"), spin_us=d.get("spin_us", 0))
     except Exception as e:
         r["error"] = str(e)
+    try:
+        m = re.search(r"speculated (\d+), redone (\d+)", open(f"{work}/{tag}-drive.log").read())
+        if m:
+            r["drive_speculated"], r["drive_redone"] = int(m.group(1)), int(m.group(2))
+    except OSError:
+        pass
     r["ctrl_rss_kB"], r["ctrl_cpu_s"] = t("ctrl")
     r["drive_rss_kB"], r["drive_cpu_s"] = t("drive")
     return r
@@ -128,7 +148,8 @@ def strace_counts(path):
     return c
 res = {"runs": runs, "load1_start": runs[0]["load1"] if runs else None,
        "load1_end": float(open("/proc/loadavg").read().split()[0])}
-for cfg in ("batched", "unbatched", "pinned_fifo"):
+res["spin_us"] = int(sys.argv[3])
+for cfg in ("unbatched", "batched_nospec", "batched", "spin", "pinned_fifo"):
     rs = [r for r in runs if r["kind"] == "lockstep" and r["config"] == cfg and r.get("rc") == 0]
     rates = [r["cycles"] / r["run_s"] for r in rs if r.get("run_s")]
     cpu = [(r["ctrl_cpu_s"] + r["drive_cpu_s"]) / r["cycles"] * 1e6 for r in rs
@@ -136,8 +157,12 @@ for cfg in ("batched", "unbatched", "pinned_fifo"):
     res[f"lockstep_{cfg}_cycles_per_s"] = statistics.median(rates) if rates else None
     res[f"lockstep_{cfg}_cycles_per_s_runs"] = [round(x) for x in rates]
     res[f"lockstep_{cfg}_cpu_us_per_cycle"] = statistics.median(cpu) if cpu else None
-    wk = [r["waits"] / r["cycles"] for r in rs if r.get("waits") is not None and r.get("cycles")]
+    wk = [r["sleeps"] / r["cycles"] for r in rs if r.get("sleeps") is not None and r.get("cycles")]
     res[f"lockstep_{cfg}_controller_sleeps_per_cycle"] = statistics.median(wk) if wk else None
+    # Plant periods the drive sim took from its speculation, of all it integrated.
+    sp = [(r["drive_speculated"], r["drive_redone"]) for r in rs if "drive_speculated" in r]
+    res[f"lockstep_{cfg}_drive_speculated_periods"] = [a for a, b in sp]
+    res[f"lockstep_{cfg}_drive_redone_periods"] = [b for a, b in sp]
 for cfg in ("batched", "unbatched"):
     r = next((r for r in runs if r["kind"] == "strace" and r["config"] == cfg), None)
     n = r.get("cycles") if r else None
@@ -172,6 +197,7 @@ except Exception:
 json.dump(res, open(out, "w"), indent=1)
 print(json.dumps({k: v for k, v in res.items() if k != "runs"}, indent=1))
 need = ["lockstep_batched_cycles_per_s", "lockstep_unbatched_cycles_per_s",
+        "lockstep_batched_nospec_cycles_per_s", "lockstep_spin_cycles_per_s",
         "lockstep_pinned_fifo_cycles_per_s", "realtime_batched", "peak_rss_ctrl_kB",
         "peak_rss_drive_kB", "syscalls_per_cycle_batched_ctrl", "vm_micro_ns"]
 missing = [k for k in need if not res.get(k)]
