@@ -9,8 +9,15 @@ The paper's parameters diverge under a one-sample delay (ftsmc-sim reports
 error_out_of_range near t = 2.54 s): the controller then latches law_fault
 at that very cycle and stops, so its CSV is compared as a prefix and its
 fault cycle must equal ftsmc-sim's first_fault_sample.
+
+The drive sim integrates each period ahead of its SYNC (DriveSim::speculate):
+every scenario checks from the drive's exit line that the speculated
+periods were the ones used (so the identity covers that path), and the bus
+tuning runs a second time with --spin-us on both tools (the fastest
+configuration in the VM, docs/benchmarks.md): timing must not change a bit.
 usage: hil_lockstep.py BIN_DIR OUT_DIR
 """
+import re
 import os
 import sys
 
@@ -31,19 +38,21 @@ def main():
     # defaults are the bus tuning (ftsmc-sim's are the paper's): the "bus"
     # scenario gives the controller no law flag at all, so its bit-identity
     # with ftsmc-sim run with the bus tuning proves the controller's defaults.
-    for tag, claw, slaw in (("paper", ["--paper-params"], []),
-                            ("v20", ["--paper-params", "--v", "20"], ["--v", "20"]),
-                            ("bus", [], BUS_TUNING)):
-        scenario(bin_dir, out, ifname, tag, claw, slaw)
+    spin = ["--spin-us", "1000"]
+    for tag, claw, slaw, extra in (("paper", ["--paper-params"], [], []),
+                                   ("v20", ["--paper-params", "--v", "20"], ["--v", "20"], []),
+                                   ("bus", [], BUS_TUNING, []),
+                                   ("bus-spin", [], BUS_TUNING, spin)):
+        scenario(bin_dir, out, ifname, tag, claw, slaw, extra)
 
 
-def scenario(bin_dir, out, ifname, tag, claw, law):
+def scenario(bin_dir, out, ifname, tag, claw, law, extra):
     dump = h.candump(f"lockstep-{tag}-candump", out, ifname)
     # Drive-side limits wide open: the comparison is about the loop, and
     # ftsmc-sim has no drive limits.
     drive = h.Proc(f"lockstep-{tag}-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
                                       "--lockstep", "--position-limit", "1000", "--velocity-limit",
-                                      "1000", "--max-runtime", "400"], out)
+                                      "1000", "--max-runtime", "400", *extra], out)
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
         bus_csv, bus_json = f"{out}/lockstep-{tag}-bus.csv", f"{out}/lockstep-{tag}-bus.json"
@@ -53,12 +62,21 @@ def scenario(bin_dir, out, ifname, tag, claw, law):
                                                # as missed (default 200 ms; a miss breaks the
                                                # bit-identity this test is about)
                                                "--feedback-timeout-ms", "5000", "--csv",
-                                               bus_csv, "--summary-json", bus_json, *claw], out)
+                                               bus_csv, "--summary-json", bus_json, *claw, *extra], out)
         rc = ctrl.wait(300)
         h.check(rc is not None, "controller did not finish in 300 s")
     finally:
         drive.stop()
         dump.stop()
+    # exit: syncs=N steps=S (speculated A, redone B): every period was
+    # integrated ahead (the first right after the SYNC that started the
+    # plant) and none redone (nothing changes the inputs mid-period here).
+    m = re.search(r"steps=(\d+) \(speculated (\d+), redone (\d+)\)", drive.text())
+    h.check(m is not None, "no exit line with the speculation counts from the drive sim:\n" + drive.text()[-2000:])
+    steps, spec, redone = (int(x) for x in m.groups())
+    print(f"drive sim: {steps} plant periods, {spec} speculated, {redone} redone")
+    h.check(steps > 0 and spec == steps and redone == 0,
+            f"speculation not used for every period: steps {steps}, speculated {spec}, redone {redone}")
     sim_csv, sim_json = f"{out}/lockstep-{tag}-sim.csv", f"{out}/lockstep-{tag}-sim.json"
     r = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 10 --csv {sim_csv} "
                   f"--summary-json {sim_json} {' '.join(law)} > {out}/lockstep-{tag}-sim.log 2>&1")
