@@ -244,38 +244,64 @@ def report_md(r):
                      f"{'' if x['fault'] == 'none' else ' (then fault ' + x['fault'] + ')'} | "
                      f"{fmt(x['ctrl_rss_kB'])} / {fmt(x['drive_rss_kB'])} kB |")
         L.append("")
-        rb = vm.get("lockstep_batched_cycles_per_s_runs") or []
-        ru = vm.get("lockstep_unbatched_cycles_per_s_runs") or []
-        if rb and ru and max(min(rb), min(ru)) <= min(max(rb), max(ru)):
-            verdict = (f"batched ({min(rb)}-{max(rb)} cycles/s) and unbatched ({min(ru)}-{max(ru)}) "
-                       "overlap: at this host load the bench cannot tell them apart")
-        elif rb and ru:
-            verdict = (f"batched runs {min(rb)}-{max(rb)} cycles/s, unbatched {min(ru)}-{max(ru)}: "
-                       + ("batched is faster" if min(rb) > max(ru) else "unbatched is faster"))
-        else:
-            verdict = "not measured"
+        def verdict(a, b):
+            ra = vm.get(f"lockstep_{a}_cycles_per_s_runs") or []
+            rb = vm.get(f"lockstep_{b}_cycles_per_s_runs") or []
+            if not ra or not rb:
+                return f"{a} / {b}: not measured"
+            span = f"{a} {min(ra)}-{max(ra)} cycles/s, {b} {min(rb)}-{max(rb)}"
+            if max(min(ra), min(rb)) <= min(max(ra), max(rb)):
+                return f"{span}: the runs overlap, at this host load the bench cannot tell them apart"
+            return f"{span}: " + (f"{a} is faster" if min(ra) > max(rb) else f"{b} is faster")
+        mv = vm.get("vm_micro_ns") or {}
+        plant_ns = mv.get("BM_PlantPeriod")
+        best_rate = r.get("lockstep_cycles_per_s")
+        share = ""
+        if plant_ns and best_rate:
+            share = (f" At the headline rate a cycle lasts {1e6 / best_rate:,.0f} us; the plant's period "
+                     f"alone is {plant_ns / 1e3:,.0f} us of the drive's vCPU ({plant_ns / 1e3 * best_rate / 1e6:.0%}).")
+        bits = vm.get("bus_bits_per_cycle")
+        # 7 frames per cycle: SYNC, and per drive TPDO1, TPDO2, RPDO1.
+        bus_txt = ((f"{bits} bit per cycle worst case (bit stuffing, as the controller logs it) is "
+                    f"{1e6 / bits:,.0f} cycles/s at 1 Mbit/s; at the 7,400-9,000 frames/s a 1 Mbit/s "
+                    f"bus carries in practice, 7 frames per cycle (SYNC, and per drive TPDO1, TPDO2, "
+                    f"RPDO1) give {7400 / 7:,.0f}-{9000 / 7:,.0f} cycles/s") if bits else
+                   "the per-cycle bit count was not recorded")
+        spec = vm.get("lockstep_batched_drive_speculated_periods") or []
+        redone = vm.get("lockstep_batched_drive_redone_periods") or []
+        spec_txt = (f"the drive sim took {sum(spec)} of {sum(spec) + sum(redone)} plant periods from its "
+                    "speculation in the batched runs" if spec else "speculation counts not recorded")
         L.append("Where a cycle's time goes (measured above): the drive's plant over one period "
-                 "is the largest piece of guest work, then the CSV row (snprintf before, "
-                 "`std::to_chars` now, same text), then the law; batching cut the syscalls per "
-                 f"cycle by about half on each side. On the wall rate: {verdict}. The controller "
-                 "sleeps 1.0-1.3 times per cycle with or without batching; the time goes into "
-                 "waiting for the host to run the woken vCPU. The CAN_RAW filters (both tools, "
-                 "exact ids) already deliver each side only its own frames: per cycle the "
-                 "controller receives the two TPDO1, the drive sim the SYNC and the two RPDO1, "
+                 "(10 RK4 sub-steps, 40 evaluations of M, C, G and u_d with libm trig, under TCG's "
+                 "soft-float) is the largest piece of guest work, then the CSV row, then the law. "
+                 "The drive sim now integrates the next period right after its TPDOs have left, "
+                 "while the controller computes, and uses it at the SYNC only for bit-identical "
+                 f"inputs ({spec_txt}); the plant computes u_d(t) once per distinct time. "
+                 f"Speculation: {verdict('batched', 'batched_nospec')}. Batching: "
+                 f"{verdict('batched_nospec', 'unbatched')}. The rest is wake-ups: each side "
+                 "sleeps while the other works, and a frame for a sleeping process has to wake its "
+                 "halted vCPU, which under TCG is a host thread wake-up. `--spin-us` keeps both "
+                 f"vCPUs running while they wait: {verdict('spin', 'batched')}. Its cost: both "
+                 "vCPUs (two host threads) at 100 % for the whole run. The CAN_RAW filters (both "
+                 "tools, exact ids) deliver each side only its own frames: per cycle the controller "
+                 "receives the two TPDO1 and two TPDO2, the drive sim the SYNC and the two RPDO1, "
                  "nothing else (heartbeats every 50-100 ms).")
         L.append("")
         L.append("What bounds the rig: in the VM, the emulator and the host's scheduler. Each "
-                 "lockstep cycle is a ping-pong (SYNC -> drive -> two TPDO1 -> controller -> two "
-                 "RPDO1 + SYNC), so its rate is one over two wake-ups plus the work; under TCG a "
-                 "wake-up of the other vCPU is a host thread wake-up, and on a loaded host that "
-                 "waits for a host CPU: the rate scales with the host's idle time, not with our "
-                 "code. Pinning both processes to one vCPU under SCHED_FIFO turns the wake-up into "
-                 "a switch on the same vCPU. Real time: the guest's timer and scheduling latency "
-                 "(ms-scale stalls under TCG) give the misses; SCHED_FIFO/mlockall keep other "
+                 "lockstep cycle is a ping-pong (SYNC -> drive -> TPDOs -> controller -> two "
+                 "RPDO1 + SYNC). With `--spin-us` on a host with two idle cores no side sleeps, "
+                 "and the drive's vCPU bounds the rate: one plant period plus 3 frames in and 4 out "
+                 f"through the guest's network stack per cycle.{share} Without spinning, two "
+                 "wake-ups per cycle through halted vCPUs add to that. On a loaded host the VM gets "
+                 "about one host core for its two vCPU threads: then every wake-up waits for the "
+                 "host's scheduler and the unpinned configurations fall to a few hundred cycles/s, "
+                 "spinning included (the spinning vCPU holds the core its peer needs); pinning both "
+                 "processes to one vCPU under SCHED_FIFO (no spin) turns each wake-up into a switch "
+                 "on the same vCPU and degrades least, bounded by the two processes' guest CPU per "
+                 "cycle in series (the last column). Real time: the guest's timer and scheduling "
+                 "latency (ms-scale stalls under TCG) give the misses; SCHED_FIFO/mlockall keep other "
                  "guest tasks and page faults out, not the host. On real hardware the bus bounds "
-                 "the rig: 515 bit per cycle worst case (bit stuffing) is 1,942 cycles/s at "
-                 "1 Mbit/s; at the 7,400-9,000 frames/s a 1 Mbit/s bus carries in practice, "
-                 "5 frames per cycle give 1,480-1,800 cycles/s.")
+                 f"the rig: {bus_txt}.")
         L.append("")
         L.append(f"Peak RSS over the 10 s real-time run (VmHWM, `/usr/bin/time`): controller "
                  f"{fmt(vm.get('peak_rss_ctrl_kB'))} kB, drive sim {fmt(vm.get('peak_rss_drive_kB'))} kB "

@@ -186,6 +186,16 @@ for cfg in ("unbatched", "batched", "fifo_mlockall"):
         "missed_ticks": r["missed_ticks"], "fault": r["fault"],
         "sched_fifo_prio": r["sched_fifo_prio"], "mlockall": r["mlockall"],
         "ctrl_rss_kB": r["ctrl_rss_kB"], "drive_rss_kB": r["drive_rss_kB"]}
+# The per-cycle frame set's worst case on a 1 Mbit/s bus, as the controller
+# logs it (canopen::cycle_bits: one source of truth for the page).
+for r in runs:
+    try:
+        m = re.search(r"worst-case bus load: (\d+) bit/cycle", open(f"{work}/{r['tag']}-ctrl.log").read())
+    except OSError:
+        m = None
+    if m:
+        res["bus_bits_per_cycle"] = int(m.group(1))
+        break
 rb = res.get("realtime_batched") or {}
 res["peak_rss_ctrl_kB"] = rb.get("ctrl_rss_kB")
 res["peak_rss_drive_kB"] = rb.get("drive_rss_kB")
