@@ -57,9 +57,11 @@ run() {
   # Watchdogs off or wide: on a loaded host the guest stalls for up to a
   # second at times (measured: 0.9 s), and a tripped watchdog would end the
   # run; the figures here are rates and latencies, the watchdogs have their
-  # own HIL test.
+  # own HIL test. That includes the real-time drives' SYNC watchdog (5
+  # periods = 5 ms by default): in the VM it tripped within 1-91 cycles of
+  # every real-time run (EMCY 0x8100, 2026-12-15 19:10).
   $pd /usr/bin/time -o "$work/$tag-drive.time" -f "%M %U %S" "$D" --exit-on-stop --position-limit 1000 \
-    --velocity-limit 1000 --max-runtime 200 --watchdog-ms 0 --hb-timeout-ms 0 "${dargs[@]}" \
+    --velocity-limit 1000 --max-runtime 200 --watchdog-ms 0 --hb-timeout-ms 0 --sync-timeout-periods 0 "${dargs[@]}" \
     > "$work/$tag-drive.log" 2>&1 &
   local dp=$!
   for _ in $(seq 100); do grep -q "boot-up sent" "$work/$tag-drive.log" 2>/dev/null && break; sleep 0.05; done
