@@ -204,6 +204,7 @@ def report_md(r):
                            ("batched_nospec", "before: recvmmsg/sendmmsg, plant at the SYNC (drive `--no-speculate`)"),
                            ("batched", "as shipped: batched, the drive integrates the next period while the controller computes"),
                            ("spin", f"as shipped + `--spin-us {spin}` on both (busy-poll before sleeping)"),
+                           ("spin_ctrl", f"as shipped + `--spin-us {spin}` on the controller only"),
                            ("pinned_fifo", "as shipped, both on CPU 0 under SCHED_FIFO (`taskset -c 0 chrt -f 10`)")):
             L.append(f"| {label} | {fmt(vm.get(f'lockstep_{cfg}_cycles_per_s'))} "
                      f"({', '.join(str(x) for x in vm.get(f'lockstep_{cfg}_cycles_per_s_runs', []))}) | "
@@ -281,8 +282,13 @@ def report_md(r):
                  f"{verdict('batched_nospec', 'unbatched')}. The rest is wake-ups: each side "
                  "sleeps while the other works, and a frame for a sleeping process has to wake its "
                  "halted vCPU, which under TCG is a host thread wake-up. `--spin-us` keeps both "
-                 f"vCPUs running while they wait: {verdict('spin', 'batched')}. Its cost: both "
-                 "vCPUs (two host threads) at 100 % for the whole run. The CAN_RAW filters (both "
+                 f"vCPUs running while they wait: {verdict('spin', 'batched')}. Its cost: a "
+                 "spinning side keeps its vCPU (a host thread) busy while it waits, up to the spin "
+                 "time per wait, so about a host core per spinning process while the rig runs. The "
+                 "drive sim is mostly still integrating when the controller's frames come, so "
+                 "spinning the controller alone can save most of the wake-ups at half that cost: "
+                 f"{verdict('spin_ctrl', 'batched')}; "
+                 f"{verdict('spin', 'spin_ctrl')}. The CAN_RAW filters (both "
                  "tools, exact ids) deliver each side only its own frames: per cycle the controller "
                  "receives the two TPDO1 and two TPDO2, the drive sim the SYNC and the two RPDO1, "
                  "nothing else (heartbeats every 50-100 ms).")
@@ -369,7 +375,7 @@ def main():
         # The headline: the fastest configuration's median (how to run the
         # rig in the VM: docs/hil.md).
         best = max(((r["vm"].get(f"lockstep_{c}_cycles_per_s") or 0, c)
-                    for c in ("unbatched", "batched_nospec", "batched", "spin", "pinned_fifo")))
+                    for c in ("unbatched", "batched_nospec", "batched", "spin", "spin_ctrl", "pinned_fifo")))
         r["lockstep_cycles_per_s"] = best[0] or None
         r["lockstep_cycles_per_s_config"] = best[1]
     r["load_end"] = os.getloadavg()[0]

@@ -21,6 +21,10 @@
 #                busy-polls its socket before it sleeps, so a frame does not
 #                have to wake a halted vCPU (costs a busy vCPU per side while
 #                waiting; docs/hil.md)
+#   spin_ctrl    as shipped plus --spin-us $SPIN_US on the controller only:
+#                the drive sim is mostly still integrating when the
+#                controller's frames come, so one spinning side saves most of
+#                the wake-ups at half the cost
 #   pinned_fifo  as shipped, both on CPU 0 under SCHED_FIFO 10: each wake-up
 #                is a switch on the same vCPU, not an IPI to another host
 #                thread
@@ -86,6 +90,7 @@ for i in $(seq "$ls_runs"); do
   run lockstep batched_nospec "ls-n$i" "" "" --lockstep --no-speculate -- "${LS[@]}"
   run lockstep batched "ls-b$i" "" "" --lockstep -- "${LS[@]}"
   run lockstep spin "ls-s$i" "" "" --lockstep --spin-us "$SPIN_US" -- "${LS[@]}" --spin-us "$SPIN_US"
+  run lockstep spin_ctrl "ls-c$i" "" "" --lockstep -- "${LS[@]}" --spin-us "$SPIN_US"
   run lockstep unbatched "ls-u$i" "" "" --lockstep --no-batch --no-speculate -- "${LS[@]}" --no-batch
   run lockstep pinned_fifo "ls-p$i" "taskset -c 0 chrt -f 10" "taskset -c 0 chrt -f 10" --lockstep -- "${LS[@]}"
 done
@@ -151,7 +156,7 @@ def strace_counts(path):
 res = {"runs": runs, "load1_start": runs[0]["load1"] if runs else None,
        "load1_end": float(open("/proc/loadavg").read().split()[0])}
 res["spin_us"] = int(sys.argv[3])
-for cfg in ("unbatched", "batched_nospec", "batched", "spin", "pinned_fifo"):
+for cfg in ("unbatched", "batched_nospec", "batched", "spin", "spin_ctrl", "pinned_fifo"):
     rs = [r for r in runs if r["kind"] == "lockstep" and r["config"] == cfg and r.get("rc") == 0]
     rates = [r["cycles"] / r["run_s"] for r in rs if r.get("run_s")]
     cpu = [(r["ctrl_cpu_s"] + r["drive_cpu_s"]) / r["cycles"] * 1e6 for r in rs
@@ -209,7 +214,7 @@ except Exception:
 json.dump(res, open(out, "w"), indent=1)
 print(json.dumps({k: v for k, v in res.items() if k != "runs"}, indent=1))
 need = ["lockstep_batched_cycles_per_s", "lockstep_unbatched_cycles_per_s",
-        "lockstep_batched_nospec_cycles_per_s", "lockstep_spin_cycles_per_s",
+        "lockstep_batched_nospec_cycles_per_s", "lockstep_spin_cycles_per_s", "lockstep_spin_ctrl_cycles_per_s",
         "lockstep_pinned_fifo_cycles_per_s", "realtime_batched", "peak_rss_ctrl_kB",
         "peak_rss_drive_kB", "syscalls_per_cycle_batched_ctrl", "vm_micro_ns"]
 missing = [k for k in need if not res.get(k)]
