@@ -39,6 +39,8 @@ const char* kUsage =
     "  --feedback-timeout-ms N lockstep: a cycle without both TPDOs this long is missed [200]\n"
     "  --miss-limit N          cycles in a row without a drive's TPDO -> fault [20]; a missed\n"
     "                          cycle holds the previous torque\n"
+    "  --frames-lost-limit N   received frames the socket/controller may drop before the\n"
+    "                          frames_lost fault (0..1000000) [0: the first latches]\n"
     "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
@@ -217,6 +219,9 @@ int main(int argc, char** argv) {
     } else if (flag == "--sched-fifo") {
       if (!cli::parse_int(value, n) || n < 1 || n > 99) return fail("--sched-fifo: priority in [1, 99]");
       fifo_prio = static_cast<int>(n);
+    } else if (flag == "--frames-lost-limit") {
+      if (!cli::parse_int(value, n) || n < 0 || n > 1000000) return fail(flag + ": must be in [0, 1000000]");
+      cfg.frames_lost_limit = static_cast<uint32_t>(n);
     } else if (flag == "--telemetry-divider") {
       if (!cli::parse_int(value, n) || n < 0 || n > 1000000 || (n > 0 && n < kTelemetryMinDivider)) {
         return fail(flag + ": must be 0 (off) or in [8, 1000000] (bus budget, docs/hil.md)");
@@ -305,7 +310,11 @@ int main(int argc, char** argv) {
     if (task.done()) break;
     if (!port.rx_pending()) {
       ++waits;
-      if (hal::wait_readable_until(port.fd(), task.next_deadline_us(), clock)) ++wakeups;
+      // Frames the kernel pushed back are retried after 50 us (see the
+      // drive sim), or at the deadline if that comes first.
+      uint64_t until = task.next_deadline_us();
+      if (port.tx_pending() > 0) until = std::min(until, clock.now_us() + 50);
+      if (hal::wait_readable_until(port.fd(), until, clock)) ++wakeups;
     }
   }
   // Let the quick-stop frames leave the socket before it closes.
@@ -348,7 +357,8 @@ int main(int argc, char** argv) {
         "\"n\": %zu, \"p50\": %u, \"p90\": %u, \"p99\": %u, \"p999\": %u, \"max\": %u},\n"
         "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"incomplete_cycles\": %u, \"missed_ticks\": %llu,\n"
         "  \"replaced_feedback\": %u, \"syncs_sent\": %u,\n"
-        "  \"error_frames\": %u, \"torque_limit_Nm\": %.9g,\n"
+        "  \"error_frames\": %u, \"bus_state\": \"%s\", \"rx_socket_drops\": %u, "
+        "\"rx_controller_overflows\": %u, \"tx_would_block\": %llu, \"torque_limit_Nm\": %.9g,\n"
         "  \"sched_fifo_prio\": %d, \"mlockall\": %s, \"batched_io\": %s,\n"
         "  \"waits\": %llu, \"wakeups_by_frame\": %llu\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
@@ -359,7 +369,8 @@ int main(int argc, char** argv) {
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
         static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.syncs_sent(), task.error_frames(),
-        static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
+        hal::to_string(port.bus_state()), port.socket_drops(), port.controller_overflows(),
+        static_cast<unsigned long long>(port.would_block_tx()), static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
         mlock_ok ? "true" : "false", batching ? "true" : "false",
         static_cast<unsigned long long>(waits), static_cast<unsigned long long>(wakeups));
     if (!ftsmc::cli::write_file_atomic(json_path, j)) {

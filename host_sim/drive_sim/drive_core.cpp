@@ -41,10 +41,21 @@ int DriveSim::index_of(uint8_t node) const {
 }
 
 void DriveSim::send(const hal::CanFrame& f) {
-  // Retry a full queue briefly: vcan accepts immediately, ENOBUFS is rare.
-  for (int n = 0; n < 100; ++n) {
-    const hal::CanStatus s = port_.send(f);
-    if (s != hal::CanStatus::kWouldBlock) return;
+  // The port queues what the kernel pushes back (SocketCanPort::kTxQueue,
+  // retried at every flush); kWouldBlock means that queue is full too. A
+  // frame dropped here is a drive that failed to send: counted and logged,
+  // never silent (it once was, after 100 retries, on the SJA1000's queue).
+  hal::CanStatus s = hal::CanStatus::kWouldBlock;
+  for (int n = 0; n < 100 && s == hal::CanStatus::kWouldBlock; ++n) s = port_.send(f);
+  if (s == hal::CanStatus::kOk) return;
+  const int i = index_of(static_cast<uint8_t>(f.id & 0x7Fu));
+  if ((f.id & 0x780u) == kCobTpdo1 && i >= 0) ++tpdo1_dropped_[i];
+  if (tx_dropped_++ < 10) {
+    char b[96];
+    std::snprintf(b, sizeof b, "TX: frame 0x%03X dropped (port status %u; %llu dropped so far)",
+                  static_cast<unsigned>(f.id), static_cast<unsigned>(s),
+                  static_cast<unsigned long long>(tx_dropped_));
+    log(b);
   }
 }
 

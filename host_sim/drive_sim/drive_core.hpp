@@ -81,6 +81,10 @@ class DriveSim {
   uint64_t syncs() const { return syncs_; }
   uint64_t steps() const { return steps_; }
   uint32_t emcy_sent() const { return emcy_sent_; }
+  // Frames the port refused even after its own queue (see send()).
+  uint64_t tx_dropped() const { return tx_dropped_; }
+  // Of those, node i's TPDO1s (the fault tests count TPDO1s on the bus).
+  uint64_t tpdo1_dropped(int i) const { return tpdo1_dropped_[i]; }
   // Fault injection (inject.hpp): one drive power-cycles (boot-up, NMT
   // pre-operational, torque off); or acts on a local NMT command as if it had
   // come over the bus.
@@ -154,6 +158,8 @@ class DriveSim {
   bool ctrl_hb_seen_ = false;
   uint64_t syncs_ = 0;
   uint64_t steps_ = 0;
+  uint64_t tx_dropped_ = 0;
+  uint64_t tpdo1_dropped_[2] = {0, 0};
   uint32_t emcy_sent_ = 0;
 };
 

@@ -246,14 +246,23 @@ int main(int argc, char** argv) {
       rc = 3;
       break;
     }
-    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), clock.now_us() + 1000, clock);
+    // Frames the kernel pushed back (a real controller's 10-frame queue)
+    // are retried after 50 us, not at the next 1 ms poll: the TX-complete
+    // interrupt frees the queue within tens of microseconds.
+    const uint64_t wait_us = port.tx_pending() > 0 ? 50 : 1000;
+    if (!port.rx_pending()) hal::wait_readable_until(port.fd(), clock.now_us() + wait_us, clock);
   }
-  char b[256];
+  char b[320];
   const auto& x = sim.plant().state();
   std::snprintf(b, sizeof b,
-                "exit: syncs=%llu steps=%llu emcy=%u node%u=%s node%u=%s t=%.6f q=[%.6f, %.6f]",
+                "exit: syncs=%llu steps=%llu emcy=%u tx_dropped=%llu tpdo1_dropped=%llu,%llu "
+                "tx_would_block=%llu node%u=%s node%u=%s t=%.6f q=[%.6f, %.6f]",
                 static_cast<unsigned long long>(sim.syncs()),
-                static_cast<unsigned long long>(sim.steps()), sim.emcy_sent(), cfg.node_id[0],
+                static_cast<unsigned long long>(sim.steps()), sim.emcy_sent(),
+                static_cast<unsigned long long>(sim.tx_dropped()),
+                static_cast<unsigned long long>(sim.tpdo1_dropped(0)),
+                static_cast<unsigned long long>(sim.tpdo1_dropped(1)),
+                static_cast<unsigned long long>(port.would_block_tx()), cfg.node_id[0],
                 canopen::to_string(sim.state(0)), cfg.node_id[1], canopen::to_string(sim.state(1)),
                 x.t_s, x.q_rad[0], x.q_rad[1]);
   log(b);

@@ -23,7 +23,10 @@ foreach(t
     drive_exit:FaultDriveProcessDeathIsFeedbackMissingAfterTheMissLimit
     nmt_reset_comm:FaultNmtResetCommunicationMidRunQuickStopsTheDrives
     controller_killed:FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults
-    sigterm:SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary)
+    sigterm:SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary
+    flood_foreign:FaultFloodOfForeignFramesIsRiddenThroughBitIdentically
+    flood_random:FaultFloodOfRandomFramesLatchesAFaultWithTorqueInLimits
+    flood_spoofed_tpdo:FaultFloodOfSpoofedTpdo1IsImplausibleFeedbackAtOnce)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 scenario)
   list(GET parts 1 name)

@@ -55,13 +55,15 @@ class Run:
     def __init__(self, tag, out, ifname, bins, drive_extra, ctrl_extra, duration=2.0,
                  drive_args=None):
         self.tag, self.out, self.ifname = tag, out, ifname
+        self.drive_ifname = h.peer_iface()  # can1 on the SJA1000 pair
         self.ctrl_bin, self.drive_bin = bins
         self.drive_args = drive_args if drive_args is not None else kDriveTcgArgs
         self.drive_extra, self.ctrl_extra, self.duration = drive_extra, ctrl_extra, duration
         self.sdo_timeout_ms = kSdoTimeoutMs
+        self.margin = h.frames_lost_margin()  # the flood rows clear it
 
     def start_drive(self):
-        self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.ifname,
+        self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.drive_ifname,
                                                   *self.drive_args, *self.drive_extra], self.out)
         h.check(self.drive.wait_for("boot-up sent", 30), "drive sim did not start")
 
@@ -70,12 +72,18 @@ class Run:
         args = [self.ctrl_bin, "--iface", self.ifname, "--duration", str(duration or self.duration),
                 "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
                 "--sdo-timeout-ms", str(self.sdo_timeout_ms),
-                *kLawFlags, "--summary-json", js, *self.ctrl_extra, *extra]
+                *kLawFlags, "--summary-json", js, *self.margin, *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
     def run(self, rearm=False, drive_died=False, rearm_extra=()):
         self.dump_path = f"{self.out}/{self.tag}-candump.log"
         dump = capture(f"{self.tag}-candump", self.out, self.ifname)
+        # On the SJA1000 pair also what the drives transmitted, on their own
+        # interface (the driver's echo, before any receive FIFO): frame
+        # counts come from there.
+        peer = None
+        if self.drive_ifname != self.ifname:
+            peer = capture(f"{self.tag}-peer-candump", self.out, self.drive_ifname)
         self.rearm = None
         try:
             self.start_drive()
@@ -91,7 +99,10 @@ class Run:
             if getattr(self, "drive", None) is not None:
                 self.drive.stop()
             dump.stop()
+            if peer is not None:
+                peer.stop()
         self.dlog = self.drive.text()
+        self.peer_frames = h.parse_candump(f"{self.out}/{self.tag}-peer-candump.log") if peer else None
         print(self.clog[-2500:])
         h.check(os.path.exists(js), f"no summary (controller exit {self.rc})")
         self.s = h.read_json(js)
@@ -147,6 +158,19 @@ class Run:
     def count(self, cid, upto=None):
         return sum(1 for _, _, c, _ in self.frames[:upto] if c == cid)
 
+    def tpdo1_sent(self, node):
+        """Node's TPDO1s the drive sent: those on the bus plus those its port
+        refused (a real TX queue that stayed full: the SJA1000 pair under
+        TCG stalls up to 135 ms; the drive sim counts each such frame)."""
+        import re
+        m = re.search(r"exit: .* tpdo1_dropped=(\d+),(\d+) ", self.dlog)
+        h.check(m is not None, "no tpdo1_dropped in the drive's exit line")
+        dropped = int(m.group(node))
+        if dropped:
+            print(f"note: the drive's port refused {dropped} TPDO1s of node {node} (TX queue full)")
+        frames = self.peer_frames if self.peer_frames is not None else self.frames
+        return sum(1 for _, _, c, _ in frames if c == TPDO[node]) + dropped
+
     def lag(self, node, upto):
         """Largest number of SYNCs on the bus not yet answered by `node`'s
         TPDO1 before frame `upto`: how far the drive process fell behind
@@ -184,6 +208,10 @@ class Run:
             h.check(f["node"] == node, f"fault node {f['node']}, expected {node}")
         if detail is not None:
             h.check(f["detail"] == detail, f"fault detail {f['detail']}, expected {detail}")
+
+    def expect_no_fault_summary(self):
+        h.check(self.rc == 0 and self.s["fault"]["name"] == "none",
+                f"controller exit {self.rc}, fault {self.s['fault']}: the fault was to be tolerated")
 
     def expect_no_fault(self):
         h.check(self.rc == 0 and self.s["fault"]["name"] == "none",
@@ -233,7 +261,7 @@ def lost_tpdo(r):
     r.expect_no_fault()
     # The drive answered every SYNC but one: the loop went on (before the fix
     # no SYNC followed an open cycle and this ended in feedback_missing).
-    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    n1, n2 = r.tpdo1_sent(1), r.tpdo1_sent(2)
     h.check(n1 == n2 - 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected exactly one lost")
     h.check(r.s["incomplete_cycles"] >= 1, "no incomplete cycle counted")
     report("lost TPDO1", f"tolerated (torque held); incomplete cycles {r.s['incomplete_cycles']}, "
@@ -276,7 +304,7 @@ def lost_burst(r):
 def delayed(r):
     r = r("delay", inj(1, kAt, "delay", 3), [], duration=3.0).run()
     r.expect_no_fault()
-    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    n1, n2 = r.tpdo1_sent(1), r.tpdo1_sent(2)
     h.check(n1 == n2, f"TPDO1s node 1 {n1}, node 2 {n2}: the held frame never came")
     report("delayed TPDO1 (3 cycles)", f"tolerated; replaced {r.s['replaced_feedback']}, "
            f"incomplete {r.s['incomplete_cycles']}")
@@ -285,7 +313,7 @@ def delayed(r):
 def duplicated(r):
     r = r("dup", inj(1, kAt, "dup"), [], duration=3.0).run()
     r.expect_no_fault()
-    n1, n2 = r.count(TPDO[1]), r.count(TPDO[2])
+    n1, n2 = r.tpdo1_sent(1), r.tpdo1_sent(2)
     h.check(n1 == n2 + 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected one duplicate")
     report("duplicated TPDO1", "tolerated (replaces the original or is ignored)")
 
@@ -544,7 +572,200 @@ def sigterm(r):
         report(f"{tag} mid-run", f"exit 0, drives quick-stopped, CSV {len(rows)} whole rows, summary whole")
 
 
+# ---- bus flood (cangen on the same bus) ----------------------------------
+
+def bus_frames(ifname):
+    with open(f"/sys/class/net/{ifname}/statistics/rx_packets") as f:
+        return int(f.read())
+
+
+class Flood:
+    """cangen processes on the drives' interface (can1 on the SJA1000 pair,
+    so the flood crosses the wire to the controller; vcan0 otherwise), no
+    gap between frames; -i: ENOBUFS is a retry for it too."""
+
+    # vcan: no gap at all (as fast as the CPU sends). The SJA1000 pair has no
+    # bit timing (QEMU passes frames at CPU speed), so there the gap is a
+    # saturated 1 Mbit/s bus: 0.125 ms per frame = 8,000 frames/s (an 8-byte
+    # frame is 111-135 bit).
+    kGapMs = {"vcan": "0", "sja1000": "0.125"}
+
+    def __init__(self, rr, tag, variants, gap=None):
+        gap = gap or self.kGapMs[h.bus()]
+        self.procs = [h.Proc(f"{tag}-cangen{k}", ["cangen", rr.drive_ifname, "-g", gap, "-i", *v], rr.out)
+                      for k, v in enumerate(variants)]
+        self.ifname, self.t0, self.n0 = rr.ifname, time.monotonic(), bus_frames(rr.ifname)
+
+    def stop(self):
+        self.rate = (bus_frames(self.ifname) - self.n0) / (time.monotonic() - self.t0)
+        for p in self.procs:
+            h.check(p.p.poll() is None, f"cangen exited early: {p.text()[-300:]}")
+            p.stop()
+        return self.rate
+
+
+def flood_run(r, tag, variants, ctrl_extra, duration, drive_extra=(), gap=None, after_start=False,
+              dump=False):
+    """The controller runs while cangen floods (from before its boot, or from
+    the start of the cyclic exchange); its CSV (every torque it commanded)
+    and summary are returned with the flood's frame rate. dump: a candump
+    capture of the controller's interface (not for floods without a gap)."""
+    rr = r(tag, list(drive_extra), ctrl_extra, duration=duration)
+    rr.margin = []  # the flood is about lost frames too
+    csv_path = f"{rr.out}/{tag}.csv"
+    cap = capture(f"{tag}-candump", rr.out, rr.ifname) if dump else None
+    flood = None
+    try:
+        rr.start_drive()
+        if not after_start:
+            flood = Flood(rr, tag, variants, gap)
+        ctrl, js = rr.controller(f"{tag}-controller", extra=["--csv", csv_path])
+        if after_start:
+            h.check(ctrl.wait_for("cyclic exchange starts", 60), "never ran:\n" + ctrl.text())
+            flood = Flood(rr, tag, variants, gap)
+        rr.rc = ctrl.wait(240)
+        rr.clog = ctrl.text()
+        time.sleep(0.2)  # the quick stop's frames reach the drives
+    finally:
+        rate = flood.stop() if flood else 0.0
+        rr.drive.stop()
+        if cap:
+            cap.stop()
+    if cap:
+        rr.frames = h.parse_candump(f"{rr.out}/{tag}-candump.log")
+    rr.dlog = rr.drive.text()
+    print(rr.clog[-2000:])
+    h.check(rr.rc in (0, 3), f"controller exit {rr.rc} under the flood (a crash?)")
+    h.check(os.path.exists(js), "no summary")
+    rr.s = h.read_json(js)
+    with open(csv_path) as f:
+        lines = f.read().split("\n")
+    rows = [l.split(",") for l in lines[1:-1]]
+    h.check(len(rows) == rr.s["cycles_done"], f"{len(rows)} CSV rows for {rr.s['cycles_done']} cycles")
+    for row in rows:  # u1, u2: what went into the RPDOs
+        for u in (float(row[9]), float(row[10])):
+            h.check(abs(u) <= kTorqueLimitNm, f"commanded torque {u} (limit {kTorqueLimitNm}, finite)")
+    h.check(abs(rr.s["max_abs_u"]) <= kTorqueLimitNm, f"max |u| {rr.s['max_abs_u']}")
+    check_drives_stopped(rr)
+    return rr, rows, csv_path, rate
+
+
+def check_drives_stopped(rr):
+    # Neither drive is left applying torque when the controller is gone:
+    # the drive sim's exit line names both nodes' CiA 402 states.
+    import re
+    m = re.search(r"exit: .* node1=(\S+) node2=(\S+)", rr.dlog)
+    h.check(m is not None, "no exit line in the drive's log")
+    h.check("operation_enabled" not in m.groups(), f"a drive is still enabled at the end: {m.groups()}")
+
+
+kForeign = [["-e", "-I", "r", "-L", "r", "-D", "r"],      # 29-bit ids, random length and bytes
+            ["-I", "7F0", "-L", "r", "-D", "r"]]          # an 11-bit id nothing in the rig uses
+
+
+def receiver_overran(rr):
+    """The SJA1000 pair only: the flood overran the controller's receiver
+    (the chip's 5-frame FIFO behind a vCPU the host stalled, or its socket)
+    and the controller latched frames_lost with the losses counted. That is
+    the defined reaction to a receiver that drops frames; on vcan nothing
+    can overrun (the kernel's id filter drops foreign frames before any
+    queue) and the flood must be ridden through."""
+    lost = rr.s.get("rx_controller_overflows", 0) + rr.s.get("rx_socket_drops", 0)
+    if h.bus() == "sja1000" and rr.rc == 3 and rr.s["fault"]["name"] == "frames_lost":
+        h.check(lost > 0 and rr.s["fault"]["detail"] == lost,
+                f"frames_lost without counted losses: {rr.s['fault']}, {lost}")
+        return True
+    return False
+
+
+def flood_foreign(r):
+    # Ride through: frames on ids that are not the rig's are dropped by the
+    # kernel's CAN_RAW filter (the controller is never woken for them). In
+    # lockstep the trajectory must stay bit-identical to ftsmc-sim's through
+    # tf = 5 s: the flood changes nothing the controller computes.
+    rr, rows, csv_path, rate = flood_run(r, "floodls", kForeign, ["--lockstep", "--feedback-timeout-ms", "10000"],
+                                         duration=5.5, drive_extra=["--lockstep", "--position-limit", "1000",
+                                                                    "--velocity-limit", "1000"])
+    if receiver_overran(rr):
+        report("bus flood, foreign ids", f"SJA1000 at {rate:.0f} frames/s: the controller's receiver "
+               f"overran ({rr.s['rx_controller_overflows']} FIFO overruns): frames_lost at cycle "
+               f"{rr.s['fault']['cycle']}, torque within the limit")
+        return
+    rr.expect_no_fault_summary()
+    sim_csv, sim_json = f"{rr.out}/floodls-sim.csv", f"{rr.out}/floodls-sim.json"
+    bin_dir = os.path.dirname(os.path.dirname(rr.ctrl_bin))
+    rc = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 5.5 --csv {sim_csv} "
+                   f"--summary-json {sim_json} {' '.join(kLawFlags)} > {rr.out}/floodls-sim.log 2>&1")
+    h.check(rc == 0, f"ftsmc-sim exit {rc >> 8}")
+    cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "
+                    f"{csv_path} {sim_csv}")
+    h.check(cmp == 0, "the flooded lockstep run differs from ftsmc-sim")
+    # (The summaries' tracking figures differ by design: the controller's come
+    # from its wire measurements, ftsmc-sim's from the true state.)
+    ls_rate = rate
+    # Real time under the same flood: no fault (TCG margins as elsewhere),
+    # the deadline misses are what the flood costs.
+    rt, _, _, rate = flood_run(r, "floodrt", kForeign, [], duration=2.0)
+    if not receiver_overran(rt):
+        rt.expect_no_fault_summary()
+    report("bus flood, foreign ids (29-bit random + an unused 11-bit id, no gap)",
+           f"ridden through: lockstep bit-identical to ftsmc-sim through tf at {ls_rate:.0f} frames/s "
+           f"on the bus, rms e after tf {rr.s['rms_e_after_tf']:.3g} rad; real time at {rate:.0f} frames/s: "
+           f"no fault, {rt.s['deadline_misses']} deadline misses in {rt.s['cycles_done']} cycles")
+
+
+# Faults a frame on one of the rig's own ids can cause: each is a frame the
+# controller cannot tell from the drive's own (CANopen has no sender
+# authentication), so it stops rather than act on it.
+# (law_fault: a plausible but false position can take the error out of the
+# law's range.) Not in the set: none of these is invalid_config.
+kFloodFaults = {"boot_timeout", "sdo_timeout", "sdo_abort", "mode_not_accepted", "enable_timeout",
+                "feedback_missing", "heartbeat_lost", "emcy_received", "malformed_feedback",
+                "implausible_feedback", "law_fault", "bus_off", "send_failed", "drive_not_operational",
+                "drive_left_operation_enabled", "frames_lost"}
+
+
+def flood_random(r):
+    # Random 11-bit ids, lengths and bytes hit the rig's own COB-IDs (NMT,
+    # SYNC, EMCY, TPDOs, heartbeats): the controller latches a fault and
+    # quick-stops, or (if no hit mattered) finishes; never a torque above the
+    # limit, never a crash.
+    faults = []
+    for k in range(3):
+        rr, rows, _, rate = flood_run(r, f"floodrnd{k}", [["-I", "r", "-L", "r", "-D", "r"]], [], duration=2.0)
+        name = rr.s["fault"]["name"]
+        h.check(rr.rc == 0 or name in kFloodFaults, f"fault {rr.s['fault']} not one a flood can explain")
+        if rr.rc == 3:
+            h.check(f"FAULT {rr.s['fault']['code']}" in rr.clog, "fault not logged")
+        faults.append(f"{name} at cycle {rr.s['fault']['cycle']}" if rr.rc == 3 else "none")
+    report("bus flood, random 11-bit ids (no gap)",
+           f"3 runs at ~{rate:.0f} frames/s: {', '.join(faults)}; torque always within the limit")
+
+
+def flood_spoofed_tpdo(r):
+    # Someone else sends on node 1's TPDO1 id (random bytes, the right
+    # length), 1,000 frames/s from the start of the cyclic exchange: each is
+    # indistinguishable from the drive's frame. A frame that is implausible
+    # (a position jump, an impossible speed) latches at once: expected
+    # implausible_feedback for node 1 within a cycle of the first such frame
+    # in the capture. (Plausible ones the drive's own frame replaces in the
+    # cycle, as in the COB-ID row.) The volume of a flood on the rig's own
+    # ids is the random-id row's.
+    rr, rows, _, rate = flood_run(r, "floodspoof", [["-I", "181", "-L", "8", "-D", "r"]], [], duration=3.0,
+                                  gap="1", after_start=True, dump=True)
+    rr.expect_fault("implausible_feedback", node=1)
+    n = find_jump(rr)
+    c = rr.reaction_after_frame(n)
+    h.check(c <= 1, f"reaction {c} cycles after the first implausible spoofed frame")
+    report("spoofed TPDO1 of node 1 (random bytes, 1,000 frames/s)",
+           f"implausible_feedback node 1 (detail {rr.s['fault']['detail']}), {c} cycles after the first "
+           f"implausible frame")
+
+
 SCENARIOS = {
+    "flood_foreign": flood_foreign,
+    "flood_random": flood_random,
+    "flood_spoofed_tpdo": flood_spoofed_tpdo,
     "sigterm": sigterm,
     "lost_tpdo": lost_tpdo,
     "lost_burst": lost_burst,

@@ -4,6 +4,15 @@ Every test runs where $FTSMC_CAN_IFACE is a real (v)CAN interface: under
 host_sim/scripts/vcan-run, or on a workstation with vcan. Processes are
 started with their output in files under OUT (the build tree), so that a
 failing test leaves its logs and candump captures behind.
+
+Two kinds of bus ($FTSMC_CAN_BUS, set by the runner):
+  vcan     controller, drives and captures all on vcan0;
+  sja1000  (vcan-run --sja1000) a real CAN controller driver: the
+           controller on can0 ($FTSMC_CAN_IFACE), the drive sim on can1
+           ($FTSMC_CAN_PEER_IFACE), two emulated SJA1000 on one bus. The
+           captures run on can0, which sees the controller's own frames
+           (the driver echoes them after transmission) and what arrives
+           from can1. Logs then go to OUT/sja1000/.
 """
 import json
 import os
@@ -28,9 +37,38 @@ def setup():
     (bin_dir, out, ifname, controller binary, drive-sim binary), with OUT
     created and the CAN interface from the runner (exit 77 without one)."""
     bin_dir, out = sys.argv[1], sys.argv[2]
+    name = iface()
+    if bus() != "vcan":
+        out = os.path.join(out, bus())
     os.makedirs(out, exist_ok=True)
-    return (bin_dir, out, iface(), f"{bin_dir}/controller/ftsmc-controller",
+    return (bin_dir, out, name, f"{bin_dir}/controller/ftsmc-controller",
             f"{bin_dir}/drive_sim/ftsmc-drive-sim")
+
+
+def bus():
+    """'vcan' or 'sja1000' (vcan-run --sja1000); vcan when unset (a
+    workstation with vcan0 and FTSMC_CAN_IFACE set by hand)."""
+    b = os.environ.get("FTSMC_CAN_BUS", "vcan")
+    if b not in ("vcan", "sja1000"):
+        print(f"FTSMC_CAN_BUS={b!r}: expected vcan or sja1000", file=sys.stderr)
+        sys.exit(2)
+    return b
+
+
+def frames_lost_margin():
+    """Controller flags for tests that are not about lost frames: on the
+    SJA1000 pair a vCPU that the host stalls overruns the chip's 5-frame
+    receive FIFO (QEMU delivers frames without bit timing), which the
+    controller's default latches as frames_lost (ControlConfig::
+    frames_lost_limit = 0). As the miss limit, a TCG margin; the frames_lost
+    row itself is tested by hil_sja1000.py and the flood rows. vcan: none."""
+    return ["--frames-lost-limit", "100000"] if bus() == "sja1000" else []
+
+
+def peer_iface():
+    """The drives' interface: can1 on the SJA1000 pair, else the
+    controller's own (vcan0)."""
+    return os.environ.get("FTSMC_CAN_PEER_IFACE", "") or iface()
 
 
 def iface():

@@ -41,7 +41,8 @@ def scenario(bin_dir, out, ifname, tag, claw, law):
     dump = h.candump(f"lockstep-{tag}-candump", out, ifname)
     # Drive-side limits wide open: the comparison is about the loop, and
     # ftsmc-sim has no drive limits.
-    drive = h.Proc(f"lockstep-{tag}-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface", ifname,
+    drive = h.Proc(f"lockstep-{tag}-drive", [f"{bin_dir}/drive_sim/ftsmc-drive-sim", "--iface",
+                                      h.peer_iface(),
                                       "--lockstep", "--position-limit", "1000", "--velocity-limit",
                                       "1000", "--max-runtime", "400"], out)
     try:

@@ -24,11 +24,12 @@ kSlackMs = 1000
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
-    drive_args = [drive_bin, "--iface", ifname, "--sync-timeout-periods", "0",
+    drive_args = [drive_bin, "--iface", h.peer_iface(), "--sync-timeout-periods", "0",
                   "--watchdog-ms", str(kDriveWatchdogMs),
                   "--hb-timeout-ms", str(kDriveHbTimeoutMs), "--position-limit", "1000",
                   "--velocity-limit", "1000", "--max-runtime", "120"]
-    ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit)]
+    ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit),
+                 *h.frames_lost_margin()]
 
     # 1. Controller dies.
     dump_path = f"{out}/wd-ctrl-candump.log"
@@ -68,7 +69,7 @@ def main():
     dump = h.candump("wd-drive-candump", out, ifname)
     # The drives' own watchdogs wide (3 s) here: under TCG a real-time
     # controller can stall past 100 ms and we test the other side.
-    drive = h.Proc("wd-drive-drive", [drive_bin, "--iface", ifname, "--sync-timeout-periods", "3000",
+    drive = h.Proc("wd-drive-drive", [drive_bin, "--iface", h.peer_iface(), "--sync-timeout-periods", "3000",
                                       "--watchdog-ms", "3000", "--position-limit", "1000",
                                       "--velocity-limit", "1000", "--max-runtime", "120"], out)
     js = f"{out}/wd-drive.json"

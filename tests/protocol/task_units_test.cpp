@@ -392,3 +392,25 @@ TEST(ControlTaskFramesLost, APortThatDropsAReceivedFrameLatchesFramesLostCounted
   EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
   EXPECT_EQ(task.fault().detail, 2u);
 }
+
+TEST(ControlTaskFramesLost, ALimitToleratesExactlyThatManyLostFramesAndLatchesAtTheNext) {
+  LossyPort port;
+  hal::ManualClock clock;
+  const PaperReference ref;
+  NullObserver obs;
+  ControlConfig cfg;
+  cfg.frames_lost_limit = 3;
+  ControlTask<LossyPort, hal::ManualClock> task(port, clock, cfg, ref, obs);
+  task.start();
+  port.lost = 3;
+  for (int n = 0; n < 5; ++n) {
+    task.poll();
+    clock.advance_us(100);
+  }
+  EXPECT_EQ(task.fault().fault, TaskFault::kNone);
+  EXPECT_EQ(task.state(), TaskState::kWaitBoot);
+  port.lost = 4;
+  task.poll();
+  EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
+  EXPECT_EQ(task.fault().detail, 4u);
+}

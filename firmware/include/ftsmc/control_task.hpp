@@ -126,7 +126,7 @@ class ControlTask {
       // A frame the port dropped is a gap in the protocol (a TPDO1, an EMCY,
       // a boot-up) that no later frame repairs: the port is overloaded.
       const uint32_t lost = port_.rx_lost() - rx_lost_at_start_;
-      if (lost != 0 && !done()) latch(TaskFault::kFramesLost, 0, lost);
+      if (lost > cfg_.frames_lost_limit && !done()) latch(TaskFault::kFramesLost, 0, lost);
     }
     flush();
     service(clock_.now_us());

@@ -27,6 +27,21 @@ void SocketCanPort::close() {
   fd_ = -1;
   rx_n_ = rx_pos_ = tx_n_ = 0;
   rx_empty_ = tx_error_ = false;
+  socket_drops_ = controller_overflows_ = 0;
+}
+
+void SocketCanPort::note_socket_drops(const msghdr& h) {
+  for (const cmsghdr* c = CMSG_FIRSTHDR(&h); c != nullptr;
+       c = CMSG_NXTHDR(const_cast<msghdr*>(&h), const_cast<cmsghdr*>(c))) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL &&
+        c->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+      uint32_t drops = 0;
+      std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
+      // Cumulative since the socket was opened (wraps at 2^32): keep the
+      // newest value, messages arrive in order.
+      socket_drops_ = drops;
+    }
+  }
 }
 
 bool SocketCanPort::add_filter(uint32_t std_id) {
@@ -105,6 +120,15 @@ OpenStatus SocketCanPort::open(const char* ifname) {
     ::close(fd);
     return OpenStatus::kSocketError;
   }
+  // The socket's count of frames it dropped because its receive queue was
+  // full (SO_RXQ_OVFL: a cumulative counter in every received message's
+  // ancillary data); with the controller's overflow reports it is rx_lost().
+  const int one = 1;
+  if (setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
+    std::snprintf(msg_, sizeof msg_, "SO_RXQ_OVFL on '%s': %s", ifname, std::strerror(errno));
+    ::close(fd);
+    return OpenStatus::kSocketError;
+  }
   const int fl = fcntl(fd, F_GETFL, 0);
   if (fl < 0 || fcntl(fd, F_SETFL, fl | O_NONBLOCK) != 0) {
     std::snprintf(msg_, sizeof msg_, "O_NONBLOCK on '%s': %s", ifname, std::strerror(errno));
@@ -138,13 +162,13 @@ CanStatus SocketCanPort::send(const CanFrame& f) {
     tx_error_ = false;
     return CanStatus::kError;
   }
-  if (tx_n_ == kBatch) {
+  if (tx_n_ == kTxQueue) {
     const CanStatus s = flush();
     if (s == CanStatus::kError) {
       tx_error_ = false;
       return s;
     }
-    if (tx_n_ == kBatch) {
+    if (tx_n_ == kTxQueue) {
       ++would_block_tx_;
       return CanStatus::kWouldBlock;
     }
@@ -160,14 +184,15 @@ CanStatus SocketCanPort::flush() {
     mmsghdr msgs[kBatch];
     iovec iov[kBatch];
     std::memset(msgs, 0, sizeof msgs);
-    for (size_t i = 0; i < tx_n_; ++i) {
+    const size_t k = tx_n_ < kBatch ? tx_n_ : kBatch;
+    for (size_t i = 0; i < k; ++i) {
       cf[i] = to_kernel(tx_[i]);
       iov[i].iov_base = &cf[i];
       iov[i].iov_len = sizeof cf[i];
       msgs[i].msg_hdr.msg_iov = &iov[i];
       msgs[i].msg_hdr.msg_iovlen = 1;
     }
-    const int n = ::sendmmsg(fd_, msgs, static_cast<unsigned>(tx_n_), MSG_DONTWAIT);
+    const int n = ::sendmmsg(fd_, msgs, static_cast<unsigned>(k), MSG_DONTWAIT);
     if (n > 0) {
       std::memmove(tx_, tx_ + n, (tx_n_ - static_cast<size_t>(n)) * sizeof(CanFrame));
       tx_n_ -= static_cast<size_t>(n);
@@ -212,6 +237,8 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
         iov[i].iov_len = sizeof rx_raw_[i];
         msgs[i].msg_hdr.msg_iov = &iov[i];
         msgs[i].msg_hdr.msg_iovlen = 1;
+        msgs[i].msg_hdr.msg_control = rx_ctrl_[i];
+        msgs[i].msg_hdr.msg_controllen = sizeof rx_ctrl_[i];
       }
       const int n = ::recvmmsg(fd_, msgs, kBatch, MSG_DONTWAIT, nullptr);
       rx_pos_ = rx_n_ = 0;
@@ -221,13 +248,22 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
       }
       for (int i = 0; i < n; ++i) {
         if (msgs[i].msg_len != sizeof(can_frame)) return CanStatus::kError;
+        note_socket_drops(msgs[i].msg_hdr);
       }
       rx_n_ = static_cast<size_t>(n);
       rx_empty_ = rx_n_ < kBatch;
     }
     std::memcpy(&cf, rx_raw_[rx_pos_++], sizeof cf);
   } else {
-    const ssize_t n = ::read(fd_, &cf, sizeof cf);
+    iovec iov{&cf, sizeof cf};
+    alignas(cmsghdr) unsigned char ctrl[kRxCtrlBytes];
+    msghdr h{};
+    h.msg_iov = &iov;
+    h.msg_iovlen = 1;
+    h.msg_control = ctrl;
+    h.msg_controllen = sizeof ctrl;
+    const ssize_t n = ::recvmsg(fd_, &h, MSG_DONTWAIT);
+    if (n > 0) note_socket_drops(h);
     if (n < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return CanStatus::kWouldBlock;
       return CanStatus::kError;
@@ -247,6 +283,9 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
       bus_state_ = BusState::kErrorActive;
     } else if (out.id & CAN_ERR_CRTL) {
       const uint8_t c = cf.data[1];
+      // The controller's receive FIFO overflowed (SJA1000 data overrun):
+      // at least one frame is gone, how many the hardware does not say.
+      if (c & CAN_ERR_CRTL_RX_OVERFLOW) ++controller_overflows_;
       if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
         bus_state_ = BusState::kErrorPassive;
       } else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {

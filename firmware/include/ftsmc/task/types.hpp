@@ -107,6 +107,14 @@ struct ControlConfig {
   float torque_limit_Nm = 300.0f;
   law::Params law = law::kPaperParams;
   WireUnits wire = kDefaultWireUnits;
+  // Received frames a port may drop (hal::has_rx_lost_v) before
+  // TaskFault::kFramesLost latches, counted from start(). 0: the first lost
+  // frame latches. Each loss the protocol repairs by itself (a TPDO1 within
+  // the miss limit, an EMCY by the TPDO2 statusword of the same drive
+  // within a cycle, a heartbeat by the next one) but a port that drops is
+  // overloaded, so the default stops. The HIL rig's SJA1000 pair raises it
+  // as a margin: under TCG a stalled vCPU overruns the chip's 5-frame FIFO.
+  uint32_t frames_lost_limit = 0;
   // Telemetry TPDOs of own_node_id every this many cycles (task/telemetry.hpp);
   // 0 = off. Default 20: 50 Hz at 1 kHz, 13.5 bit per cycle.
   uint32_t telemetry_divider = 20;

@@ -8,6 +8,8 @@
 #include <cstdint>
 #include <ctime>
 
+#include <sys/socket.h>
+
 #include "ftsmc/hal/can.hpp"
 
 namespace ftsmc::hal {
@@ -52,14 +54,20 @@ class SocketCanPort final : public CanPortInterface {
   //    out one by one; after a short batch the socket was empty, so the next
   //    receive() with nothing buffered says kWouldBlock without a syscall
   //    (the caller polls the fd next, which sees anything that came since).
-  //  - send() queues up to kBatch frames; flush() hands them to the kernel
-  //    in one sendmmsg(), in order. A full queue flushes by itself. The
+  //  - send() queues up to kTxQueue frames; flush() hands them to the
+  //    kernel kBatch per sendmmsg(), in order. A full queue flushes by itself. The
   //    caller flushes before it sleeps. A frame the kernel refuses with
   //    EAGAIN/ENOBUFS stays queued (and send() returns kWouldBlock while the
   //    queue is full); a hard error is returned by flush() and by the next
   //    send() (once), so a caller that only sees send() still latches it.
   // The peer then gets a cycle's frames together and wakes once for them.
   static constexpr size_t kBatch = 16;
+  // Frames send() keeps while the kernel pushes back. A real controller's
+  // queue is 10 frames (the qdisc) plus the one in the chip; when its
+  // TX-complete interrupt is late the queue refuses frames for a while
+  // (tests/hil/hil_sja1000.py: up to 135 ms on the emulated SJA1000 under
+  // TCG): 128 frames are 32 cycles of a drive pair's traffic at 1 kHz.
+  static constexpr size_t kTxQueue = 128;
   void set_batching(bool on) { batching_ = on; }
   CanStatus flush();
   size_t tx_pending() const { return tx_n_; }
@@ -70,6 +78,15 @@ class SocketCanPort final : public CanPortInterface {
   // the monotonic clock at receive() is what the control task wants).
   uint64_t error_frames() const { return error_frames_; }
   uint64_t would_block_tx() const { return would_block_tx_; }
+  // Received frames lost before receive() could hand them out
+  // (hal::has_rx_lost_v: the control task latches kFramesLost when it
+  // changes): the frames the socket dropped because its queue was full
+  // (SO_RXQ_OVFL, exact) plus one per overflow the CAN controller reported
+  // in an error frame (CAN_ERR_CRTL_RX_OVERFLOW; at least one frame each).
+  // Counts from open(), wraps at 2^32.
+  uint32_t rx_lost() const { return socket_drops_ + controller_overflows_; }
+  uint32_t socket_drops() const { return socket_drops_; }
+  uint32_t controller_overflows() const { return controller_overflows_; }
 
  private:
   int fd_ = -1;
@@ -78,17 +95,22 @@ class SocketCanPort final : public CanPortInterface {
   BusState bus_state_ = BusState::kErrorActive;
   uint64_t error_frames_ = 0;
   uint64_t would_block_tx_ = 0;
+  uint32_t socket_drops_ = 0;
+  uint32_t controller_overflows_ = 0;
   char msg_[256] = {0};
+  void note_socket_drops(const msghdr& h);
+  static constexpr size_t kRxCtrlBytes = CMSG_SPACE(sizeof(uint32_t));
 
   CanStatus write_one(const CanFrame& f);
   bool batching_ = false;
   // RX: frames fetched by the last recvmmsg, rx_pos_ .. rx_n_ - 1 not yet
   // handed out; rx_empty_ = the last fetch found the socket drained.
   unsigned char rx_raw_[kBatch][16] = {};
+  alignas(cmsghdr) unsigned char rx_ctrl_[kBatch][kRxCtrlBytes] = {};
   size_t rx_n_ = 0, rx_pos_ = 0;
   bool rx_empty_ = false;
   // TX queue, in order.
-  CanFrame tx_[kBatch];
+  CanFrame tx_[kTxQueue];
   size_t tx_n_ = 0;
   bool tx_error_ = false;
 };

@@ -1,0 +1,321 @@
+// ftsmc-socketcan-probe: drives hal::SocketCanPort against a real CAN
+// controller driver (the SJA1000 pair of vcan-run --sja1000) where vcan
+// cannot go: a TX queue that fills, and a receive FIFO that overflows.
+// Used by tests/hil/hil_sja1000.py, which pins it so that the kernel
+// path under test is reached, and reads its one-line JSON result.
+//
+//   ftsmc-socketcan-probe tx --tx can0 --rx can1 --frames N [--unbatched]
+//     Sends N frames (id 0x3F0, a 32-bit sequence number in bytes 0-3)
+//     through SocketCanPort on --tx, as fast as it accepts them; a send()
+//     or flush() that says kWouldBlock is retried later, never dropped.
+//     What left the chip is checked on --tx itself: a second raw socket
+//     there (4 MiB buffer) gets the driver's echo of every frame it
+//     transmitted (IFF_ECHO: after TX complete, in order), and the
+//     interface's tx_packets counter must grow by N. Exit 0 when every
+//     frame was transmitted exactly once and in order and the port
+//     reported no hard error; the JSON says how often the kernel pushed
+//     back ("would_block", i.e. EAGAIN/ENOBUFS from the 10-frame queue),
+//     the longest refusal, and how many frames the far side (--rx)
+//     received (its own FIFO can overrun when its interrupt is late: a
+//     loss at the receiver, reported, not the sender's).
+//
+//   ftsmc-socketcan-probe rx --tx can1 --rx can0 --frames N [--drain-every K]
+//     A raw socket on --tx sends N sequence-numbered frames in sendmmsg
+//     bursts of 64 (retrying on ENOBUFS); SocketCanPort (batched, as the
+//     controller uses it) on --rx receives, only after every K bursts (so
+//     that with K large the socket's queue overflows). Exit 0 when no frame was lost
+//     silently: every gap in the sequence is covered by rx_lost() (the
+//     socket's SO_RXQ_OVFL drops plus one per controller overflow error
+//     frame), and without a gap rx_lost() is 0. The JSON has the counts.
+//
+// Exit 1: the property failed; 2: bad arguments; 3: set-up failed.
+#include <errno.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include "ftsmc/hal/socketcan_port.hpp"
+
+namespace {
+
+using ftsmc::hal::CanFrame;
+using ftsmc::hal::CanStatus;
+using ftsmc::hal::PosixMonotonicClock;
+using ftsmc::hal::SocketCanPort;
+
+constexpr uint32_t kProbeId = 0x3F0;  // no rig node uses it
+constexpr uint64_t kTimeoutUs = 20'000'000;
+
+int raw_socket(const char* ifname, bool big_rx_buffer) {
+  const int fd = ::socket(PF_CAN, SOCK_RAW, CAN_RAW);
+  if (fd < 0) return -1;
+  can_filter f{kProbeId, CAN_SFF_MASK | CAN_EFF_FLAG | CAN_RTR_FLAG};
+  setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &f, sizeof f);
+  if (big_rx_buffer) {
+    const int sz = 4 << 20;  // the counter must not be the one that drops
+    if (setsockopt(fd, SOL_SOCKET, SO_RCVBUFFORCE, &sz, sizeof sz) != 0)
+      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &sz, sizeof sz);
+  }
+  sockaddr_can a{};
+  a.can_family = AF_CAN;
+  a.can_ifindex = static_cast<int>(if_nametoindex(ifname));
+  if (a.can_ifindex == 0 || bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    ::close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+uint64_t if_counter(const char* ifname, const char* name) {
+  char path[128];
+  std::snprintf(path, sizeof path, "/sys/class/net/%s/statistics/%s", ifname, name);
+  FILE* f = std::fopen(path, "r");
+  unsigned long long v = 0;
+  if (f != nullptr) {
+    if (std::fscanf(f, "%llu", &v) != 1) v = 0;
+    std::fclose(f);
+  }
+  return v;
+}
+
+CanFrame seq_frame(uint32_t seq) {
+  CanFrame f;
+  f.id = kProbeId;
+  f.dlc = 8;
+  std::memcpy(f.data, &seq, sizeof seq);
+  return f;
+}
+
+// Counts in-order arrivals; anything else is a gap, a duplicate or a
+// reordering.
+struct SeqCheck {
+  uint32_t next = 0, received = 0, gaps = 0, missing = 0, out_of_order = 0;
+  void see(uint32_t seq) {
+    ++received;
+    if (seq == next) {
+      ++next;
+    } else if (seq > next) {
+      ++gaps;
+      missing += seq - next;
+      next = seq + 1;
+    } else {
+      ++out_of_order;  // a duplicate or an older frame
+    }
+  }
+};
+
+void drain_raw(int fd, SeqCheck& c) {
+  can_frame cf;
+  while (::recv(fd, &cf, sizeof cf, MSG_DONTWAIT) == static_cast<ssize_t>(sizeof cf)) {
+    uint32_t seq;
+    std::memcpy(&seq, cf.data, sizeof seq);
+    c.see(seq);
+  }
+}
+
+int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched) {
+  SocketCanPort port;
+  port.add_filter(kProbeId);
+  if (port.open(tx_if) != ftsmc::hal::OpenStatus::kOk) {
+    std::fprintf(stderr, "socketcan-probe: %s\n", port.message());
+    return 3;
+  }
+  port.set_batching(batched);
+  const int echo = raw_socket(tx_if, true);
+  const int rx = raw_socket(rx_if, true);
+  if (rx < 0 || echo < 0) {
+    std::fprintf(stderr, "socketcan-probe: cannot open %s/%s: %s\n", tx_if, rx_if, std::strerror(errno));
+    return 3;
+  }
+  const uint64_t tx_packets0 = if_counter(tx_if, "tx_packets");
+  const uint64_t far_over0 = if_counter(rx_if, "rx_over_errors");
+  const PosixMonotonicClock clock;
+  const uint64_t t0 = clock.now_us();
+  SeqCheck c, far;
+  uint32_t queued = 0, hard_errors = 0, retries = 0;
+  // The longest time the kernel kept refusing frames (from the first
+  // refusal to the next accepted frame): how long a real queue can stall.
+  uint64_t stall_since = 0, max_stall_us = 0;
+  while ((queued < n || port.tx_pending() > 0 || c.received < queued) &&
+         clock.now_us() - t0 < kTimeoutUs) {
+    const uint64_t wb = port.would_block_tx();
+    // Queue as many as the port takes; a refusal is retried next round.
+    while (queued < n) {
+      const CanStatus s = port.send(seq_frame(queued));
+      if (s == CanStatus::kOk) {
+        ++queued;
+      } else if (s == CanStatus::kWouldBlock) {
+        ++retries;
+        break;
+      } else {
+        ++hard_errors;
+        break;
+      }
+    }
+    if (batched && port.flush() == CanStatus::kError) ++hard_errors;
+    const uint64_t now = clock.now_us();
+    if (port.would_block_tx() != wb) {
+      if (stall_since == 0) stall_since = now;
+    } else if (stall_since != 0) {
+      if (now - stall_since > max_stall_us) max_stall_us = now - stall_since;
+      stall_since = 0;
+    }
+    drain_raw(echo, c);
+    drain_raw(rx, far);
+    if (hard_errors) break;
+  }
+  usleep(100000);  // the last frames' way to the receiver
+  drain_raw(echo, c);
+  drain_raw(rx, far);
+  ::close(rx);
+  ::close(echo);
+  const uint64_t transmitted = if_counter(tx_if, "tx_packets") - tx_packets0;
+  const bool ok = hard_errors == 0 && c.received == n && c.next == n && c.gaps == 0 &&
+                  c.out_of_order == 0 && transmitted == n;
+  std::printf(
+      "{\"mode\": \"tx\", \"tx\": \"%s\", \"rx\": \"%s\", \"batched\": %s, \"frames\": %u, "
+      "\"queued\": %u, \"transmitted\": %llu, \"echoed\": %u, \"gaps\": %u, \"missing\": %u, "
+      "\"out_of_order\": %u, \"far_received\": %u, \"far_rx_over_errors\": %llu, "
+      "\"would_block\": %llu, \"send_retries\": %u, \"max_stall_us\": %llu, \"hard_errors\": %u, "
+      "\"ok\": %s}\n",
+      tx_if, rx_if, batched ? "true" : "false", n, queued, static_cast<unsigned long long>(transmitted),
+      c.received, c.gaps, c.missing, c.out_of_order, far.received,
+      static_cast<unsigned long long>(if_counter(rx_if, "rx_over_errors") - far_over0), static_cast<unsigned long long>(port.would_block_tx()), retries,
+      static_cast<unsigned long long>(max_stall_us), hard_errors,
+      ok ? "true" : "false");
+  return ok ? 0 : 1;
+}
+
+int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_every) {
+  SocketCanPort port;
+  port.add_filter(kProbeId);
+  if (port.open(rx_if) != ftsmc::hal::OpenStatus::kOk) {
+    std::fprintf(stderr, "socketcan-probe: %s\n", port.message());
+    return 3;
+  }
+  port.set_batching(true);
+  const int tx = raw_socket(tx_if, false);
+  if (tx < 0) {
+    std::fprintf(stderr, "socketcan-probe: cannot open %s: %s\n", tx_if, std::strerror(errno));
+    return 3;
+  }
+  constexpr unsigned kBurst = 64;
+  const PosixMonotonicClock clock;
+  const uint64_t t0 = clock.now_us();
+  SeqCheck c;
+  uint32_t sent = 0, error_frames = 0, bursts = 0;
+  auto drain = [&] {
+    CanFrame f;
+    while (port.receive(f) == CanStatus::kOk) {
+      if (f.error()) {
+        ++error_frames;
+        continue;
+      }
+      uint32_t seq;
+      std::memcpy(&seq, f.data, sizeof seq);
+      c.see(seq);
+    }
+  };
+  while (sent < n && clock.now_us() - t0 < kTimeoutUs) {
+    can_frame cf[kBurst];
+    mmsghdr m[kBurst];
+    iovec io[kBurst];
+    std::memset(m, 0, sizeof m);
+    const unsigned k = n - sent < kBurst ? n - sent : kBurst;
+    for (unsigned i = 0; i < k; ++i) {
+      std::memset(&cf[i], 0, sizeof cf[i]);
+      cf[i].can_id = kProbeId;
+      cf[i].can_dlc = 8;
+      const uint32_t seq = sent + i;
+      std::memcpy(cf[i].data, &seq, sizeof seq);
+      io[i].iov_base = &cf[i];
+      io[i].iov_len = sizeof cf[i];
+      m[i].msg_hdr.msg_iov = &io[i];
+      m[i].msg_hdr.msg_iovlen = 1;
+    }
+    const int r = ::sendmmsg(tx, m, k, MSG_DONTWAIT);
+    if (r > 0) sent += static_cast<uint32_t>(r);
+    // The receiver reads only between bursts: the point is to let the
+    // hardware FIFO and the socket fill.
+    if (++bursts % drain_every == 0) drain();
+  }
+  const uint64_t t1 = clock.now_us();
+  while (clock.now_us() - t1 < 300000) {  // the tail
+    drain();
+    usleep(1000);
+  }
+  ::close(tx);
+  const uint32_t lost = n - c.received;
+  // No silent loss: whatever is missing is covered by what the port says
+  // it lost; when it says nothing, nothing is missing. (Each controller
+  // overflow stands for >= 1 frame, so rx_lost() can be below the number
+  // missing; it is never 0 while frames are missing.)
+  const bool ok = sent == n && c.out_of_order == 0 &&
+                  (lost == 0 ? port.rx_lost() == 0 : port.rx_lost() > 0) &&
+                  port.socket_drops() <= lost;
+  std::printf(
+      "{\"mode\": \"rx\", \"tx\": \"%s\", \"rx\": \"%s\", \"frames\": %u, \"sent\": %u, "
+      "\"received\": %u, \"lost\": %u, \"gaps\": %u, \"out_of_order\": %u, \"rx_lost\": %u, "
+      "\"socket_drops\": %u, \"controller_overflows\": %u, \"error_frames\": %u, \"bus_state\": "
+      "\"%s\", \"ok\": %s}\n",
+      tx_if, rx_if, n, sent, c.received, lost, c.gaps, c.out_of_order, port.rx_lost(),
+      port.socket_drops(), port.controller_overflows(), error_frames,
+      ftsmc::hal::to_string(port.bus_state()), ok ? "true" : "false");
+  return ok ? 0 : 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K]\n");
+    return 2;
+  }
+  const std::string mode = argv[1];
+  const char* tx_if = nullptr;
+  const char* rx_if = nullptr;
+  unsigned long n = 0, drain_every = 1;
+  bool batched = true;
+  for (int i = 2; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--tx" && i + 1 < argc) {
+      tx_if = argv[++i];
+    } else if (a == "--rx" && i + 1 < argc) {
+      rx_if = argv[++i];
+    } else if (a == "--frames" && i + 1 < argc) {
+      char* end = nullptr;
+      n = std::strtoul(argv[++i], &end, 10);
+      if (*end != '\0' || n == 0 || n > 10000000) {
+        std::fprintf(stderr, "socketcan-probe: --frames wants 1..10000000\n");
+        return 2;
+      }
+    } else if (a == "--drain-every" && i + 1 < argc) {
+      char* end = nullptr;
+      drain_every = std::strtoul(argv[++i], &end, 10);
+      if (*end != '\0' || drain_every == 0 || drain_every > 100000) {
+        std::fprintf(stderr, "socketcan-probe: --drain-every wants 1..100000\n");
+        return 2;
+      }
+    } else if (a == "--unbatched") {
+      batched = false;
+    } else {
+      std::fprintf(stderr, "socketcan-probe: unknown argument '%s'\n", a.c_str());
+      return 2;
+    }
+  }
+  if (!tx_if || !rx_if || n == 0 || (mode != "tx" && mode != "rx")) {
+    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K]\n");
+    return 2;
+  }
+  return mode == "tx" ? run_tx(tx_if, rx_if, static_cast<uint32_t>(n), batched)
+                      : run_rx(tx_if, rx_if, static_cast<uint32_t>(n), static_cast<unsigned>(drain_every));
+}
