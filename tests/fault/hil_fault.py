@@ -605,13 +605,14 @@ class Flood:
 
 
 def flood_run(r, tag, variants, ctrl_extra, duration, drive_extra=(), gap=None, after_start=False,
-              dump=False):
+              dump=False, keep_margin=False):
     """The controller runs while cangen floods (from before its boot, or from
     the start of the cyclic exchange); its CSV (every torque it commanded)
     and summary are returned with the flood's frame rate. dump: a candump
     capture of the controller's interface (not for floods without a gap)."""
     rr = r(tag, list(drive_extra), ctrl_extra, duration=duration)
-    rr.margin = []  # the flood is about lost frames too
+    if not keep_margin:
+        rr.margin = []  # the flood is about lost frames too
     csv_path = f"{rr.out}/{tag}.csv"
     cap = capture(f"{tag}-candump", rr.out, rr.ifname) if dump else None
     flood = None
@@ -672,7 +673,8 @@ def receiver_overran(rr):
     queue) and the flood must be ridden through."""
     lost = rr.s.get("rx_controller_overflows", 0) + rr.s.get("rx_socket_drops", 0)
     if h.bus() == "sja1000" and rr.rc == 3 and rr.s["fault"]["name"] == "frames_lost":
-        h.check(lost > 0 and rr.s["fault"]["detail"] == lost,
+        # detail: the count when it latched; the summary's counts are final.
+        h.check(1 <= rr.s["fault"]["detail"] <= lost,
                 f"frames_lost without counted losses: {rr.s['fault']}, {lost}")
         return True
     return False
@@ -750,9 +752,10 @@ def flood_spoofed_tpdo(r):
     # implausible_feedback for node 1 within a cycle of the first such frame
     # in the capture. (Plausible ones the drive's own frame replaces in the
     # cycle, as in the COB-ID row.) The volume of a flood on the rig's own
-    # ids is the random-id row's.
+    # ids is the random-id row's; so this row keeps the SJA1000 pair's
+    # frames_lost margin (hil_common.frames_lost_margin).
     rr, rows, _, rate = flood_run(r, "floodspoof", [["-I", "181", "-L", "8", "-D", "r"]], [], duration=3.0,
-                                  gap="1", after_start=True, dump=True)
+                                  gap="1", after_start=True, dump=True, keep_margin=True)
     rr.expect_fault("implausible_feedback", node=1)
     n = find_jump(rr)
     c = rr.reaction_after_frame(n)

@@ -10,8 +10,11 @@ sja1000 driver). vcan exercises neither of the two paths tested here:
    transmission within the register write, so the queue fills only when
    the interrupt is served on the other vCPU than the sender's (measured:
    on the IRQ's own vCPU no burst ever failed; on the other one 163 of 200
-   sendmmsg bursts of 16 did). vcan-run puts can0's interrupt on CPU 0;
-   the probe is pinned to CPU 1. Checked: the kernel pushed back
+   sendmmsg bursts of 16 did; on a quiet host not always). To make it
+   certain the interrupt is delayed as a busy CPU delays it: vcan-run
+   --sja1000 boots with threadirqs (handlers in threads at SCHED_FIFO 50)
+   and puts can0's on CPU 0; the probe runs on CPU 1 with a SCHED_FIFO 99
+   hog on CPU 0 for 300 ms. Checked: the kernel pushed back
    (would_block > 0: else the test proved nothing) and every frame still
    left the chip exactly once, in order (the driver's echo on can0 and its
    tx_packets counter), with no hard error
@@ -22,11 +25,9 @@ sja1000 driver). vcan exercises neither of the two paths tested here:
    FIFO overruns when its interrupt is late; reported, not checked here.)
 2. Received frames are lost, never silently. (a) The receiver reads only
    after 64 bursts of 64, so its socket's queue overflows: SO_RXQ_OVFL.
-   (b) It reads after every burst, pinned to can0's interrupt vCPU, so the
-   interrupt is late and the chip's FIFO overruns: the driver's data-
-   overrun error frame (CAN_ERR_CRTL_RX_OVERFLOW), up to 5 tries (measured:
-   64 overruns in one run of 20,000 frames; 4 of 6 TX runs also overran
-   the far side). Checked each time: frames were lost (else nothing was
+   (b) It reads after every burst while the chip's interrupt waits behind
+   the hog (below), so the chip's 5-frame FIFO overruns: the driver's data-
+   overrun error frame (CAN_ERR_CRTL_RX_OVERFLOW). Checked each time: frames were lost (else nothing was
    tested) and SocketCanPort::rx_lost() is not 0; for (b), that the loss was
    the controller's and was counted from its error frames. The control
    task latches frames_lost on that count (ControlTaskFramesLost.*).
@@ -86,7 +87,8 @@ def main():
     h.check(os.cpu_count() >= 2, "needs 2 vCPUs (the TX interrupt on the other one)")
     other = 1 - irq_cpu(ifname)
     for mode in ([], ["--unbatched"]):
-        rc, r = probe(bin_dir, "tx", "--tx", ifname, "--rx", peer, "--frames", "3000", *mode, cpu=other)
+        rc, r = probe(bin_dir, "tx", "--tx", ifname, "--rx", peer, "--frames", "3000", *mode,
+                      "--hog-cpu", str(1 - other), cpu=other)
         h.check(rc == 0 and r["ok"], f"TX {mode or 'batched'}: {r}")
         h.check(r["would_block"] > 0,
                 f"TX {mode or 'batched'}: the kernel never pushed back (no ENOBUFS): nothing was tested")
@@ -99,18 +101,15 @@ def main():
     h.check(r["socket_drops"] > 0, "the socket's drops were not counted (SO_RXQ_OVFL)")
     a = r
     # 2b. The chip's FIFO overrun is never silent.
-    for attempt in range(5):
-        rc, r = probe(bin_dir, "rx", "--tx", peer, "--rx", ifname, "--frames", "20000",
-                      cpu=irq_cpu(ifname))
-        h.check(rc == 0 and r["ok"], f"frames lost silently: {r}")
-        if r["controller_overflows"] > 0:
-            break
+    rc, r = probe(bin_dir, "rx", "--tx", peer, "--rx", ifname, "--frames", "20000",
+                  "--hog-cpu", str(irq_cpu(ifname)), cpu=other)
+    h.check(rc == 0 and r["ok"], f"frames lost silently: {r}")
     h.check(r["controller_overflows"] > 0 and r["lost"] > 0,
-            f"no FIFO overrun in 5 runs: the error-frame path was not exercised ({r})")
+            f"no FIFO overrun: the error-frame path was not exercised ({r})")
     h.check(r["error_frames"] >= r["controller_overflows"], "overflows counted without error frames")
     print(f"SJA1000: TX queue pushed back and every frame left once, in order; socket overflow: "
           f"{a['lost']} of {a['frames']} lost, rx_lost {a['rx_lost']}; FIFO overrun: {r['lost']} lost, "
-          f"{r['controller_overflows']} overrun error frames counted (try {attempt + 1})")
+          f"{r['controller_overflows']} overrun error frames counted")
 
 
 h.run_main(main)

@@ -28,13 +28,22 @@
 //     socket's SO_RXQ_OVFL drops plus one per controller overflow error
 //     frame), and without a gap rx_lost() is 0. The JSON has the counts.
 //
+//   --hog-cpu C [--hog-ms M] (either mode): a child at SCHED_FIFO 99 spins
+//     on CPU C for M ms (300) from the start: above the interrupt threads
+//     (vcan-run --sja1000 boots with threadirqs; they run at SCHED_FIFO 50)
+//     of the card served there, whose interrupts then wait, as behind a
+//     busy CPU. Makes the full TX queue and the FIFO overrun deterministic.
+//
 // Exit 1: the property failed; 2: bad arguments; 3: set-up failed.
 #include <errno.h>
 #include <linux/can.h>
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <sched.h>
+#include <signal.h>
 #include <sys/socket.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdint>
@@ -87,6 +96,34 @@ uint64_t if_counter(const char* ifname, const char* name) {
   return v;
 }
 
+// A CPU hog: a child at SCHED_FIFO 99 spinning on `cpu` for `ms`, above
+// the interrupt threads (threadirqs: SCHED_FIFO 50) of the CAN card served
+// there, so that its interrupts wait: what a busy CPU does to a real
+// controller's TX-complete or receive interrupt. Returns the child's pid, or
+// -1 (no privilege: SCHED_FIFO needs CAP_SYS_NICE).
+pid_t start_hog(int cpu, unsigned ms) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  sched_param sp{};
+  sp.sched_priority = 99;
+  if (sched_setaffinity(0, sizeof set, &set) != 0 || sched_setscheduler(0, SCHED_FIFO, &sp) != 0) _exit(3);
+  const PosixMonotonicClock clock;
+  const uint64_t end = clock.now_us() + uint64_t{ms} * 1000u;
+  while (clock.now_us() < end) {
+  }
+  _exit(0);
+}
+
+bool end_hog(pid_t pid) {
+  if (pid <= 0) return pid == 0;
+  int st = 0;
+  waitpid(pid, &st, 0);
+  return WIFEXITED(st) && WEXITSTATUS(st) == 0;
+}
+
 CanFrame seq_frame(uint32_t seq) {
   CanFrame f;
   f.id = kProbeId;
@@ -122,7 +159,7 @@ void drain_raw(int fd, SeqCheck& c) {
   }
 }
 
-int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched) {
+int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched, int hog_cpu, unsigned hog_ms) {
   SocketCanPort port;
   port.add_filter(kProbeId);
   if (port.open(tx_if) != ftsmc::hal::OpenStatus::kOk) {
@@ -138,6 +175,8 @@ int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched) {
   }
   const uint64_t tx_packets0 = if_counter(tx_if, "tx_packets");
   const uint64_t far_over0 = if_counter(rx_if, "rx_over_errors");
+  const pid_t hog = hog_cpu >= 0 ? start_hog(hog_cpu, hog_ms) : 0;
+  if (hog < 0) return 3;
   const PosixMonotonicClock clock;
   const uint64_t t0 = clock.now_us();
   SeqCheck c, far;
@@ -173,6 +212,7 @@ int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched) {
     drain_raw(rx, far);
     if (hard_errors) break;
   }
+  const bool hog_ok = end_hog(hog);
   usleep(100000);  // the last frames' way to the receiver
   drain_raw(echo, c);
   drain_raw(rx, far);
@@ -180,22 +220,23 @@ int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched) {
   ::close(echo);
   const uint64_t transmitted = if_counter(tx_if, "tx_packets") - tx_packets0;
   const bool ok = hard_errors == 0 && c.received == n && c.next == n && c.gaps == 0 &&
-                  c.out_of_order == 0 && transmitted == n;
+                  c.out_of_order == 0 && transmitted == n && hog_ok;
   std::printf(
       "{\"mode\": \"tx\", \"tx\": \"%s\", \"rx\": \"%s\", \"batched\": %s, \"frames\": %u, "
       "\"queued\": %u, \"transmitted\": %llu, \"echoed\": %u, \"gaps\": %u, \"missing\": %u, "
       "\"out_of_order\": %u, \"far_received\": %u, \"far_rx_over_errors\": %llu, "
       "\"would_block\": %llu, \"send_retries\": %u, \"max_stall_us\": %llu, \"hard_errors\": %u, "
-      "\"ok\": %s}\n",
+      "\"hog_ok\": %s, \"ok\": %s}\n",
       tx_if, rx_if, batched ? "true" : "false", n, queued, static_cast<unsigned long long>(transmitted),
       c.received, c.gaps, c.missing, c.out_of_order, far.received,
       static_cast<unsigned long long>(if_counter(rx_if, "rx_over_errors") - far_over0), static_cast<unsigned long long>(port.would_block_tx()), retries,
-      static_cast<unsigned long long>(max_stall_us), hard_errors,
+      static_cast<unsigned long long>(max_stall_us), hard_errors, hog_ok ? "true" : "false",
       ok ? "true" : "false");
   return ok ? 0 : 1;
 }
 
-int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_every) {
+int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_every, int hog_cpu,
+           unsigned hog_ms) {
   SocketCanPort port;
   port.add_filter(kProbeId);
   if (port.open(rx_if) != ftsmc::hal::OpenStatus::kOk) {
@@ -209,6 +250,8 @@ int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_ever
     return 3;
   }
   constexpr unsigned kBurst = 64;
+  const pid_t hog = hog_cpu >= 0 ? start_hog(hog_cpu, hog_ms) : 0;
+  if (hog < 0) return 3;
   const PosixMonotonicClock clock;
   const uint64_t t0 = clock.now_us();
   SeqCheck c;
@@ -248,6 +291,7 @@ int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_ever
     // hardware FIFO and the socket fill.
     if (++bursts % drain_every == 0) drain();
   }
+  const bool hog_ok = end_hog(hog);
   const uint64_t t1 = clock.now_us();
   while (clock.now_us() - t1 < 300000) {  // the tail
     drain();
@@ -259,7 +303,7 @@ int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_ever
   // it lost; when it says nothing, nothing is missing. (Each controller
   // overflow stands for >= 1 frame, so rx_lost() can be below the number
   // missing; it is never 0 while frames are missing.)
-  const bool ok = sent == n && c.out_of_order == 0 &&
+  const bool ok = sent == n && c.out_of_order == 0 && hog_ok &&
                   (lost == 0 ? port.rx_lost() == 0 : port.rx_lost() > 0) &&
                   port.socket_drops() <= lost;
   std::printf(
@@ -277,13 +321,14 @@ int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_ever
 
 int main(int argc, char** argv) {
   if (argc < 2) {
-    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K]\n");
+    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K] [--hog-cpu C [--hog-ms M]]\n");
     return 2;
   }
   const std::string mode = argv[1];
   const char* tx_if = nullptr;
   const char* rx_if = nullptr;
-  unsigned long n = 0, drain_every = 1;
+  unsigned long n = 0, drain_every = 1, hog_ms = 300;
+  long hog_cpu = -1;
   bool batched = true;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -305,6 +350,20 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "socketcan-probe: --drain-every wants 1..100000\n");
         return 2;
       }
+    } else if (a == "--hog-cpu" && i + 1 < argc) {
+      char* end = nullptr;
+      hog_cpu = std::strtol(argv[++i], &end, 10);
+      if (*end != '\0' || hog_cpu < 0 || hog_cpu >= CPU_SETSIZE) {
+        std::fprintf(stderr, "socketcan-probe: --hog-cpu wants a CPU number\n");
+        return 2;
+      }
+    } else if (a == "--hog-ms" && i + 1 < argc) {
+      char* end = nullptr;
+      hog_ms = std::strtoul(argv[++i], &end, 10);
+      if (*end != '\0' || hog_ms == 0 || hog_ms > 10000) {
+        std::fprintf(stderr, "socketcan-probe: --hog-ms wants 1..10000\n");
+        return 2;
+      }
     } else if (a == "--unbatched") {
       batched = false;
     } else {
@@ -313,9 +372,11 @@ int main(int argc, char** argv) {
     }
   }
   if (!tx_if || !rx_if || n == 0 || (mode != "tx" && mode != "rx")) {
-    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K]\n");
+    std::fprintf(stderr, "usage: ftsmc-socketcan-probe tx|rx --tx IF --rx IF --frames N [--unbatched] [--drain-every K] [--hog-cpu C [--hog-ms M]]\n");
     return 2;
   }
-  return mode == "tx" ? run_tx(tx_if, rx_if, static_cast<uint32_t>(n), batched)
-                      : run_rx(tx_if, rx_if, static_cast<uint32_t>(n), static_cast<unsigned>(drain_every));
+  const int hc = static_cast<int>(hog_cpu);
+  const unsigned hm = static_cast<unsigned>(hog_ms);
+  return mode == "tx" ? run_tx(tx_if, rx_if, static_cast<uint32_t>(n), batched, hc, hm)
+                      : run_rx(tx_if, rx_if, static_cast<uint32_t>(n), static_cast<unsigned>(drain_every), hc, hm);
 }
