@@ -127,6 +127,7 @@ void DriveSim::reset_communication(int i) {
   d.rpdo_pending = false;
   d.heartbeat_ms = static_cast<uint16_t>(cfg_.heartbeat_period_ms);
   d.sync_overflow = 0;
+  d.sync_period_us = cfg_.sync_period_us;
   d.syncs_without_rpdo = 0;
 }
 
@@ -141,11 +142,13 @@ void DriveSim::begin_reset(int i, uint64_t now_us) {
   d.boot_at_us = now_us + uint64_t{cfg_.boot_delay_ms} * 1000u;
 }
 
-uint64_t DriveSim::sync_watchdog_us() const {
+uint64_t DriveSim::sync_watchdog_us(int i) const {
   // Only a real-time drive knows when the next SYNC is due; in lockstep SYNC
-  // comes as fast as the controller computes, with no period.
-  if (cfg_.lockstep || cfg_.sync_period_us == 0 || cfg_.sync_timeout_periods == 0) return 0;
-  return uint64_t{cfg_.sync_period_us} * cfg_.sync_timeout_periods;
+  // comes as fast as the controller computes, with no period. The period is
+  // the node's 0x1006 (0 = not used).
+  const uint32_t period = d_[i].sync_period_us;
+  if (cfg_.lockstep || period == 0 || cfg_.sync_timeout_periods == 0) return 0;
+  return uint64_t{period} * cfg_.sync_timeout_periods;
 }
 
 void DriveSim::inject_reboot(int i, uint64_t now_us) {
@@ -409,7 +412,7 @@ void DriveSim::service(uint64_t now_us) {
       d.sync_armed = false;
       continue;
     }
-    if (sync_watchdog_us() > 0 && d.sync_armed && now_us - last_sync_us_ > sync_watchdog_us()) {
+    if (sync_watchdog_us(i) > 0 && d.sync_armed && now_us - last_sync_us_ > sync_watchdog_us(i)) {
       quick_stop(i, kEmcyCommunication, kReasonSyncLost, "SYNC lost (no SYNC for the 0x1006 watchdog)");
     } else if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
         now_us - last_ctrl_hb_us_ > uint64_t{cfg_.controller_heartbeat_timeout_ms} * 1000u) {
@@ -456,6 +459,7 @@ uint32_t DriveSim::od_read(int i, uint16_t index, uint8_t sub) const {
                (cfg_.controller_heartbeat_timeout_ms & 0xFFFFu);
       }
       break;
+    case 0x1006: return d.sync_period_us;
     case 0x1017: return d.heartbeat_ms;
     case 0x1019: return d.sync_overflow;
     case kObjControlword: return d.last_cw;
@@ -485,6 +489,9 @@ uint32_t DriveSim::od_write(int i, uint16_t index, uint8_t sub, uint32_t value, 
   switch (index) {
     case 0x1005:
       return value == kCobSync ? 0 : kSdoAbortRange;  // consumer of 0x080 only
+    case 0x1006:
+      d.sync_period_us = value;  // from the next SYNC gap on; 0 turns the watchdog off
+      return 0;
     case 0x1017:
       d.heartbeat_ms = static_cast<uint16_t>(value);
       d.next_heartbeat_us = now_us + uint64_t{d.heartbeat_ms} * 1000u;

@@ -43,12 +43,15 @@ struct DriveConfig {
   // ... or this long without an RPDO1 while enabled (catches a dead SYNC
   // producer, which the SYNC count cannot); 0 disables.
   uint32_t watchdog_ms = 500;
-  // SYNC watchdog (real time only): CiA 301 0x1006 communication cycle
-  // period [us] (0 = unknown: off) and how many periods without a SYNC make
-  // the drive quick-stop (EMCY 0x8100, reason 7). A dead controller stops
-  // its SYNCs with everything else, so this is what bounds the time its last
-  // torque stays applied: 5 periods = 5 ms at 1 kHz, instead of watchdog_ms.
-  uint32_t sync_period_us = 0;
+  // SYNC watchdog (real time only): the power-on value of CiA 301 0x1006,
+  // communication cycle period [us] (0 = unknown: off; per node, writable
+  // over SDO), and how many periods without a SYNC make the drive
+  // quick-stop (EMCY 0x8100, reason 7). A dead controller stops its SYNCs
+  // with everything else, so this is what bounds the time its last torque
+  // stays applied: 5 periods = 5 ms at 1 kHz, instead of watchdog_ms.
+  // 1000 = 1e6 / rate_hz at the default rate (ftsmc-drive-sim derives it
+  // from --rate-hz unless --sync-period-us is given).
+  uint32_t sync_period_us = 1000;
   uint32_t sync_timeout_periods = 5;
   double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
   double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
@@ -111,6 +114,7 @@ class DriveSim {
     uint16_t heartbeat_ms = 100;     // 0x1017
     uint64_t next_heartbeat_us = 0;
     uint8_t sync_overflow = 0;       // 0x1019
+    uint32_t sync_period_us = 0;     // 0x1006 (power-on: DriveConfig::sync_period_us)
     // Error register 0x1001 is computed from these (bit 0 generic whenever
     // any is set, bit 4 communication); clearing the last one sends EMCY 0x0000.
     bool comm_error = false;         // watchdog / heartbeat / NMT quick stop
@@ -141,7 +145,7 @@ class DriveSim {
   void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);
   void apply_controlword(int i, uint16_t cw, uint64_t now_us);
   void emcy(int i, uint16_t code, uint8_t reason);
-  uint64_t sync_watchdog_us() const;
+  uint64_t sync_watchdog_us(int i) const;
   void quick_stop(int i, uint16_t code, uint8_t reason, const char* why);
   void fault(int i, uint16_t code, uint8_t reason, const char* why);
   void boot_up(int i, uint64_t now_us);

@@ -94,6 +94,11 @@ constexpr Entry kTable[] = {
   {0x1001, 0, OC::kVar, DT::kUnsigned8, AC::kRo, false, 0, false, "Error register", "Error register"},
   // SYNC consumer only (bit 30 = 0): the one accepted value is 0x80.
   {0x1005, 0, OC::kVar, DT::kUnsigned32, AC::kRw, false, canopen::kCobSync, false, "COB-ID SYNC", "COB-ID SYNC"},
+  // CiA 301 7.5.2.6: the SYNC period in us; 0 = not used (no SYNC
+  // watchdog). Power-on value: --sync-period-us (default 1e6 / --rate-hz,
+  // 1000 at 1 kHz); the drive's SYNC watchdog trips after
+  // --sync-timeout-periods [5] of it without a SYNC.
+  {0x1006, 0, OC::kVar, DT::kUnsigned32, AC::kRw, false, 1000, false, "Communication cycle period", "Communication cycle period"},
   {0x1014, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, canopen::kCobEmcy, true, "COB-ID EMCY", "COB-ID EMCY"},
   {0x1016, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 1, false, "Consumer heartbeat time", "Highest sub-index supported"},
   // node 127 (the controller), 1000 ms; set by --controller-node / --hb-timeout-ms.

@@ -623,6 +623,7 @@ TEST(ControlTask, StopRequestQuickStopsTheDrives) {
 TEST(DriveSim, ControllerThatGoesSilentMakesTheDrivesQuickStopWithEmcy) {
   drive::DriveConfig d;
   d.watchdog_ms = 50;
+  d.sync_period_us = 0;  // 0x1006 "not used": this test is the RPDO time watchdog's
   Rig r(realtime_config(0), d);
   ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 2'000'000));
   // The controller dies: no more SYNC, RPDO or heartbeat.
@@ -779,6 +780,35 @@ TEST(DriveSim, SyncWatchdogQuickStopsAfterItsPeriodsWithoutSync) {
     EXPECT_EQ(e.second.error_code, kEmcyCommunication);
     EXPECT_EQ(e.second.manufacturer[1], 7) << "reason byte: SYNC lost";
   }
+}
+
+TEST(DriveSim, SyncWatchdogPeriodIsTheNodesObject0x1006WrittenOverSdo) {
+  // Node 1's 0x1006 set to 3000 us over SDO, node 2's to 0 (not used): when
+  // the controller dies, node 1 quick-stops after 5 x 3 ms (not 5 ms), node 2
+  // not by the SYNC watchdog at all (its 500 ms time watchdog is later than
+  // the 100 ms looked at).
+  drive::DriveConfig d;
+  d.sync_period_us = 1000;
+  d.sync_timeout_periods = 5;
+  Rig r(realtime_config(0), d);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 50; }, 2'000'000));
+  ASSERT_EQ(r.bus.port(2).send(encode_sdo_download(1, 0x1006, 0, 3000, 4)), hal::CanStatus::kOk);
+  ASSERT_EQ(r.bus.port(2).send(encode_sdo_download(2, 0x1006, 0, 0, 4)), hal::CanStatus::kOk);
+  ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 60; }, 2'000'000));
+  const uint64_t last_sync = r.obs.cycles.back().sync_us;
+  r.task.reset();
+  uint64_t stopped_at = 0;
+  while (r.clock.now_us() < last_sync + 100'000) {
+    r.drives->poll(r.clock.now_us());
+    if (stopped_at == 0 && r.drives->state(0) != DriveState::kOperationEnabled) {
+      stopped_at = r.clock.now_us();
+    }
+    r.clock.advance_us(10);
+  }
+  ASSERT_NE(stopped_at, 0u) << "node 1: no quick stop within 100 ms";
+  EXPECT_GT(stopped_at - last_sync, 15'000u);
+  EXPECT_LE(stopped_at - last_sync, 15'100u);
+  EXPECT_EQ(r.drives->state(1), DriveState::kOperationEnabled) << "node 2's 0x1006 = 0: no SYNC watchdog";
 }
 
 TEST(DriveSim, SyncWatchdogDoesNotTripOnARestartedControllersEnable) {
