@@ -327,8 +327,7 @@ int main(int argc, char** argv) {
   const std::string mode = argv[1];
   const char* tx_if = nullptr;
   const char* rx_if = nullptr;
-  unsigned long n = 0, drain_every = 1, hog_ms = 300;
-  long hog_cpu = -1;
+  long n = 0, drain_every = 1, hog_ms = 300, hog_cpu = -1;
   bool batched = true;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
@@ -336,33 +335,24 @@ int main(int argc, char** argv) {
       tx_if = argv[++i];
     } else if (a == "--rx" && i + 1 < argc) {
       rx_if = argv[++i];
-    } else if (a == "--frames" && i + 1 < argc) {
-      char* end = nullptr;
-      n = std::strtoul(argv[++i], &end, 10);
-      if (*end != '\0' || n == 0 || n > 10000000) {
-        std::fprintf(stderr, "socketcan-probe: --frames wants 1..10000000\n");
-        return 2;
-      }
-    } else if (a == "--drain-every" && i + 1 < argc) {
-      char* end = nullptr;
-      drain_every = std::strtoul(argv[++i], &end, 10);
-      if (*end != '\0' || drain_every == 0 || drain_every > 100000) {
-        std::fprintf(stderr, "socketcan-probe: --drain-every wants 1..100000\n");
-        return 2;
-      }
-    } else if (a == "--hog-cpu" && i + 1 < argc) {
-      char* end = nullptr;
-      hog_cpu = std::strtol(argv[++i], &end, 10);
-      if (*end != '\0' || hog_cpu < 0 || hog_cpu >= CPU_SETSIZE) {
-        std::fprintf(stderr, "socketcan-probe: --hog-cpu wants a CPU number\n");
-        return 2;
-      }
-    } else if (a == "--hog-ms" && i + 1 < argc) {
-      char* end = nullptr;
-      hog_ms = std::strtoul(argv[++i], &end, 10);
-      if (*end != '\0' || hog_ms == 0 || hog_ms > 10000) {
-        std::fprintf(stderr, "socketcan-probe: --hog-ms wants 1..10000\n");
-        return 2;
+    } else if (a == "--frames" || a == "--drain-every" || a == "--hog-cpu" || a == "--hog-ms") {
+      // name, where it goes, its range
+      struct Num {
+        const char* name;
+        long* out;
+        long lo, hi;
+      };
+      const Num nums[] = {{"--frames", &n, 1, 10000000}, {"--drain-every", &drain_every, 1, 100000},
+                          {"--hog-cpu", &hog_cpu, 0, CPU_SETSIZE - 1}, {"--hog-ms", &hog_ms, 1, 10000}};
+      for (const Num& k : nums) {
+        if (a != k.name) continue;
+        char* end = nullptr;
+        const long v = i + 1 < argc ? std::strtol(argv[++i], &end, 10) : -1;
+        if (end == nullptr || *end != '\0' || v < k.lo || v > k.hi) {
+          std::fprintf(stderr, "socketcan-probe: %s wants %ld..%ld\n", k.name, k.lo, k.hi);
+          return 2;
+        }
+        *k.out = v;
       }
     } else if (a == "--unbatched") {
       batched = false;
