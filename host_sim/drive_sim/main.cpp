@@ -201,6 +201,11 @@ int main(int argc, char** argv) {
     port.add_filter(canopen::cob_id(canopen::kCobRpdo1, n));
     port.add_filter(canopen::cob_id(canopen::kCobSdoRx, n));
   }
+  // The drives do not model their own CAN controller's error state: on vcan
+  // every socket of the interface gets the same error frames, and a bus-off
+  // raised for the controller (tests/hil/hil_bus_state.py) would silence the
+  // drives too (their port refuses to send while bus-off).
+  port.set_error_frames(false);
   if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
     std::fprintf(stderr, "ftsmc-drive-sim: %s\n", port.message());
     return 1;

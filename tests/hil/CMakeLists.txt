@@ -21,7 +21,8 @@ foreach(t
     interop:HilCaptureReplaysWithCanplayerAndDecodesInTshark:200
     realtime:HilRealTimeRunReportsLatencyAndDeadlineMisses:200
     conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
-    docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300)
+    docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300
+    bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 script)
   list(GET parts 1 name)

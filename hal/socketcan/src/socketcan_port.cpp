@@ -102,9 +102,10 @@ OpenStatus SocketCanPort::open(const char* ifname) {
   }
   // Bus errors come as error frames: controller problems (warning/passive),
   // bus-off, restarts, lost arbitration is not an error.
-  const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT |
-                                  CAN_ERR_TRX | CAN_ERR_ACK | CAN_ERR_BUSOFF |
-                                  CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
+  const can_err_mask_t err_mask =
+      error_frames_on_ ? (CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX |
+                          CAN_ERR_ACK | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED)
+                       : 0u;
   if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
     std::snprintf(msg_, sizeof msg_, "CAN_RAW_ERR_FILTER on '%s': %s", ifname,
                   std::strerror(errno));

@@ -37,6 +37,10 @@ class SocketCanPort final : public CanPortInterface {
   // Receive only these 11-bit ids (exact match) before open(); none = all.
   bool add_filter(uint32_t std_id);
 
+  // Receive the interface's error frames (bus state, controller problems;
+  // on by default) - set before open(). Off: bus_state() stays error active.
+  void set_error_frames(bool on) { error_frames_on_ = on; }
+
   // Opens `ifname`. On failure message() names the interface and the fix.
   OpenStatus open(const char* ifname);
   void close();
@@ -97,6 +101,7 @@ class SocketCanPort final : public CanPortInterface {
   uint64_t would_block_tx_ = 0;
   uint32_t socket_drops_ = 0;
   uint32_t controller_overflows_ = 0;
+  bool error_frames_on_ = true;
   char msg_[256] = {0};
   void note_socket_drops(const msghdr& h);
   static constexpr size_t kRxCtrlBytes = CMSG_SPACE(sizeof(uint32_t));
