@@ -24,7 +24,7 @@ foreach(t
     nmt_reset_comm:FaultNmtResetCommunicationMidRunQuickStopsTheDrives
     controller_killed:FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults
     sigterm:SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary
-    flood_foreign:FaultFloodOfForeignFramesIsRiddenThroughBitIdentically
+    flood_foreign:FaultForeignFloodIsRiddenThroughBitIdenticallyUnlessTheReceiverOverruns
     flood_random:FaultFloodOfRandomFramesLatchesAFaultWithTorqueInLimits
     flood_spoofed_tpdo:FaultFloodOfSpoofedTpdo1IsImplausibleFeedbackAtOnce)
   string(REPLACE ":" ";" parts ${t})
