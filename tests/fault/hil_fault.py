@@ -49,6 +49,17 @@ def le16(hexs, off):
     return v - 0x10000 if v >= 0x8000 else v
 
 
+# Frames the controllers of this attempt reported lost on receive (FIFO
+# overruns, socket drops), summed over every summary read: on the SJA1000
+# pair a scenario that failed while frames were lost is run again (main()).
+RX_LOSSES = [0]
+
+
+def note_losses(summary):
+    if summary:
+        RX_LOSSES[0] += summary.get("rx_controller_overflows", 0) + summary.get("rx_socket_drops", 0)
+
+
 class Run:
     """One controller run against one drive-sim with injections."""
 
@@ -108,6 +119,8 @@ class Run:
         self.s = h.read_json(js)
         self.frames = h.parse_candump(self.dump_path)
         runs = [self.s] + ([self.rearm[1]] if self.rearm and self.rearm[1] else [])
+        for x in runs:
+            note_losses(x)
         self.check_capture_complete(runs)
         self.check_injected()
         self.check_torques()
@@ -470,6 +483,7 @@ def nmt_reset_comm(r):
         dump.stop()
     print(rr.clog[-1500:])
     rr.s = h.read_json(js)
+    note_losses(rr.s)
     rr.dlog = rr.drive.text()
     rr.frames = h.parse_candump(rr.dump_path)
     rr.check_capture_complete([rr.s])
@@ -499,6 +513,11 @@ def controller_killed(r):
     rr = r("ctrlkill", ["--exit-on-stop", "--max-runtime", "120"], [], duration=60, drive_args=[])
     rr.dump_path = f"{rr.out}/ctrlkill-candump.log"
     dump = capture("ctrlkill-candump", rr.out, rr.ifname)
+    # The drives' view for the timing (SJA1000 pair): the SYNC as they
+    # received it on can1, their EMCYs as they left. On can0 a SYNC is
+    # stamped when its TX-complete echo is served, which a stalled vCPU
+    # delays by milliseconds (seen: "2.6 ms" for a 5 ms watchdog).
+    peer = capture("ctrlkill-peer-candump", rr.out, rr.drive_ifname) if rr.drive_ifname != rr.ifname else None
     try:
         rr.start_drive()
         ctrl, js = rr.controller("ctrlkill-controller")
@@ -512,10 +531,14 @@ def controller_killed(r):
     finally:
         rr.drive.stop()
         dump.stop()
+        if peer:
+            peer.stop()
     dlog = rr.dlog = rr.drive.text()
     print(dlog[-1500:])
     rr.frames = h.parse_candump(rr.dump_path)
     rr.check_torques()
+    if peer:
+        rr.frames = h.parse_candump(f"{rr.out}/ctrlkill-peer-candump.log")
     t_kill = rr.t_kill
     # --exit-on-stop needs a plant step first; a stall right after the first
     # SYNC trips the watchdog before one (seen): then the log is the proof.
@@ -800,7 +823,23 @@ def main():
     def make(tag, drive_extra, ctrl_extra, duration=2.0, drive_args=None):
         return Run(tag, out, ifname, (ctrl_bin, drive_bin), drive_extra, ctrl_extra, duration,
                    drive_args)
-    SCENARIOS[name](make)
+    # The SJA1000 pair loses received frames when the host stalls a vCPU
+    # (QEMU fills the chip's 5-frame FIFO without bit timing; the controller
+    # counts each overrun). A row about one injected frame cannot be judged
+    # when that frame may be the lost one: a failed attempt with counted
+    # losses is run again, up to 3 attempts. A failure without a counted
+    # loss fails at once, and so does the last attempt.
+    attempts = 3 if h.bus() == "sja1000" else 1
+    for k in range(attempts):
+        RX_LOSSES[0] = 0
+        try:
+            SCENARIOS[name](make)
+            return
+        except h.Fail as e:
+            if RX_LOSSES[0] == 0 or k == attempts - 1:
+                raise
+            print(f"note: attempt {k + 1} failed ({e}) with {RX_LOSSES[0]} frames lost at the "
+                  f"controller's receiver (SJA1000 FIFO overruns): running it again")
 
 
 h.run_main(main)
