@@ -180,6 +180,11 @@ CanStatus SocketCanPort::send(const CanFrame& f) {
 
 CanStatus SocketCanPort::flush() {
   if (fd_ < 0) return tx_n_ ? CanStatus::kNotOpen : CanStatus::kOk;
+  if (bus_state_ == BusState::kBusOff) {
+    const bool had = tx_n_ > 0;
+    tx_n_ = 0;
+    return had ? CanStatus::kBusOff : CanStatus::kOk;
+  }
   while (tx_n_ > 0) {
     can_frame cf[kBatch];
     mmsghdr msgs[kBatch];
@@ -280,6 +285,10 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
     ++error_frames_;
     if (out.id & CAN_ERR_BUSOFF) {
       bus_state_ = BusState::kBusOff;
+      // A bus-off controller transmits nothing; frames still queued here
+      // would go out stale after a recovery (a torque computed before the
+      // fault): they are dropped, as a chip's TX buffers are aborted.
+      tx_n_ = 0;
     } else if (out.id & CAN_ERR_RESTARTED) {
       bus_state_ = BusState::kErrorActive;
     } else if (out.id & CAN_ERR_CRTL) {
