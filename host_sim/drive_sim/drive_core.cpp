@@ -413,7 +413,14 @@ void DriveSim::service(uint64_t now_us) {
       continue;
     }
     if (sync_watchdog_us(i) > 0 && d.sync_armed && now_us - last_sync_us_ > sync_watchdog_us(i)) {
-      quick_stop(i, kEmcyCommunication, kReasonSyncLost, "SYNC lost (no SYNC for the 0x1006 watchdog)");
+      // The gap as this drive measured it (its clock at the last SYNC it
+      // processed): what the fault tests bound, as a capture's timestamps
+      // can precede the frames' delivery to this process.
+      char why[96];
+      std::snprintf(why, sizeof why, "SYNC lost (no SYNC for %llu us, 0x1006 watchdog %llu us)",
+                    static_cast<unsigned long long>(now_us - last_sync_us_),
+                    static_cast<unsigned long long>(sync_watchdog_us(i)));
+      quick_stop(i, kEmcyCommunication, kReasonSyncLost, why);
     } else if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
         now_us - last_ctrl_hb_us_ > uint64_t{cfg_.controller_heartbeat_timeout_ms} * 1000u) {
       quick_stop(i, kEmcyHeartbeatLost, kReasonHeartbeat, "controller heartbeat lost");

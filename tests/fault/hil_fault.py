@@ -21,6 +21,7 @@ trip. Cycle counts are taken from the capture (SYNCs on the bus), which
 stalls do not distort; wall-clock bounds get a stated slack.
 """
 import os
+import re
 import signal
 import sys
 import time
@@ -550,15 +551,41 @@ def controller_killed(r):
     for _, _, d in em[:2]:
         h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
     t_em = max(t for t, _, _ in em[:2])
-    last_sync = max(t for t, _, cid, d in rr.frames if cid == SYNC and t < t_em)
-    dt_ms = (t_em - last_sync) * 1000
-    # 5 periods = 5 ms; the drive process polls every 1 ms; TCG stalls add.
-    h.check(5.0 <= dt_ms <= 5.0 + kSlackMs, f"quick stop {dt_ms:.1f} ms after the last SYNC")
+    syncs = [t for t, _, cid, d in rr.frames if cid == SYNC and t < t_em]
+    dt_ms = (t_em - syncs[-1]) * 1000
+    # The drives answer every SYNC they process, in order, with one TPDO1
+    # each (operational from before the first SYNC): the n-th TPDO1 answers
+    # the n-th SYNC, so with n TPDO1s before the EMCY (plus any the port
+    # refused) the n-th SYNC is the last one they had when they decided; the
+    # EMCY leaves at or after the decision. SYNCs after it reached the
+    # socket too late (a stall between the drive's read and its check, or
+    # its flush: seen 0.3-2 ms before the EMCY).
+    n_tpdo = sum(1 for t, _, cid, _ in rr.frames if cid == TPDO[1] and t < t_em)
+    n_tpdo += int(re.search(r"tpdo1_dropped=(\d+),", dlog).group(1)) if "tpdo1_dropped=" in dlog else 0
+    first_tpdo = min(t for t, _, cid, _ in rr.frames if cid == TPDO[1])
+    h.check(syncs and syncs[0] < first_tpdo, "a TPDO1 before the first SYNC")
+    h.check(1 <= n_tpdo <= len(syncs), f"{n_tpdo} TPDO1s for {len(syncs)} SYNCs")
+    gap_ms = (t_em - syncs[n_tpdo - 1]) * 1000
+    # Each drive's own measure of the gap that tripped it (its clock at the
+    # last SYNC it processed): more than 5 periods, not much more.
+    gaps = [int(g) / 1000 for g in re.findall(r"quick stop: SYNC lost \(no SYNC for (\d+) us", dlog)]
+    h.check(len(gaps) == 2 and all(5.0 < g <= 5.0 + kSlackMs for g in gaps),
+            f"SYNC gaps the drives measured: {gaps} ms (watchdog 5 ms)")
+    # From the capture: at least 5 periods after the last SYNC they answered,
+    # and not much more than 5 ms after the last SYNC on the bus (the drive
+    # process polls every 1 ms; TCG stalls add). On the SJA1000 pair a
+    # frame is stamped as the chip's interrupt thread reads it, which can
+    # precede its delivery by milliseconds: that only lengthens both.
+    h.check(gap_ms >= 5.0 and dt_ms <= 5.0 + kSlackMs,
+            f"quick stop {gap_ms:.1f} ms after the last SYNC the drives answered, {dt_ms:.1f} ms after "
+            f"the last on the bus")
     # Under TCG the default 5 ms also trips on a controller stall before the
     # kill; that is the same reaction to a SYNC gap, and is reported as such.
     why = "after the kill" if t_em >= t_kill else "on a stall before the kill"
     report("controller dies (kill -9), default settings",
-           f"both drives quick-stop {dt_ms:.1f} ms after the last SYNC ({why}; EMCY 0x8100 reason 7)")
+           f"both drives quick-stop {gap_ms:.1f} ms after the last SYNC they answered ({dt_ms:.1f} ms "
+           f"after the last on the bus), gaps {gaps[0]:.1f} / {gaps[1]:.1f} ms by their own clocks "
+           f"({why}; EMCY 0x8100 reason 7)")
 
 
 def sigterm(r):
