@@ -211,6 +211,11 @@ int main(int argc, char** argv) {
     port.add_filter(canopen::cob_id(canopen::kCobRpdo1, n));
     port.add_filter(canopen::cob_id(canopen::kCobSdoRx, n));
   }
+  // The drives do not model their own CAN controller's error state: on vcan
+  // every socket of the interface gets the same error frames, and a bus-off
+  // raised for the controller (tests/hil/hil_bus_state.py) would silence the
+  // drives too (their port refuses to send while bus-off).
+  port.set_error_frames(false);
   if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
     std::fprintf(stderr, "ftsmc-drive-sim: %s\n", port.message());
     return 1;
@@ -260,17 +265,25 @@ int main(int argc, char** argv) {
       rc = 3;
       break;
     }
-    if (!port.rx_pending()) hal::wait_readable_spin(port.fd(), clock.now_us() + 1000, clock, spin_us);
+    // Frames the kernel pushed back (a real controller's 10-frame queue)
+    // are retried after 50 us, not at the next 1 ms poll: the TX-complete
+    // interrupt frees the queue within tens of microseconds.
+    const uint64_t wait_us = port.tx_pending() > 0 ? 50 : 1000;
+    if (!port.rx_pending()) hal::wait_readable_spin(port.fd(), clock.now_us() + wait_us, clock, spin_us);
   }
-  char b[256];
+  char b[400];
   const auto& x = sim.plant().state();
   std::snprintf(b, sizeof b,
-                "exit: syncs=%llu steps=%llu (speculated %llu, redone %llu) emcy=%u node%u=%s node%u=%s "
-                "t=%.6f q=[%.6f, %.6f]",
+                "exit: syncs=%llu steps=%llu (speculated %llu, redone %llu) emcy=%u tx_dropped=%llu "
+                "tpdo1_dropped=%llu,%llu tx_would_block=%llu node%u=%s node%u=%s t=%.6f q=[%.6f, %.6f]",
                 static_cast<unsigned long long>(sim.syncs()),
                 static_cast<unsigned long long>(sim.steps()),
                 static_cast<unsigned long long>(sim.speculation_hits()),
-                static_cast<unsigned long long>(sim.speculation_misses()), sim.emcy_sent(), cfg.node_id[0],
+                static_cast<unsigned long long>(sim.speculation_misses()), sim.emcy_sent(),
+                static_cast<unsigned long long>(sim.tx_dropped()),
+                static_cast<unsigned long long>(sim.tpdo1_dropped(0)),
+                static_cast<unsigned long long>(sim.tpdo1_dropped(1)),
+                static_cast<unsigned long long>(port.would_block_tx()), cfg.node_id[0],
                 canopen::to_string(sim.state(0)), cfg.node_id[1], canopen::to_string(sim.state(1)),
                 x.t_s, x.q_rad[0], x.q_rad[1]);
   log(b);

@@ -27,6 +27,21 @@ void SocketCanPort::close() {
   fd_ = -1;
   rx_n_ = rx_pos_ = tx_n_ = 0;
   rx_empty_ = tx_error_ = false;
+  socket_drops_ = controller_overflows_ = 0;
+}
+
+void SocketCanPort::note_socket_drops(const msghdr& h) {
+  for (const cmsghdr* c = CMSG_FIRSTHDR(&h); c != nullptr;
+       c = CMSG_NXTHDR(const_cast<msghdr*>(&h), const_cast<cmsghdr*>(c))) {
+    if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL &&
+        c->cmsg_len >= CMSG_LEN(sizeof(uint32_t))) {
+      uint32_t drops = 0;
+      std::memcpy(&drops, CMSG_DATA(c), sizeof drops);
+      // Cumulative since the socket was opened (wraps at 2^32): keep the
+      // newest value, messages arrive in order.
+      socket_drops_ = drops;
+    }
+  }
 }
 
 bool SocketCanPort::add_filter(uint32_t std_id) {
@@ -87,9 +102,10 @@ OpenStatus SocketCanPort::open(const char* ifname) {
   }
   // Bus errors come as error frames: controller problems (warning/passive),
   // bus-off, restarts, lost arbitration is not an error.
-  const can_err_mask_t err_mask = CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT |
-                                  CAN_ERR_TRX | CAN_ERR_ACK | CAN_ERR_BUSOFF |
-                                  CAN_ERR_BUSERROR | CAN_ERR_RESTARTED;
+  const can_err_mask_t err_mask =
+      error_frames_on_ ? (CAN_ERR_TX_TIMEOUT | CAN_ERR_CRTL | CAN_ERR_PROT | CAN_ERR_TRX |
+                          CAN_ERR_ACK | CAN_ERR_BUSOFF | CAN_ERR_BUSERROR | CAN_ERR_RESTARTED)
+                       : 0u;
   if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &err_mask, sizeof err_mask) != 0) {
     std::snprintf(msg_, sizeof msg_, "CAN_RAW_ERR_FILTER on '%s': %s", ifname,
                   std::strerror(errno));
@@ -102,6 +118,15 @@ OpenStatus SocketCanPort::open(const char* ifname) {
   if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
     std::snprintf(msg_, sizeof msg_, "bind to CAN interface '%s': %s", ifname,
                   std::strerror(errno));
+    ::close(fd);
+    return OpenStatus::kSocketError;
+  }
+  // The socket's count of frames it dropped because its receive queue was
+  // full (SO_RXQ_OVFL: a cumulative counter in every received message's
+  // ancillary data); with the controller's overflow reports it is rx_lost().
+  const int one = 1;
+  if (setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0) {
+    std::snprintf(msg_, sizeof msg_, "SO_RXQ_OVFL on '%s': %s", ifname, std::strerror(errno));
     ::close(fd);
     return OpenStatus::kSocketError;
   }
@@ -138,13 +163,13 @@ CanStatus SocketCanPort::send(const CanFrame& f) {
     tx_error_ = false;
     return CanStatus::kError;
   }
-  if (tx_n_ == kBatch) {
+  if (tx_n_ == kTxQueue) {
     const CanStatus s = flush();
     if (s == CanStatus::kError) {
       tx_error_ = false;
       return s;
     }
-    if (tx_n_ == kBatch) {
+    if (tx_n_ == kTxQueue) {
       ++would_block_tx_;
       return CanStatus::kWouldBlock;
     }
@@ -155,19 +180,25 @@ CanStatus SocketCanPort::send(const CanFrame& f) {
 
 CanStatus SocketCanPort::flush() {
   if (fd_ < 0) return tx_n_ ? CanStatus::kNotOpen : CanStatus::kOk;
+  if (bus_state_ == BusState::kBusOff) {
+    const bool had = tx_n_ > 0;
+    tx_n_ = 0;
+    return had ? CanStatus::kBusOff : CanStatus::kOk;
+  }
   while (tx_n_ > 0) {
     can_frame cf[kBatch];
     mmsghdr msgs[kBatch];
     iovec iov[kBatch];
     std::memset(msgs, 0, sizeof msgs);
-    for (size_t i = 0; i < tx_n_; ++i) {
+    const size_t k = tx_n_ < kBatch ? tx_n_ : kBatch;
+    for (size_t i = 0; i < k; ++i) {
       cf[i] = to_kernel(tx_[i]);
       iov[i].iov_base = &cf[i];
       iov[i].iov_len = sizeof cf[i];
       msgs[i].msg_hdr.msg_iov = &iov[i];
       msgs[i].msg_hdr.msg_iovlen = 1;
     }
-    const int n = ::sendmmsg(fd_, msgs, static_cast<unsigned>(tx_n_), MSG_DONTWAIT);
+    const int n = ::sendmmsg(fd_, msgs, static_cast<unsigned>(k), MSG_DONTWAIT);
     if (n > 0) {
       std::memmove(tx_, tx_ + n, (tx_n_ - static_cast<size_t>(n)) * sizeof(CanFrame));
       tx_n_ -= static_cast<size_t>(n);
@@ -212,6 +243,8 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
         iov[i].iov_len = sizeof rx_raw_[i];
         msgs[i].msg_hdr.msg_iov = &iov[i];
         msgs[i].msg_hdr.msg_iovlen = 1;
+        msgs[i].msg_hdr.msg_control = rx_ctrl_[i];
+        msgs[i].msg_hdr.msg_controllen = sizeof rx_ctrl_[i];
       }
       const int n = ::recvmmsg(fd_, msgs, kBatch, MSG_DONTWAIT, nullptr);
       rx_pos_ = rx_n_ = 0;
@@ -221,13 +254,22 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
       }
       for (int i = 0; i < n; ++i) {
         if (msgs[i].msg_len != sizeof(can_frame)) return CanStatus::kError;
+        note_socket_drops(msgs[i].msg_hdr);
       }
       rx_n_ = static_cast<size_t>(n);
       rx_empty_ = rx_n_ < kBatch;
     }
     std::memcpy(&cf, rx_raw_[rx_pos_++], sizeof cf);
   } else {
-    const ssize_t n = ::read(fd_, &cf, sizeof cf);
+    iovec iov{&cf, sizeof cf};
+    alignas(cmsghdr) unsigned char ctrl[kRxCtrlBytes];
+    msghdr h{};
+    h.msg_iov = &iov;
+    h.msg_iovlen = 1;
+    h.msg_control = ctrl;
+    h.msg_controllen = sizeof ctrl;
+    const ssize_t n = ::recvmsg(fd_, &h, MSG_DONTWAIT);
+    if (n > 0) note_socket_drops(h);
     if (n < 0) {
       if (errno == EAGAIN || errno == EWOULDBLOCK || errno == EINTR) return CanStatus::kWouldBlock;
       return CanStatus::kError;
@@ -243,10 +285,17 @@ CanStatus SocketCanPort::receive(CanFrame& f) {
     ++error_frames_;
     if (out.id & CAN_ERR_BUSOFF) {
       bus_state_ = BusState::kBusOff;
+      // A bus-off controller transmits nothing; frames still queued here
+      // would go out stale after a recovery (a torque computed before the
+      // fault): they are dropped, as a chip's TX buffers are aborted.
+      tx_n_ = 0;
     } else if (out.id & CAN_ERR_RESTARTED) {
       bus_state_ = BusState::kErrorActive;
     } else if (out.id & CAN_ERR_CRTL) {
       const uint8_t c = cf.data[1];
+      // The controller's receive FIFO overflowed (SJA1000 data overrun):
+      // at least one frame is gone, how many the hardware does not say.
+      if (c & CAN_ERR_CRTL_RX_OVERFLOW) ++controller_overflows_;
       if (c & (CAN_ERR_CRTL_RX_PASSIVE | CAN_ERR_CRTL_TX_PASSIVE)) {
         bus_state_ = BusState::kErrorPassive;
       } else if (c & (CAN_ERR_CRTL_RX_WARNING | CAN_ERR_CRTL_TX_WARNING)) {
