@@ -289,6 +289,11 @@ int main(int argc, char** argv) {
     mlock_ok = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
     if (!mlock_ok) obs.log("mlockall refused: %s", std::strerror(errno));
   }
+  if (spin_us > 0 && hal::allowed_cpus() < 2) {
+    obs.log("--spin-us %u ignored: this process may run on one CPU only, where spinning keeps the "
+            "drive sim it waits for off the CPU", spin_us);
+    spin_us = 0;
+  }
   const PaperReference ref;
   ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);
   obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],

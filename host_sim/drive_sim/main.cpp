@@ -235,6 +235,11 @@ int main(int argc, char** argv) {
   drive::DriveSim sim(inj, cfg, log);
   inj.attach(&sim);
   log(std::string("on ") + iface + (cfg.lockstep ? ", lockstep" : ", real time"));
+  if (spin_us > 0 && ftsmc::hal::allowed_cpus() < 2) {
+    log("--spin-us " + std::to_string(spin_us) + " ignored: this process may run on one CPU only, where "
+        "spinning keeps the controller it waits for off the CPU");
+    spin_us = 0;
+  }
   sim.power_on(clock.now_us());
   bool was_running = false;
   int rc = 0;

@@ -7,6 +7,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
@@ -350,6 +351,13 @@ bool wait_readable_spin(int fd, uint64_t deadline_us, const PosixMonotonicClock&
   }
   if (slept) *slept = true;
   return wait_readable_until(fd, deadline_us, clock);
+}
+
+int allowed_cpus() {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) != 0) return 1;
+  return CPU_COUNT(&set);
 }
 
 }  // namespace ftsmc::hal

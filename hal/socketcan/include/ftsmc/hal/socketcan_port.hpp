@@ -150,4 +150,11 @@ bool wait_readable_until(int fd, uint64_t deadline_us, const PosixMonotonicClock
 bool wait_readable_spin(int fd, uint64_t deadline_us, const PosixMonotonicClock& clock,
                         uint32_t spin_us, bool* slept = nullptr);
 
+// How many CPUs this process may run on (sched_getaffinity; 1 on error).
+// The rig's tools turn --spin-us off below 2: pinned to one CPU (taskset
+// -c 0 on both, or a one-vCPU guest) a waiter that spins as long as it
+// waits never lets its peer run; under SCHED_FIFO measured: the controller
+// never got the CPU and timed out at boot.
+int allowed_cpus();
+
 }  // namespace ftsmc::hal
