@@ -45,7 +45,8 @@ const char* kUsage =
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
     "  --spin-us N             busy-poll the socket up to N us before sleeping (0..100000; a vCPU\n"
-    "                          busy while waiting; pays only with the drives on another CPU) [0]\n"
+    "                          busy while waiting; pays only with the drives on another CPU;\n"
+    "                          ignored when this process may run on one CPU only) [0]\n"
     "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [20]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
@@ -288,6 +289,11 @@ int main(int argc, char** argv) {
   if (want_mlockall) {
     mlock_ok = mlockall(MCL_CURRENT | MCL_FUTURE) == 0;
     if (!mlock_ok) obs.log("mlockall refused: %s", std::strerror(errno));
+  }
+  if (spin_us > 0 && hal::allowed_cpus() < 2) {
+    obs.log("--spin-us %u ignored: this process may run on one CPU only, where spinning keeps the "
+            "drive sim it waits for off the CPU", spin_us);
+    spin_us = 0;
   }
   const PaperReference ref;
   ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);

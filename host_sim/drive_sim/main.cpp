@@ -43,7 +43,8 @@ const char* kUsage =
     "  --no-batch                one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
     "  --no-speculate            lockstep: integrate the plant at the SYNC, not ahead of it (for benchmarks)\n"
     "  --spin-us N               busy-poll the socket up to N us before sleeping (a vCPU busy while\n"
-    "                            waiting; pays only with the controller on another CPU) [0]\n"
+    "                            waiting; pays only with the controller on another CPU; ignored\n"
+    "                            when this process may run on one CPU only) [0]\n"
     "  --inject NODE:CYCLE:KIND[:ARG]  fault injection on the TX path (repeatable; host_sim/drive_sim/inject.hpp):\n"
     "                            drop[:N] delay:D dup dlc:L garbage jump:COUNTS cobid:NODE hbstop emcy:CODE\n"
     "                            reboot preop sdo-silent exit; CYCLE = index of the node's TPDO1\n"
@@ -235,6 +236,11 @@ int main(int argc, char** argv) {
   drive::DriveSim sim(inj, cfg, log);
   inj.attach(&sim);
   log(std::string("on ") + iface + (cfg.lockstep ? ", lockstep" : ", real time"));
+  if (spin_us > 0 && ftsmc::hal::allowed_cpus() < 2) {
+    log("--spin-us " + std::to_string(spin_us) + " ignored: this process may run on one CPU only, where "
+        "spinning keeps the controller it waits for off the CPU");
+    spin_us = 0;
+  }
   sim.power_on(clock.now_us());
   bool was_running = false;
   int rc = 0;
