@@ -159,14 +159,20 @@ void drain_raw(int fd, SeqCheck& c) {
   }
 }
 
-int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched, int hog_cpu, unsigned hog_ms) {
-  SocketCanPort port;
+// The port under test, on the probe's id only, as the tools open theirs.
+bool open_port(SocketCanPort& port, const char* ifname, bool batched) {
   port.add_filter(kProbeId);
-  if (port.open(tx_if) != ftsmc::hal::OpenStatus::kOk) {
+  if (port.open(ifname) != ftsmc::hal::OpenStatus::kOk) {
     std::fprintf(stderr, "socketcan-probe: %s\n", port.message());
-    return 3;
+    return false;
   }
   port.set_batching(batched);
+  return true;
+}
+
+int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched, int hog_cpu, unsigned hog_ms) {
+  SocketCanPort port;
+  if (!open_port(port, tx_if, batched)) return 3;
   const int echo = raw_socket(tx_if, true);
   const int rx = raw_socket(rx_if, true);
   if (rx < 0 || echo < 0) {
@@ -238,12 +244,7 @@ int run_tx(const char* tx_if, const char* rx_if, uint32_t n, bool batched, int h
 int run_rx(const char* tx_if, const char* rx_if, uint32_t n, unsigned drain_every, int hog_cpu,
            unsigned hog_ms) {
   SocketCanPort port;
-  port.add_filter(kProbeId);
-  if (port.open(rx_if) != ftsmc::hal::OpenStatus::kOk) {
-    std::fprintf(stderr, "socketcan-probe: %s\n", port.message());
-    return 3;
-  }
-  port.set_batching(true);
+  if (!open_port(port, rx_if, true)) return 3;
   const int tx = raw_socket(tx_if, false);
   if (tx < 0) {
     std::fprintf(stderr, "socketcan-probe: cannot open %s: %s\n", tx_if, std::strerror(errno));
