@@ -324,10 +324,8 @@ int main(int argc, char** argv) {
     if (task.done()) break;
     if (!port.rx_pending()) {
       ++waits;
-      // Frames the kernel pushed back are retried after 50 us (see the
-      // drive sim), or at the deadline if that comes first.
-      uint64_t until = task.next_deadline_us();
-      if (port.tx_pending() > 0) until = std::min(until, clock.now_us() + 50);
+      // Frames the kernel pushed back are retried soon (SocketCanPort::wake_by_us).
+      const uint64_t until = port.wake_by_us(clock.now_us(), task.next_deadline_us());
       bool slept = false;
       if (hal::wait_readable_spin(port.fd(), until, clock, spin_us, &slept)) ++wakeups;
       if (slept) ++sleeps;

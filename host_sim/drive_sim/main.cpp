@@ -271,11 +271,12 @@ int main(int argc, char** argv) {
       rc = 3;
       break;
     }
-    // Frames the kernel pushed back (a real controller's 10-frame queue)
-    // are retried after 50 us, not at the next 1 ms poll: the TX-complete
-    // interrupt frees the queue within tens of microseconds.
-    const uint64_t wait_us = port.tx_pending() > 0 ? 50 : 1000;
-    if (!port.rx_pending()) hal::wait_readable_spin(port.fd(), clock.now_us() + wait_us, clock, spin_us);
+    // A 1 ms poll; frames the kernel pushed back (a real controller's
+    // 10-frame queue) are retried sooner (SocketCanPort::wake_by_us).
+    if (!port.rx_pending()) {
+      const uint64_t t = clock.now_us();
+      hal::wait_readable_spin(port.fd(), port.wake_by_us(t, t + 1000), clock, spin_us);
+    }
   }
   char b[400];
   const auto& x = sim.plant().state();

@@ -176,10 +176,7 @@ class Run:
         """Node's TPDO1s the drive sent: those on the bus plus those its port
         refused (a real TX queue that stayed full: the SJA1000 pair under
         TCG stalls up to 135 ms; the drive sim counts each such frame)."""
-        import re
-        m = re.search(r"exit: .* tpdo1_dropped=(\d+),(\d+) ", self.dlog)
-        h.check(m is not None, "no tpdo1_dropped in the drive's exit line")
-        dropped = int(m.group(node))
+        dropped = h.tpdo1_dropped(self.dlog, node - 1)
         if dropped:
             print(f"note: the drive's port refused {dropped} TPDO1s of node {node} (TX queue full)")
         frames = self.peer_frames if self.peer_frames is not None else self.frames
@@ -367,7 +364,6 @@ def find_jump(r):
 
 
 def find_garbage(r):
-    import re
     m = re.search(r"garbage ([0-9A-F]{16})", r.dlog)
     h.check(m is not None, "the drive did not log the garbage bytes")
     return r.frame_index(lambda cid, d: cid == TPDO[2] and d == m.group(1), "the garbage frame")
@@ -561,7 +557,7 @@ def controller_killed(r):
     # socket too late (a stall between the drive's read and its check, or
     # its flush: seen 0.3-2 ms before the EMCY).
     n_tpdo = sum(1 for t, _, cid, _ in rr.frames if cid == TPDO[1] and t < t_em)
-    n_tpdo += int(re.search(r"tpdo1_dropped=(\d+),", dlog).group(1)) if "tpdo1_dropped=" in dlog else 0
+    n_tpdo += h.tpdo1_dropped(dlog, 0)
     first_tpdo = min(t for t, _, cid, _ in rr.frames if cid == TPDO[1])
     h.check(syncs and syncs[0] < first_tpdo, "a TPDO1 before the first SYNC")
     h.check(1 <= n_tpdo <= len(syncs), f"{n_tpdo} TPDO1s for {len(syncs)} SYNCs")
@@ -704,10 +700,10 @@ def flood_run(r, tag, variants, ctrl_extra, duration, drive_extra=(), gap=None, 
 def check_drives_stopped(rr):
     # Neither drive is left applying torque when the controller is gone:
     # the drive sim's exit line names both nodes' CiA 402 states.
-    import re
-    m = re.search(r"exit: .* node1=(\S+) node2=(\S+)", rr.dlog)
-    h.check(m is not None, "no exit line in the drive's log")
-    h.check("operation_enabled" not in m.groups(), f"a drive is still enabled at the end: {m.groups()}")
+    e = h.drive_exit(rr.dlog)
+    states = (e.get("node1"), e.get("node2"))
+    h.check(None not in states, f"no node states in the drive sim's exit line: {e}")
+    h.check("operation_enabled" not in states, f"a drive is still enabled at the end: {states}")
 
 
 kForeign = [["-e", "-I", "r", "-L", "r", "-D", "r"],      # 29-bit ids, random length and bytes

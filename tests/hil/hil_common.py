@@ -16,6 +16,7 @@ Two kinds of bus ($FTSMC_CAN_BUS, set by the runner):
 """
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -191,6 +192,26 @@ def wait_can_socket_ready(n_before=None):
         time.sleep(1.0)
         return
     time.sleep(0.3)
+
+
+def drive_exit(log_text):
+    """The fields of ftsmc-drive-sim's exit line (host_sim/drive_sim/main.cpp),
+    as strings: syncs, steps, speculated, redone, emcy, tx_dropped,
+    tpdo1_dropped ("a,b"), tx_would_block, node<id> (CiA 402 state), t."""
+    lines = [l.split("] exit: ", 1)[1] for l in log_text.splitlines() if "] exit: " in l]
+    check(lines, "no exit line in the drive sim's log:\n" + log_text[-2000:])
+    fields = dict(re.findall(r"(\w+)=(\S+)", lines[-1]))
+    m = re.search(r"\(speculated (\d+), redone (\d+)\)", lines[-1])
+    if m:
+        fields["speculated"], fields["redone"] = m.groups()
+    return fields
+
+
+def tpdo1_dropped(log_text, node_index):
+    """TPDO1s of the drive's node_index-th node (0 or 1) that its port refused."""
+    e = drive_exit(log_text)
+    check("tpdo1_dropped" in e, "no tpdo1_dropped in the drive sim's exit line")
+    return int(e["tpdo1_dropped"].split(",")[node_index])
 
 
 def read_json(path):

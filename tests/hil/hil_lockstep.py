@@ -17,7 +17,6 @@ tuning runs a second time with --spin-us on both tools (the fastest
 configuration in the VM, docs/benchmarks.md): timing must not change a bit.
 usage: hil_lockstep.py BIN_DIR OUT_DIR
 """
-import re
 import os
 import sys
 
@@ -72,9 +71,9 @@ def scenario(bin_dir, out, ifname, tag, claw, law, extra):
     # exit: syncs=N steps=S (speculated A, redone B): every period was
     # integrated ahead (the first right after the SYNC that started the
     # plant) and none redone (nothing changes the inputs mid-period here).
-    m = re.search(r"steps=(\d+) \(speculated (\d+), redone (\d+)\)", drive.text())
-    h.check(m is not None, "no exit line with the speculation counts from the drive sim:\n" + drive.text()[-2000:])
-    steps, spec, redone = (int(x) for x in m.groups())
+    e = h.drive_exit(drive.text())
+    h.check("speculated" in e, "no speculation counts in the drive sim's exit line")
+    steps, spec, redone = int(e["steps"]), int(e["speculated"]), int(e["redone"])
     print(f"drive sim: {steps} plant periods, {spec} speculated, {redone} redone")
     h.check(steps > 0 and spec == steps and redone == 0,
             f"speculation not used for every period: steps {steps}, speculated {spec}, redone {redone}")

@@ -75,6 +75,14 @@ class SocketCanPort final : public CanPortInterface {
   void set_batching(bool on) { batching_ = on; }
   CanStatus flush();
   size_t tx_pending() const { return tx_n_; }
+  // Until when a caller that waits for frames may sleep: `deadline_us`, or,
+  // while frames the kernel pushed back are queued, kTxRetryUs from now (a
+  // real controller's TX-complete interrupt frees its queue within tens of
+  // microseconds, long before a 1 ms poll would retry the flush).
+  static constexpr uint64_t kTxRetryUs = 50;
+  uint64_t wake_by_us(uint64_t now_us, uint64_t deadline_us) const {
+    return tx_n_ > 0 && now_us + kTxRetryUs < deadline_us ? now_us + kTxRetryUs : deadline_us;
+  }
   // Frames fetched but not yet handed out: do not sleep on the fd then.
   bool rx_pending() const { return rx_pos_ < rx_n_; }
   BusState bus_state() const override { return bus_state_; }
