@@ -331,11 +331,13 @@ int main(int argc, char** argv) {
       if (slept) ++sleeps;
     }
   }
-  // Let the quick-stop frames leave the socket before it closes.
+  // Let the quick-stop frames leave the socket before it closes (the
+  // task's queue into the port's, the port's into the kernel's).
   for (int n = 0; n < 5; ++n) {
     task.poll();
     port.flush();
   }
+  port.drain(clock, 100000);
   obs.drain();
   const uint64_t end_us = clock.now_us();
 

@@ -278,6 +278,9 @@ int main(int argc, char** argv) {
       hal::wait_readable_spin(port.fd(), port.wake_by_us(t, t + 1000), clock, spin_us);
     }
   }
+  // The last frames (a quick stop's EMCYs) leave before the socket closes,
+  // also when the kernel still pushes back.
+  port.drain(clock, 100000);
   char b[400];
   const auto& x = sim.plant().state();
   std::snprintf(b, sizeof b,

@@ -216,6 +216,17 @@ CanStatus SocketCanPort::flush() {
   return CanStatus::kOk;
 }
 
+CanStatus SocketCanPort::drain(const PosixMonotonicClock& clock, uint64_t timeout_us) {
+  const uint64_t end = clock.now_us() + timeout_us;
+  CanStatus s = flush();
+  while (s == CanStatus::kWouldBlock && clock.now_us() < end) {
+    const timespec pause{0, static_cast<long>(kTxRetryUs * 1000u)};
+    nanosleep(&pause, nullptr);
+    s = flush();
+  }
+  return s;
+}
+
 CanStatus SocketCanPort::write_one(const CanFrame& f) {
   const can_frame cf = to_kernel(f);
   const ssize_t n = ::write(fd_, &cf, sizeof cf);

@@ -25,6 +25,8 @@ enum class OpenStatus : uint8_t {
   kTooManyFilters = 6,
 };
 
+class PosixMonotonicClock;
+
 class SocketCanPort final : public CanPortInterface {
  public:
   static constexpr size_t kMaxFilters = 32;
@@ -74,6 +76,13 @@ class SocketCanPort final : public CanPortInterface {
   static constexpr size_t kTxQueue = 128;
   void set_batching(bool on) { batching_ = on; }
   CanStatus flush();
+  // flush() until the queue is empty, retrying every kTxRetryUs while the
+  // kernel pushes back, for at most timeout_us: what a tool does before it
+  // exits, so that its last frames (a quick stop, an EMCY) leave even when
+  // the controller's TX queue is full (seen on the SJA1000 pair: a drive's
+  // two EMCYs lost when it exited right after them). Returns the last
+  // flush()'s status (kWouldBlock: the time ran out).
+  CanStatus drain(const PosixMonotonicClock& clock, uint64_t timeout_us);
   size_t tx_pending() const { return tx_n_; }
   // Until when a caller that waits for frames may sleep: `deadline_us`, or,
   // while frames the kernel pushed back are queued, kTxRetryUs from now (a
