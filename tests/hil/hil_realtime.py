@@ -15,6 +15,7 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
 
+kRateHz = 1000
 BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 # Bounds against ftsmc-sim (delay 1, wire). Measured in the guest: e(tf)
 # within 4e-5 rad of the prediction, max |e| after tf 1.1e-2 vs 1.08e-2 rad,
@@ -25,21 +26,56 @@ BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--la
 kETfTol = 5e-3           # rad, per joint
 kEAfterTfFactor = 3.0    # x ftsmc-sim's max |e| after tf
 kUMaxExtraNm = 10.0      # N m above ftsmc-sim's max |u| ...
-# ... for all but kUOverFraction of the cycles, and never above kUMaxFactor
-# x ftsmc-sim's max |u|. A guest stall (13 ms seen) leaves cycles incomplete:
-# the drives hold the torque for several periods, the extra delay excites the
-# boundary layer, and the loop rings for a few cycles. Measured with the rig
-# pinned (9794 of 10001 cycles, 77 incomplete, 133 missed ticks): 15 rows
-# (0.15 %) above 21.9 + 10 N m, max 47.5 N m, e(tf) and max |e| after tf
-# within their bounds. A diverging or chattering loop exceeds on far more
-# cycles; a loop without feedback faults.
+# ... on at most kUOverFraction of the judged cycles, and never above
+# kUMaxFactor x ftsmc-sim's max |u| on any cycle.
 kUOverFraction = 0.01
 kUMaxFactor = 3.0
+# A judged cycle is one that the comparison with ftsmc-sim (delay 1) holds
+# for: no cycle lost (a gap of more than 1.5 periods between CSV rows: an
+# incomplete cycle, whose torque the drives held, or a missed tick) in the
+# kRingWindowS before it. A guest stall of 5-19 ms leaves the drives holding
+# one torque; the extra delay excites the boundary layer and the loop rings
+# (period about 7 ms) and decays. Measured under host load (two busy loops
+# on the 2 cores, 4 runs of 6,600-7,750 cycles with 685-1,214 lost-cycle
+# gaps): 6-74 cycles above ftsmc-sim's max + 10 N m (up to 1.1 %, and 1.45 %
+# in one CI run), all but 0-1 of them within 30 ms after a lost cycle, the
+# last 23 ms after it. So the 1 % bound applies to the cycles the stalls did
+# not touch: a loop that chatters, or rings on without decaying, exceeds on
+# those too; the stall windows are bounded by the max-factor check alone.
+kRingWindowS = 0.03
+# At least this fraction of the planned cycles must be judged (measured
+# 0.09-0.84: the lower end with both host cores busy), or the guest was too
+# starved for the check to say anything: the test fails and says so.
+kMinJudgedFraction = 0.05
 # Of the planned cycles (measured 0.56-0.97 in the guest). Below it the guest
 # was too starved (other VMs on the 2 cores: 0.22 seen at load average 8)
 # for a real-time run to say anything about tracking: the test fails and
 # says so rather than judge the loop.
 kMinCompletedFraction = 0.5
+
+
+def torque_excursions(rows, period_s, limit_Nm, bound_Nm):
+    """(judged, over, over_all, lost): the rows judged (none lost in the
+    kRingWindowS before), how many of those have max |u| above bound_Nm, how
+    many rows in all do, and the number of gaps with lost cycles. Checks
+    every torque for finiteness and the limit on the way."""
+    judged = over = over_all = lost = 0
+    last_t = last_loss_t = None
+    for row in rows:
+        t = float(row["t"])
+        u = [float(row["u1"]), float(row["u2"])]
+        for k, x in zip(("u1", "u2"), u):
+            h.check(math.isfinite(x) and abs(x) <= limit_Nm, f"t={row['t']}: {k} = {x}")
+        if last_t is not None and t - last_t > 1.5 * period_s:
+            lost += 1
+            last_loss_t = t
+        last_t = t
+        high = max(abs(u[0]), abs(u[1])) > bound_Nm
+        over_all += high
+        if last_loss_t is None or t - last_loss_t > kRingWindowS:
+            judged += 1
+            over += high
+    return judged, over, over_all, lost
 
 
 def main():
@@ -56,7 +92,7 @@ def main():
     js, cs = f"{out}/realtime.json", f"{out}/realtime.csv"
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start")
-        ctrl = h.Proc("rt-controller", [*pin, ctrl_bin, "--iface", ifname, "--rate-hz", "1000",
+        ctrl = h.Proc("rt-controller", [*pin, ctrl_bin, "--iface", ifname, "--rate-hz", str(kRateHz),
                                         "--duration", "10", "--miss-limit", "200",
                                         "--hb-timeout-ms", "3000", "--sdo-timeout-ms", "3000",
                                         "--summary-json", js, *BUS_TUNING, "--csv", cs], out)
@@ -98,19 +134,19 @@ def main():
     h.check(s["max_abs_u"] <= kUMaxFactor * p["max_abs_u"],
             f"max |u| {s['max_abs_u']:.2f} vs ftsmc-sim {p['max_abs_u']:.2f} N m (x{kUMaxFactor})")
     lim = s["torque_limit_Nm"]
-    rows = over = 0
+    bound = p["max_abs_u"] + kUMaxExtraNm
     with open(cs) as f:
-        for row in csv.DictReader(f):
-            for k in ("u1", "u2"):
-                u = float(row[k])
-                h.check(math.isfinite(u) and abs(u) <= lim, f"t={row['t']}: {k} = {u}")
-            if max(abs(float(row["u1"])), abs(float(row["u2"]))) > p["max_abs_u"] + kUMaxExtraNm:
-                over += 1
-            rows += 1
-    h.check(over <= kUOverFraction * rows,
-            f"{over} of {rows} cycles with |u| above ftsmc-sim's max {p['max_abs_u']:.2f} + {kUMaxExtraNm} N m "
-            f"(at most {kUOverFraction:.0%})")
-    print(f"cycles with |u| above ftsmc-sim's max + {kUMaxExtraNm} N m: {over} of {rows}")
+        rows = list(csv.DictReader(f))
+    judged, over, over_all, lost = torque_excursions(rows, 1.0 / kRateHz, lim, bound)
+    print(f"cycles with |u| above ftsmc-sim's max + {kUMaxExtraNm} N m: {over} of {judged} judged "
+          f"({over_all} of {len(rows)} in all; {lost} gaps with lost cycles)")
+    h.check(judged >= kMinJudgedFraction * planned,
+            f"only {judged} of {planned} cycles judged ({lost} gaps with lost cycles): the guest is too "
+            f"slow for a real-time check, not judged")
+    h.check(over <= kUOverFraction * judged,
+            f"{over} of {judged} judged cycles with |u| above ftsmc-sim's max {p['max_abs_u']:.2f} + "
+            f"{kUMaxExtraNm} N m (at most {kUOverFraction:.0%}; {over_all} of {len(rows)} in all)")
+    rows = len(rows)
     h.check(rows == s["cycles_done"], f"CSV rows {rows} != cycles {s['cycles_done']}")
     print(f"tracking over the real-time bus: e(tf) {s['e_tf']} (ftsmc-sim {p['e_tf']}), max |e| after tf "
           f"{s['max_abs_e_after_tf']:.3e} ({p['max_abs_e_after_tf']:.3e}), max |u| {s['max_abs_u']:.1f} "
