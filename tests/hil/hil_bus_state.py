@@ -10,7 +10,9 @@ CAN_ERR_FLAG 0x20000000 is one), as a driver would raise them, while the
 controller runs in real time. Policy and what is checked, from the capture:
   - error passive (CAN_ERR_CRTL, TX_PASSIVE): ridden through, as CANopen
     does (the node still talks; CiA 301 reports it as EMCY 0x8120): the
-    telemetry's bus-state byte turns 2 in the next telemetry frame, no fault;
+    telemetry's bus-state byte turns 2 (in the next telemetry frame, or
+    the one after when the frame came in after the controller read its
+    queue for that cycle), no fault;
   - back to error active (CAN_ERR_CRTL_ACTIVE): the byte turns 0 again;
   - bus-off (CAN_ERR_BUSOFF): bus_off (13) latches on the frame, and the
     port sends nothing more (a bus-off controller cannot: send() says
@@ -82,11 +84,20 @@ def main():
     tele = [(n, int(d[14:16], 16)) for n, (_, _, cid, d) in enumerate(frames)
             if cid == kTelemetryTpdo1 and len(d) == 16]
 
-    def states(a, b):
-        return {v for n, v in tele if a < n < b}
-    h.check(states(-1, marks[0]) == {0}, f"bus state before the passive frame: {states(-1, marks[0])}")
-    h.check(states(marks[0], marks[1]) == {2}, f"bus state while passive: {states(marks[0], marks[1])}")
-    h.check(states(marks[1], marks[2]) == {0}, f"bus state after the active frame: {states(marks[1], marks[2])}")
+    def settled(a, b, before, after, what):
+        """The telemetry between capture positions a and b: the first frame
+        may still carry the state before (computed in the cycle the error
+        frame arrived, before the controller read it: seen under ASan), every
+        later one carries the new state. Telemetry comes every 20 cycles and
+        the controller drains its receive queue in each, so one frame is the
+        most that can be late; at least two must lie in between."""
+        v = [x for n, x in tele if a < n < b]
+        h.check(len(v) >= 2 and v[0] in (before, after) and set(v[1:]) == {after},
+                f"bus state {what}: {v} (expected {after}, the first frame may be {before})")
+    h.check({x for n, x in tele if n < marks[0]} == {0},
+            f"bus state before the passive frame: {sorted({x for n, x in tele if n < marks[0]})}")
+    settled(marks[0], marks[1], 0, 2, "while passive")
+    settled(marks[1], marks[2], 2, 0, "after the active frame")
     # Error passive is ridden through: the cyclic exchange went on (no quick
     # stop, SYNCs and RPDOs) between the passive and the bus-off frame.
     h.check(not any(cid in kRpdo and d.endswith("0200") for _, _, cid, d in frames[:marks[2]]),
