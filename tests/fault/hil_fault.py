@@ -32,6 +32,7 @@ import hil_common as h
 kTorqueLimitNm = 300.0
 kLawFlags = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 kMissLimit = 200          # TCG margin (default 20)
+kPeriodS = 1e-3           # the controller's default rate, 1 kHz (no row sets --rate-hz)
 kHbTimeoutMs = 3000       # TCG margin (default 1000)
 kSdoTimeoutMs = 3000      # TCG margin (default 500)
 # Drive watchdogs 3 s: the loaded guest stalled the controller for 440 ms.
@@ -280,17 +281,31 @@ def lost_tpdo(r):
 
 
 def silent_window(r, node):
-    """SYNCs between the node's last TPDO1 and the quick stop. The controller
-    counts one miss per SYNC after the node's last frame (that frame answers
-    the cycle open when it arrives, whichever SYNC it was for), and latches at
-    the tick that closes the M-th missed cycle: M SYNCs, +-1 when the last
-    frame crossed the controller's tick (seen: the controller was preempted
-    for 6 ms between deciding a tick and sending its SYNC, and the frame
-    that came in between answered the next cycle)."""
+    """(SYNCs between the node's last TPDO1 and the quick stop, the most that
+    may be counted). The controller counts one miss per SYNC after the node's
+    last frame (that frame answers the cycle open when it arrives, whichever
+    SYNC it was for), and latches at the tick that closes the M-th missed
+    cycle: M SYNCs, +-1 when the last frame crossed the controller's tick
+    (seen: the controller was preempted for 6 ms between deciding a tick and
+    sending its SYNC, and the frame that came in between answered the next
+    cycle). Beyond that, SYNCs the controller queued before it read the last
+    frame but that reached the bus after it: after a stall of the TX path
+    (the SJA1000's one transmit buffer behind a busy vCPU: 4.9 ms between two
+    RPDOs of one cycle seen) they leave in a burst, less than 0.75 period
+    apart, one per tick the controller kept (seen: 0.51 and 0.55 ms, 202 SYNCs
+    for M = 200). Each SYNC in the burst right after the last frame may have
+    been queued before it was read: one more allowed."""
     qs = r.first_quick_stop()
     h.check(qs is not None, "no quick stop")
     last = max(n for n in range(qs) if r.frames[n][2] == TPDO[node])
-    return r.cycles_between(last, qs)
+    syncs = [r.frames[n][0] for n in range(last + 1, qs) if r.frames[n][2] == SYNC]
+    backlog = 0
+    while backlog + 1 < len(syncs) and syncs[backlog + 1] - syncs[backlog] < 0.75 * kPeriodS:
+        backlog += 1
+    if backlog:
+        print(f"note: the first {backlog + 1} SYNCs after node {node}'s last TPDO1 left in a burst "
+              f"(the controller's TX backlog): {backlog} more allowed")
+    return len(syncs), kMissLimit + 1 + backlog
 
 
 def lost_burst(r):
@@ -304,9 +319,9 @@ def lost_burst(r):
     r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(
         rearm=True, rearm_extra=["--miss-limit", str(3 * kMissLimit)])
     r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
-    c = silent_window(r, 2)
-    h.check(kMissLimit - 1 <= c <= kMissLimit + 1,
-            f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit}")
+    c, most = silent_window(r, 2)
+    h.check(kMissLimit - 1 <= c <= most,
+            f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit} (at most {most})")
     r.expect_zero_torque_quick_stop_last()
     r.expect_rearm()
     report("lost TPDO1 burst", f"feedback_missing after {c} SYNCs without node 2 (limit {kMissLimit})")
@@ -453,9 +468,9 @@ def sdo_silent(r):
 def drive_exit(r):
     r = r("exit", inj(1, kAt, "exit"), [], duration=8.0).run()
     r.expect_fault("feedback_missing", node=1, detail=kMissLimit)
-    c = silent_window(r, 1)
-    h.check(kMissLimit - 1 <= c <= kMissLimit + 1,
-            f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit}")
+    c, most = silent_window(r, 1)
+    h.check(kMissLimit - 1 <= c <= most,
+            f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit} (at most {most})")
     r.expect_zero_torque_quick_stop_last()
     report("drive process dies", f"feedback_missing after {c} SYNCs without it (limit {kMissLimit})")
 
