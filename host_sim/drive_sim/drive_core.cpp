@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 
 #include "drive_io.hpp"
 #include "object_dictionary.hpp"
@@ -25,15 +24,6 @@ constexpr uint32_t kRatedTorque_mNm = 10000;  // 0x6076: 10 N m
 constexpr uint8_t kReasonSyncLength = 8;
 constexpr uint8_t kReasonErrorReset = 0;
 
-// Bit-for-bit equality (not ==: -0.0 == 0.0, NaN != NaN; the speculative
-// result may replace step() only for the very same input bits).
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
-bool same_bits(const plant::Vec2d& a, const plant::Vec2d& b) {
-  return same_bits(a[0], b[0]) && same_bits(a[1], b[1]);
-}
-bool same_bits(const plant::TwoLinkPlant::State& a, const plant::TwoLinkPlant::State& b) {
-  return same_bits(a.q_rad, b.q_rad) && same_bits(a.dq_radps, b.dq_radps) && same_bits(a.t_s, b.t_s);
-}
 }  // namespace
 
 DriveSim::DriveSim(hal::CanPortInterface& port, const DriveConfig& cfg, Log log)
@@ -333,7 +323,8 @@ void DriveSim::on_nmt(NmtCommand c, uint8_t target, uint64_t now_us) {
 void DriveSim::step_plant(double dt, const plant::Vec2d& u) {
   if (spec_valid_) {
     spec_valid_ = false;
-    if (same_bits(spec_dt_, dt) && same_bits(spec_u_, u) && same_bits(spec_from_, plant_.state())) {
+    if (plant::same_bits(spec_dt_, dt) && plant::same_bits(spec_u_, u) &&
+        plant::same_bits(spec_from_, plant_.state())) {
       plant_.set_state(spec_to_);
       ++spec_hits_;
       return;
@@ -353,7 +344,7 @@ bool DriveSim::speculate() {
   plant::TwoLinkPlant p = plant_;
   spec_from_ = p.state();
   spec_u_ = {d_[0].applied_Nm, d_[1].applied_Nm};
-  spec_dt_ = 1.0 / cfg_.rate_hz;  // on_sync's lockstep dt, the same expression
+  spec_dt_ = lockstep_dt_s();
   p.step(spec_dt_, spec_u_);
   spec_to_ = p.state();
   spec_valid_ = true;
@@ -365,7 +356,7 @@ void DriveSim::on_sync(uint64_t now_us) {
   const bool enabled = d_[0].cia402.torque_enabled() && d_[1].cia402.torque_enabled();
   // 1. integrate the period that ends now.
   if (enabled && started_) {
-    double dt = 1.0 / cfg_.rate_hz;
+    double dt = lockstep_dt_s();
     if (!cfg_.lockstep) {
       dt = static_cast<double>(now_us - last_sync_us_) * 1e-6;
       const double max_dt = 10.0 / cfg_.rate_hz;  // a stalled host must not explode the RK4

@@ -166,6 +166,8 @@ class DriveSim {
   // Advances the plant by dt with u: the speculative result if its inputs
   // match bit for bit, else plant_.step().
   void step_plant(double dt, const plant::Vec2d& u);
+  // The period a lockstep SYNC integrates (on_sync) and speculate() assumes.
+  double lockstep_dt_s() const { return 1.0 / cfg_.rate_hz; }
   void on_sync(uint64_t now_us);
   void on_nmt(canopen::NmtCommand c, uint8_t target, uint64_t now_us);
   void on_sdo(int i, const hal::CanFrame& f, uint64_t now_us);

@@ -8,8 +8,13 @@ namespace ftsmc::plant {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 }  // namespace
+
+bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(const Vec2d& a, const Vec2d& b) { return same_bits(a[0], b[0]) && same_bits(a[1], b[1]); }
+bool same_bits(const TwoLinkPlant::State& a, const TwoLinkPlant::State& b) {
+  return same_bits(a.q_rad, b.q_rad) && same_bits(a.dq_radps, b.dq_radps) && same_bits(a.t_s, b.t_s);
+}
 
 TwoLinkPlant::Params TwoLinkPlant::Params::from(const TwoLinkParams& p, bool disturbance) {
   Params r;

@@ -81,4 +81,11 @@ class TwoLinkPlant {
   State s_;
 };
 
+// Bit-for-bit equality (not ==: -0.0 == 0.0, NaN != NaN): where a cached or
+// precomputed result may stand in for a fresh computation only for the very
+// same input bits (step()'s u_d cache, DriveSim::speculate).
+bool same_bits(double a, double b);
+bool same_bits(const Vec2d& a, const Vec2d& b);
+bool same_bits(const TwoLinkPlant::State& a, const TwoLinkPlant::State& b);
+
 }  // namespace ftsmc::plant

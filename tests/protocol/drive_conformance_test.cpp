@@ -328,7 +328,9 @@ TEST(DriveConformance, SyncCounterIsAcceptedOnceTheOverflowValueIsConfigured) {
 // ---- lockstep speculation (DriveSim::speculate): the period integrated
 // ahead of its SYNC replaces the SYNC's own step only for the same inputs.
 
-bool same_bits(const plant::TwoLinkPlant::State& a, const plant::TwoLinkPlant::State& b) {
+// Written out here, not plant::same_bits: the oracle must not share a bug
+// with the code under test.
+bool bitwise_equal(const plant::TwoLinkPlant::State& a, const plant::TwoLinkPlant::State& b) {
   return std::memcmp(a.q_rad.data(), b.q_rad.data(), sizeof a.q_rad) == 0 &&
          std::memcmp(a.dq_radps.data(), b.dq_radps.data(), sizeof a.dq_radps) == 0 &&
          std::memcmp(&a.t_s, &b.t_s, sizeof a.t_s) == 0;
@@ -367,7 +369,7 @@ TEST(DriveSpeculation, LockstepTrajectoryWithSpeculationEqualsTheOneWithoutBitFo
     // Torques that change every cycle (a speculation that used the torque
     // of the wrong period would drift from the reference at once).
     p.cycle(static_cast<int16_t>(500 + 37 * (k % 50)), static_cast<int16_t>(-300 + 23 * (k % 40)));
-    ASSERT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state()))
+    ASSERT_TRUE(bitwise_equal(p.spec->sim->plant().state(), p.plain->sim->plant().state()))
         << "cycle " << k << ": q1 " << p.spec->sim->plant().state().q_rad[0] << " vs "
         << p.plain->sim->plant().state().q_rad[0];
   }
@@ -401,10 +403,10 @@ TEST(DriveSpeculation, ATorqueChangedBetweenSpeculationAndSyncIsIntegratedNotThe
   p.send(encode_sync());
   EXPECT_EQ(p.spec->sim->steps(), steps + 1) << "both enabled again: the SYNC integrates";
   EXPECT_EQ(p.spec->sim->speculation_misses(), misses + 1) << "the speculated period was thrown away";
-  EXPECT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state()));
+  EXPECT_TRUE(bitwise_equal(p.spec->sim->plant().state(), p.plain->sim->plant().state()));
   for (int k = 0; k < 20; ++k) {
     p.cycle(1000, 800);
-    ASSERT_TRUE(same_bits(p.spec->sim->plant().state(), p.plain->sim->plant().state())) << k;
+    ASSERT_TRUE(bitwise_equal(p.spec->sim->plant().state(), p.plain->sim->plant().state())) << k;
   }
   EXPECT_EQ(p.spec->sim->speculation_misses(), misses + 1);
 }
