@@ -562,8 +562,7 @@ def controller_killed(r):
     for _, _, d in em[:2]:
         h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
     t_em = max(t for t, _, _ in em[:2])
-    syncs = [t for t, _, cid, d in rr.frames if cid == SYNC and t < t_em]
-    dt_ms = (t_em - syncs[-1]) * 1000
+    syncs = [t for t, _, cid, _ in rr.frames if cid == SYNC and t < t_em]
     # The drives answer every SYNC they process, in order, with one TPDO1
     # each (operational from before the first SYNC): the n-th TPDO1 answers
     # the n-th SYNC, so with n TPDO1s before the EMCY (plus any the port
@@ -575,6 +574,7 @@ def controller_killed(r):
     n_tpdo += h.tpdo1_dropped(dlog, 0)
     first_tpdo = min(t for t, _, cid, _ in rr.frames if cid == TPDO[1])
     h.check(syncs and syncs[0] < first_tpdo, "a TPDO1 before the first SYNC")
+    dt_ms = (t_em - syncs[-1]) * 1000
     h.check(1 <= n_tpdo <= len(syncs), f"{n_tpdo} TPDO1s for {len(syncs)} SYNCs")
     gap_ms = (t_em - syncs[n_tpdo - 1]) * 1000
     # Each drive's own measure of the gap that tripped it (its clock at the

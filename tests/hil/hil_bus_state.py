@@ -94,8 +94,8 @@ def main():
         v = [x for n, x in tele if a < n < b]
         h.check(len(v) >= 2 and v[0] in (before, after) and set(v[1:]) == {after},
                 f"bus state {what}: {v} (expected {after}, the first frame may be {before})")
-    h.check({x for n, x in tele if n < marks[0]} == {0},
-            f"bus state before the passive frame: {sorted({x for n, x in tele if n < marks[0]})}")
+    before = {x for n, x in tele if n < marks[0]}
+    h.check(before == {0}, f"bus state before the passive frame: {sorted(before)}")
     settled(marks[0], marks[1], 0, 2, "while passive")
     settled(marks[1], marks[2], 2, 0, "after the active frame")
     # Error passive is ridden through: the cyclic exchange went on (no quick

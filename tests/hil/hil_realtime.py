@@ -44,7 +44,7 @@ kUMaxFactor = 3.0
 # those too; the stall windows are bounded by the max-factor check alone.
 kRingWindowS = 0.03
 # At least this fraction of the planned cycles must be judged (measured
-# 0.09-0.84: the lower end with both host cores busy), or the guest was too
+# 0.09-0.89: the lower end with both host cores busy), or the guest was too
 # starved for the check to say anything: the test fails and says so.
 kMinJudgedFraction = 0.05
 # Of the planned cycles (measured 0.56-0.97 in the guest). Below it the guest
@@ -146,8 +146,7 @@ def main():
     h.check(over <= kUOverFraction * judged,
             f"{over} of {judged} judged cycles with |u| above ftsmc-sim's max {p['max_abs_u']:.2f} + "
             f"{kUMaxExtraNm} N m (at most {kUOverFraction:.0%}; {over_all} of {len(rows)} in all)")
-    rows = len(rows)
-    h.check(rows == s["cycles_done"], f"CSV rows {rows} != cycles {s['cycles_done']}")
+    h.check(len(rows) == s["cycles_done"], f"CSV rows {len(rows)} != cycles {s['cycles_done']}")
     print(f"tracking over the real-time bus: e(tf) {s['e_tf']} (ftsmc-sim {p['e_tf']}), max |e| after tf "
           f"{s['max_abs_e_after_tf']:.3e} ({p['max_abs_e_after_tf']:.3e}), max |u| {s['max_abs_u']:.1f} "
           f"({p['max_abs_u']:.1f}) N m, step at tf {s['u_jump_at_tf']:.3f} N m, max du/sample "
