@@ -33,6 +33,13 @@ add_test(NAME FirmwareRulesCheckCatchesADouble
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/firmware_rules.sh --self-test)
 set_tests_properties(FirmwareRulesCheckCatchesADouble PROPERTIES LABELS unit)
 
+# tests/run-all's first step: a tool the scripts call but no package
+# brought is named in one line before anything is built.
+add_test(NAME InstallDepsNamesAMissingToolBeforeAnythingRuns
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_deps_check.sh
+    ${PROJECT_SOURCE_DIR}/host_sim/scripts/install-deps)
+set_tests_properties(InstallDepsNamesAMissingToolBeforeAnythingRuns PROPERTIES LABELS unit)
+
 # ftsmc-controller and ftsmc-drive-sim: every flag validated (exit 2, one
 # line naming the flag, no files) before the bus is touched.
 add_test(NAME BusToolsRejectEachInvalidFlagWithoutWritingFiles
