@@ -7,9 +7,15 @@ usage: compare_csv.py A.csv B.csv [--tol X] [--prefix]
   --prefix   A may be shorter than B (the controller stops at a fault; the
              in-process simulator keeps going with zero torque)
 Prints the number of rows compared and the largest difference per column.
-Exit 0 when equal within tolerance.
+Exit 0 when equal within tolerance. A non-finite value (nan, inf) in a
+compared row is a difference whatever the other file holds there: neither
+tool may print one (the controller never commands a non-finite torque, and
+a NaN state means the loop is broken), and NaN compares false with
+everything, so "abs(a - b) > tol" alone would let it pass. A row with
+another number of fields than the header is a difference too.
 """
 import csv
+import math
 import sys
 
 
@@ -26,6 +32,9 @@ def main(argv):
     if "--tol" in argv:
         tol = float(argv[argv.index("--tol") + 1])
         args.remove(argv[argv.index("--tol") + 1])
+    if not (math.isfinite(tol) and tol >= 0.0):
+        print(f"--tol {tol}: expected a finite value >= 0")
+        return 2
     prefix = "--prefix" in argv
     ha, a = load(args[0])
     hb, b = load(args[1])
@@ -41,11 +50,18 @@ def main(argv):
     worst = [0.0] * len(ha)
     first_bad = None
     for k, (ra, rb) in enumerate(zip(a, b)):
+        for name, row in ((args[0], ra), (args[1], rb)):
+            if len(row) != len(ha):
+                print(f"row {k} of {name}: {len(row)} fields, header has {len(ha)}")
+                return 1
         for j, (x, y) in enumerate(zip(ra, rb)):
+            if not (math.isfinite(x) and math.isfinite(y)):
+                print(f"row {k} column {ha[j]}: non-finite value: {x!r} vs {y!r}")
+                return 1
             d = abs(x - y)
             if d > worst[j]:
                 worst[j] = d
-            if d > tol and first_bad is None:
+            if not d <= tol and first_bad is None:
                 first_bad = (k, ha[j], x, y)
     print(f"compared {len(a)} rows (of {len(b)}), tolerance {tol}")
     print("max |diff| per column: " + ", ".join(f"{h}={w:.3g}" for h, w in zip(ha, worst)))

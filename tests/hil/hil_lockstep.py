@@ -18,6 +18,7 @@ configuration in the VM, docs/benchmarks.md): timing must not change a bit.
 usage: hil_lockstep.py BIN_DIR OUT_DIR
 """
 import os
+import subprocess
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -78,14 +79,33 @@ def scenario(bin_dir, out, ifname, tag, claw, law, extra):
     h.check(steps > 0 and spec == steps and redone == 0,
             f"speculation not used for every period: steps {steps}, speculated {spec}, redone {redone}")
     sim_csv, sim_json = f"{out}/lockstep-{tag}-sim.csv", f"{out}/lockstep-{tag}-sim.json"
-    r = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 10 --csv {sim_csv} "
-                  f"--summary-json {sim_json} {' '.join(law)} > {out}/lockstep-{tag}-sim.log 2>&1")
+    for stale in (sim_csv, sim_json):  # a failed run must not leave an old file to compare
+        if os.path.exists(stale):
+            os.remove(stale)
+    sim_log = f"{out}/lockstep-{tag}-sim.log"
+    with open(sim_log, "w") as log:
+        r = subprocess.run([f"{bin_dir}/sim/ftsmc-sim", "--delay-samples", "1", "--wire", "--duration",
+                            "10", "--csv", sim_csv, "--summary-json", sim_json, *law],
+                           stdout=log, stderr=subprocess.STDOUT).returncode
+    with open(sim_log) as log:
+        sim_text = log.read()
+    h.check(os.path.exists(sim_json) and os.path.exists(sim_csv),
+            f"ftsmc-sim exit {r} without its CSV and summary:\n{sim_text[-1500:]}")
     sim = h.read_json(sim_json)
     bus = h.read_json(bus_json)
     print(f"scenario {tag} {law}:")
     print(f"controller: exit {rc}, cycles {bus['cycles_done']}, fault {bus['fault']}")
-    print(f"ftsmc-sim: exit {r >> 8}, samples {sim['samples']}, first fault {sim['fault']} "
+    print(f"ftsmc-sim: exit {r}, samples {sim['samples']}, first fault {sim['fault']} "
           f"at sample {sim['first_fault_sample']}")
+    # ftsmc-sim exits 0 for a run without a law fault and 1 for one with
+    # (after it wrote both files, naming the fault and its sample on stderr);
+    # 1 without that line, or any other status, is a run that went wrong.
+    if sim["fault"] == "none":
+        h.check(r == 0, f"ftsmc-sim exit {r} for a run without a fault:\n{sim_text[-1500:]}")
+    else:
+        said = f"controller fault '{sim['fault']}' at sample {sim['first_fault_sample']}"
+        h.check(r == 1 and said in sim_text, f"ftsmc-sim exit {r}, expected 1 with \"{said}\":\n"
+                f"{sim_text[-1500:]}")
     if sim["fault"] == "none":
         h.check(rc == 0 and bus["fault"]["name"] == "none", "controller faulted, ftsmc-sim did not")
         prefix = []
@@ -98,9 +118,9 @@ def scenario(bin_dir, out, ifname, tag, claw, law, extra):
                 f"fault at cycle {bus['fault']['cycle']}, ftsmc-sim at {sim['first_fault_sample']}")
         h.check(bus["cycles_done"] == sim["first_fault_sample"], "row count != fault sample")
         prefix = ["--prefix"]
-    cmp = os.system(" ".join([sys.executable, os.path.join(os.path.dirname(__file__), "compare_csv.py"),
-                              bus_csv, sim_csv, *prefix]))
-    h.check(cmp == 0, "trajectories differ (see above)")
+    cmp = subprocess.run([sys.executable, os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                                       "compare_csv.py"), bus_csv, sim_csv, *prefix])
+    h.check(cmp.returncode == 0, "trajectories differ (see above)")
 
 
 h.run_main(main)

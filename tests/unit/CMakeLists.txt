@@ -47,6 +47,13 @@ add_test(NAME BusToolsRejectEachInvalidFlagWithoutWritingFiles
     $<TARGET_FILE:ftsmc-controller> $<TARGET_FILE:ftsmc-drive-sim>)
 set_tests_properties(BusToolsRejectEachInvalidFlagWithoutWritingFiles PROPERTIES LABELS unit)
 
+# The bit-identity oracle of the HIL lockstep and flood rows
+# (tests/hil/compare_csv.py): NaN/inf in one column, tolerance, short rows.
+add_test(NAME CompareCsvFailsForNanInOneColumnAndForADifferenceAboveTol
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_csv_test.py
+    ${PROJECT_SOURCE_DIR}/tests/hil/compare_csv.py)
+set_tests_properties(CompareCsvFailsForNanInOneColumnAndForADifferenceAboveTol PROPERTIES LABELS unit)
+
 # hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
 # against a register block and message RAM in memory (docs/fdcan.md).
 find_package(Threads REQUIRED)
