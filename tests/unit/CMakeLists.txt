@@ -53,6 +53,13 @@ add_test(NAME CompareCsvFailsForNanInOneColumnAndForADifferenceAboveTol
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compare_csv_test.py
     ${PROJECT_SOURCE_DIR}/tests/hil/compare_csv.py)
 set_tests_properties(CompareCsvFailsForNanInOneColumnAndForADifferenceAboveTol PROPERTIES LABELS unit)
+# The real-time HIL test's oracles (tests/hil/hil_realtime.py) on
+# ftsmc-sim's trajectory and mutants of it: e(tf) zero or of the wrong sign,
+# deadline-miss counters that disagree with the CSV or the latencies.
+add_test(NAME RealTimeOracleFailsForETfOfTheWrongSignOrZeroAndForMissesNotCounted
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/realtime_oracle_test.py ${PROJECT_SOURCE_DIR}
+    $<TARGET_FILE:ftsmc-sim>)
+set_tests_properties(RealTimeOracleFailsForETfOfTheWrongSignOrZeroAndForMissesNotCounted PROPERTIES LABELS unit)
 
 # hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
 # against a register block and message RAM in memory (docs/fdcan.md).
