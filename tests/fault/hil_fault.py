@@ -5,9 +5,11 @@ injection (host_sim/drive_sim/inject.hpp) against the real-time
 ftsmc-controller and asserts, from a `candump -L` capture:
   - the reaction (zero torque + quick stop, or none for a tolerated fault)
     within the stated number of SYNC cycles after the injection,
-  - that no RPDO1 ever carries a torque above the controller's limit (the
-    wire is int16, so "non-finite" cannot reach it; the limit check is the
-    one that can fail),
+  - that no RPDO1 ever carries a torque above the row's limit: each row
+    runs the controller with a torque limit close to what the arm needs
+    (row_torque_limit_Nm), not the 300 N m default, so a torque excursion
+    on the wire fails the row (the wire is int16, so "non-finite" cannot
+    reach it),
   - the fault code (name, node, detail) from the controller's summary,
   - where a reset is defined, that a new controller run re-arms the drives
     and runs (the fault latches in the task; the reset is a restart).
@@ -20,16 +22,46 @@ and RPDO watchdogs 3 s, heartbeat 3 s), so that only the injected fault can
 trip. Cycle counts are taken from the capture (SYNCs on the bus), which
 stalls do not distort; wall-clock bounds get a stated slack.
 """
+import json
+import math
 import os
 import re
 import signal
+import subprocess
 import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "hil"))
 import hil_common as h
 
-kTorqueLimitNm = 300.0
+# The controller's torque limit in every row: ftsmc-sim's max |u| for the
+# row's law and duration (delay 1, wire units: what the arm needs on this
+# bus, 21.9 N m for 2 s and more; the most before any fault is no higher,
+# |u| peaks after 1.3 s) plus kStallRingNm. The extra is the ringing a held
+# torque excites (a guest stall of 5-19 ms is extra delay, the boundary
+# layer rings and decays within 30 ms): hil_realtime.py measured it under
+# host load, above ftsmc-sim's max + 10 N m on at most 1.45 % of the cycles,
+# each inside a stall window; the clamp limits those few cycles to the limit.
+# Rounded up to 0.25 N m, which a float holds exactly (the CSV's %.9g and
+# the summary print it as is, the wire's 0.01 N m steps hit it), so the
+# checks against it are exact: a torque
+# 60 N m above what the arm needs (82 N m against a limit near 32 N m) fails,
+# where the 300 N m default passed anything up to 13x the need.
+kStallRingNm = 10.0
+_NEEDED_NM = {}
+
+
+def row_torque_limit_Nm(bin_dir, duration_s, law_flags):
+    key = (duration_s, tuple(law_flags))
+    if key not in _NEEDED_NM:
+        p = subprocess.run([f"{bin_dir}/sim/ftsmc-sim", "--delay-samples", "1", "--wire", "--duration",
+                            str(duration_s), *law_flags, "--summary-json", "-"],
+                           capture_output=True, text=True)
+        h.check(p.returncode == 0, f"ftsmc-sim exit {p.returncode}: {p.stderr[-500:]}")
+        need = json.loads(p.stdout)["max_abs_u"]
+        h.check(math.isfinite(need) and 1.0 < need < 100.0, f"ftsmc-sim max |u| {need} N m")
+        _NEEDED_NM[key] = (need, math.ceil((need + kStallRingNm) * 4.0) / 4.0)
+    return _NEEDED_NM[key]
 kLawFlags = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 kMissLimit = 200          # TCG margin (default 20)
 kPeriodS = 1e-3           # the controller's default rate, 1 kHz (no row sets --rate-hz)
@@ -52,14 +84,87 @@ def le16(hexs, off):
 
 
 # Frames the controllers of this attempt reported lost on receive (FIFO
-# overruns, socket drops), summed over every summary read: on the SJA1000
-# pair a scenario that failed while frames were lost is run again (main()).
+# overruns, socket drops), summed over every summary read, and the capture
+# times of the drives' frames that never reached the controller's interface
+# (located by locate_losses; None once a loss could not be located): on the
+# SJA1000 pair a row whose failed check judged a window with a located loss
+# in it is run again (main()).
 RX_LOSSES = [0]
+LOST_AT = [[]]
 
 
 def note_losses(summary):
     if summary:
         RX_LOSSES[0] += summary.get("rx_controller_overflows", 0) + summary.get("rx_socket_drops", 0)
+
+
+class WindowFail(h.Fail):
+    """A failed check whose outcome hangs on the drives' frames the
+    controller received between t0 and t1 (capture time, s): a frame lost
+    at its receiver inside that window can be the cause, and only such a
+    loss lets main() run the row again. Every other failure (a torque, a
+    fault code, a bit-identity, a reaction to a frame the capture holds) is
+    a plain h.Fail and final."""
+
+    def __init__(self, msg, t0, t1):
+        super().__init__(f"{msg} [judged window {t0:.4f}-{t1:.4f} s]")
+        self.t0, self.t1 = t0, t1
+
+
+def window_check(cond, msg, t0, t1):
+    if not cond:
+        raise WindowFail(msg, t0, t1)
+
+
+# What the drives send; on the SJA1000 pair each leaves can1 (its echo in
+# the peer capture) and must arrive at can0 (the main capture) in order.
+kDriveIds = {0x181, 0x182, 0x281, 0x282, 0x081, 0x082, 0x701, 0x702, 0x581, 0x582}
+
+
+def locate_losses(peer_frames, frames):
+    """Capture times (can1) of the drives' frames that can0 never received:
+    the chip's receive FIFO overran (a frame it drops no socket on can0
+    sees, candump included). Both captures keep bus order, so the frames
+    can0 got are matched in order against those can1 sent. None when the
+    match fails (can0 holds a drive frame can1 never sent, or a socket drop
+    that no capture shows): such losses cannot be located."""
+    got = [(cid, d) for _, _, cid, d in frames if cid in kDriveIds]
+    if not got:
+        return None
+    t_end = max(t for t, _, cid, _ in frames if cid in kDriveIds)
+    lost, j = [], 0
+    for t, _, cid, d in peer_frames:
+        if cid not in kDriveIds or t > t_end:
+            continue
+        if j < len(got) and got[j] == (cid, d):
+            j += 1
+        else:
+            lost.append(t)
+    return lost if j == len(got) else None
+
+
+def losses_in_window(err, located):
+    """The located losses that justify running the row again after err:
+    those inside the window of a WindowFail. None for any other failure,
+    and an empty list when the losses are not located (located None) or
+    all fall outside the window."""
+    if not isinstance(err, WindowFail):
+        return None
+    return [t for t in located or [] if err.t0 <= t <= err.t1]
+
+
+def note_located(peer_frames, frames, summaries):
+    if LOST_AT[0] is None:
+        return
+    lost = locate_losses(peer_frames, frames)
+    drops = sum(x.get("rx_socket_drops", 0) for x in summaries if x)
+    overruns = sum(x.get("rx_controller_overflows", 0) for x in summaries if x)
+    # Each overrun the driver counts loses one frame or more; a socket drop
+    # happens after the capture's copy and shows in no capture.
+    if lost is None or drops or len(lost) < overruns:
+        LOST_AT[0] = None
+    else:
+        LOST_AT[0].extend(lost)
 
 
 class Run:
@@ -74,6 +179,8 @@ class Run:
         self.drive_extra, self.ctrl_extra, self.duration = drive_extra, ctrl_extra, duration
         self.sdo_timeout_ms = kSdoTimeoutMs
         self.margin = h.frames_lost_margin()  # the flood rows clear it
+        bin_dir = os.path.dirname(os.path.dirname(self.ctrl_bin))
+        self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, kLawFlags)
 
     def start_drive(self):
         self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.drive_ifname,
@@ -85,6 +192,7 @@ class Run:
         args = [self.ctrl_bin, "--iface", self.ifname, "--duration", str(duration or self.duration),
                 "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
                 "--sdo-timeout-ms", str(self.sdo_timeout_ms),
+                "--torque-limit", f"{self.torque_limit_Nm:.2f}",
                 *kLawFlags, "--summary-json", js, *self.margin, *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
@@ -123,6 +231,8 @@ class Run:
         runs = [self.s] + ([self.rearm[1]] if self.rearm and self.rearm[1] else [])
         for x in runs:
             note_losses(x)
+        if self.peer_frames is not None:
+            note_located(self.peer_frames, self.frames, runs)
         self.check_capture_complete(runs)
         self.check_injected()
         self.check_torques()
@@ -145,13 +255,14 @@ class Run:
 
     # ---- capture analysis
     def check_torques(self):
-        lim = int(round(kTorqueLimitNm * 100))
+        lim = int(round(self.torque_limit_Nm * 100))
         n = 0
         for _, _, cid, d in self.frames:
             if cid in RPDO.values():
                 h.check(len(d) == 8, f"RPDO 0x{cid:X} with {len(d) // 2} bytes")
                 raw = le16(d, 0)
-                h.check(abs(raw) <= lim, f"RPDO 0x{cid:X} torque {raw / 100} N m above the limit")
+                h.check(abs(raw) <= lim, f"RPDO 0x{cid:X} torque {raw / 100} N m above the row's limit "
+                        f"{self.torque_limit_Nm} N m (the arm needs {self.torque_needed_Nm:.2f})")
                 n += 1
         h.check(n > 0, "no RPDO on the bus")
 
@@ -305,7 +416,10 @@ def silent_window(r, node):
     if backlog:
         print(f"note: the first {backlog + 1} SYNCs after node {node}'s last TPDO1 left in a burst "
               f"(the controller's TX backlog): {backlog} more allowed")
-    return len(syncs), kMissLimit + 1 + backlog
+    # The window this count judges: from the last TPDO1 the controller's
+    # interface got to the quick stop (a later one lost there would have
+    # moved the start).
+    return len(syncs), kMissLimit + 1 + backlog, r.frames[last][0], r.frames[qs][0]
 
 
 def lost_burst(r):
@@ -319,9 +433,10 @@ def lost_burst(r):
     r = r("burst", inj(2, kAt, "drop", 2 * kMissLimit), [], duration=8.0).run(
         rearm=True, rearm_extra=["--miss-limit", str(3 * kMissLimit)])
     r.expect_fault("feedback_missing", node=2, detail=kMissLimit)
-    c, most = silent_window(r, 2)
-    h.check(kMissLimit - 1 <= c <= most,
-            f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit} (at most {most})")
+    c, most, t0, t1 = silent_window(r, 2)
+    window_check(kMissLimit - 1 <= c <= most,
+                 f"quick stop {c} SYNCs after node 2's last TPDO1, miss limit {kMissLimit} (at most {most})",
+                 t0, t1)
     r.expect_zero_torque_quick_stop_last()
     r.expect_rearm()
     report("lost TPDO1 burst", f"feedback_missing after {c} SYNCs without node 2 (limit {kMissLimit})")
@@ -405,8 +520,9 @@ def hbstop(r):
     qs = r.first_quick_stop()
     last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == 0x701)
     dt_ms = (r.frames[qs][0] - last_hb) * 1000
-    h.check(kHbTimeoutMs <= dt_ms <= kHbTimeoutMs + kSlackMs,
-            f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat (timeout {kHbTimeoutMs} ms)")
+    window_check(kHbTimeoutMs <= dt_ms <= kHbTimeoutMs + kSlackMs,
+                 f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat (timeout {kHbTimeoutMs} ms)",
+                 last_hb, r.frames[qs][0])
     r.expect_zero_torque_quick_stop_last()
     report("drive heartbeat stops", f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat "
            f"(timeout {kHbTimeoutMs} ms here, default 1000)")
@@ -468,9 +584,10 @@ def sdo_silent(r):
 def drive_exit(r):
     r = r("exit", inj(1, kAt, "exit"), [], duration=8.0).run()
     r.expect_fault("feedback_missing", node=1, detail=kMissLimit)
-    c, most = silent_window(r, 1)
-    h.check(kMissLimit - 1 <= c <= most,
-            f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit} (at most {most})")
+    c, most, t0, t1 = silent_window(r, 1)
+    window_check(kMissLimit - 1 <= c <= most,
+                 f"quick stop {c} SYNCs after the dead drive's last TPDO1, limit {kMissLimit} (at most {most})",
+                 t0, t1)
     r.expect_zero_torque_quick_stop_last()
     report("drive process dies", f"feedback_missing after {c} SYNCs without it (limit {kMissLimit})")
 
@@ -704,10 +821,13 @@ def flood_run(r, tag, variants, ctrl_extra, duration, drive_extra=(), gap=None, 
         lines = f.read().split("\n")
     rows = [l.split(",") for l in lines[1:-1]]
     h.check(len(rows) == rr.s["cycles_done"], f"{len(rows)} CSV rows for {rr.s['cycles_done']} cycles")
+    lim = rr.torque_limit_Nm
+    h.check(rr.s["torque_limit_Nm"] == lim, f"controller ran with limit {rr.s['torque_limit_Nm']}, not {lim}")
     for row in rows:  # u1, u2: what went into the RPDOs
         for u in (float(row[9]), float(row[10])):
-            h.check(abs(u) <= kTorqueLimitNm, f"commanded torque {u} (limit {kTorqueLimitNm}, finite)")
-    h.check(abs(rr.s["max_abs_u"]) <= kTorqueLimitNm, f"max |u| {rr.s['max_abs_u']}")
+            h.check(abs(u) <= lim, f"commanded torque {u} (row's limit {lim}, finite; the arm needs "
+                    f"{rr.torque_needed_Nm:.2f} N m)")
+    h.check(abs(rr.s["max_abs_u"]) <= lim, f"max |u| {rr.s['max_abs_u']}")
     check_drives_stopped(rr)
     return rr, rows, csv_path, rate
 
@@ -749,20 +869,26 @@ def flood_foreign(r):
     rr, rows, csv_path, rate = flood_run(r, "floodls", kForeign, ["--lockstep", "--feedback-timeout-ms", "10000"],
                                          duration=5.5, drive_extra=["--lockstep", "--position-limit", "1000",
                                                                     "--velocity-limit", "1000"])
-    if receiver_overran(rr):
-        report("bus flood, foreign ids", f"SJA1000 at {rate:.0f} frames/s: the controller's receiver "
-               f"overran ({rr.s['rx_controller_overflows']} FIFO overruns): frames_lost at cycle "
-               f"{rr.s['fault']['cycle']}, torque within the limit")
-        return
-    rr.expect_no_fault_summary()
+    # An overrun receiver (SJA1000 pair only) latches frames_lost and stops:
+    # what the controller computed up to there must still be ftsmc-sim's,
+    # bit for bit (compared as a prefix); otherwise the whole run.
+    overran = receiver_overran(rr)
+    if not overran:
+        rr.expect_no_fault_summary()
     sim_csv, sim_json = f"{rr.out}/floodls-sim.csv", f"{rr.out}/floodls-sim.json"
     bin_dir = os.path.dirname(os.path.dirname(rr.ctrl_bin))
     rc = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 5.5 --csv {sim_csv} "
                    f"--summary-json {sim_json} {' '.join(kLawFlags)} > {rr.out}/floodls-sim.log 2>&1")
     h.check(rc == 0, f"ftsmc-sim exit {rc >> 8}")
     cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "
-                    f"{csv_path} {sim_csv}")
+                    f"{csv_path} {sim_csv}" + (" --prefix" if overran else ""))
     h.check(cmp == 0, "the flooded lockstep run differs from ftsmc-sim")
+    if overran:
+        report("bus flood, foreign ids", f"SJA1000 at {rate:.0f} frames/s: the controller's receiver "
+               f"overran ({rr.s['rx_controller_overflows']} FIFO overruns): frames_lost at cycle "
+               f"{rr.s['fault']['cycle']}, bit-identical to ftsmc-sim for its {len(rows)} cycles, "
+               f"torque within the limit")
+        return
     # (The summaries' tracking figures differ by design: the controller's come
     # from its wire measurements, ftsmc-sim's from the true state.)
     ls_rate = rate
@@ -863,21 +989,36 @@ def main():
                    drive_args)
     # The SJA1000 pair loses received frames when the host stalls a vCPU
     # (QEMU fills the chip's 5-frame FIFO without bit timing; the controller
-    # counts each overrun). A row about one injected frame cannot be judged
-    # when that frame may be the lost one: a failed attempt with counted
-    # losses is run again, up to 3 attempts. A failure without a counted
-    # loss fails at once, and so does the last attempt.
+    # counts each overrun). A check that counts the drives' frames in a
+    # window (WindowFail) cannot be judged when a frame inside that window
+    # was lost: only then is the row run again, up to 3 attempts, and each
+    # retry prints a HIL-RETRY line and appends it to OUT/retries.log, which
+    # tests/run-all counts per stage against its budget. Any other failure,
+    # a loss outside the window, or a loss no capture locates fails at once,
+    # and so does the last attempt.
     attempts = 3 if h.bus() == "sja1000" else 1
     for k in range(attempts):
         RX_LOSSES[0] = 0
+        LOST_AT[0] = []
         try:
             SCENARIOS[name](make)
             return
-        except h.Fail as e:
-            if RX_LOSSES[0] == 0 or k == attempts - 1:
+        except WindowFail as e:
+            located = LOST_AT[0]
+            inside = losses_in_window(e, located)
+            if not inside or k == attempts - 1:
+                if located is None:
+                    print(f"note: {RX_LOSSES[0]} frames lost at the controller's receiver, not located")
+                elif located:
+                    print(f"note: frames lost at {', '.join(f'{t:.4f}' for t in located)} s, none in the "
+                          f"window")
                 raise
-            print(f"note: attempt {k + 1} failed ({e}) with {RX_LOSSES[0]} frames lost at the "
-                  f"controller's receiver (SJA1000 FIFO overruns): running it again")
+            line = (f"HIL-RETRY {name}: attempt {k + 1} failed ({e}) with {len(inside)} of the drives' "
+                    f"frames lost inside its window (at {', '.join(f'{t:.4f}' for t in inside)} s)")
+            print(line)
+            with open(os.path.join(out, "retries.log"), "a") as f:
+                f.write(line + "\n")
 
 
-h.run_main(main)
+if __name__ == "__main__":
+    h.run_main(main)

@@ -60,6 +60,11 @@ add_test(NAME RealTimeOracleFailsForETfOfTheWrongSignOrZeroAndForMissesNotCounte
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/realtime_oracle_test.py ${PROJECT_SOURCE_DIR}
     $<TARGET_FILE:ftsmc-sim>)
 set_tests_properties(RealTimeOracleFailsForETfOfTheWrongSignOrZeroAndForMissesNotCounted PROPERTIES LABELS unit)
+# The SJA1000 retry rule of the fault matrix (tests/fault/hil_fault.py):
+# a retry only for a lost frame located inside the failed check's window.
+add_test(NAME FaultRetryRuleRetriesOnlyForALossInsideTheJudgedWindow
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_retry_rule_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(FaultRetryRuleRetriesOnlyForALossInsideTheJudgedWindow PROPERTIES LABELS unit)
 
 # hal/: the board contract, the SPSC frame ring and the STM32G4 FDCAN driver
 # against a register block and message RAM in memory (docs/fdcan.md).
