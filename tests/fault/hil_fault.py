@@ -33,6 +33,7 @@ import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "hil"))
 import hil_common as h
+import hil_realtime
 
 # The controller's torque limit in every row: ftsmc-sim's max |u| for the
 # row's law and duration (delay 1, wire units: what the arm needs on this
@@ -47,7 +48,7 @@ import hil_common as h
 # checks against it are exact: a torque
 # 60 N m above what the arm needs (82 N m against a limit near 32 N m) fails,
 # where the 300 N m default passed anything up to 13x the need.
-kStallRingNm = 10.0
+kStallRingNm = hil_realtime.kUMaxExtraNm  # one figure for both tests
 _NEEDED_NM = {}
 
 
