@@ -881,9 +881,12 @@ def flood_foreign(r):
     rc = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 5.5 --csv {sim_csv} "
                    f"--summary-json {sim_json} {' '.join(kLawFlags)} > {rr.out}/floodls-sim.log 2>&1")
     h.check(rc == 0, f"ftsmc-sim exit {rc >> 8}")
-    cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "
-                    f"{csv_path} {sim_csv}" + (" --prefix" if overran else ""))
-    h.check(cmp == 0, "the flooded lockstep run differs from ftsmc-sim")
+    if rows:  # an overrun before the first cycle (seen in wait_boot) leaves nothing to compare
+        cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "
+                        f"{csv_path} {sim_csv}" + (" --prefix" if overran else ""))
+        h.check(cmp == 0, "the flooded lockstep run differs from ftsmc-sim")
+    else:
+        h.check(overran, "no cycle in the flooded lockstep run")
     if overran:
         report("bus flood, foreign ids", f"SJA1000 at {rate:.0f} frames/s: the controller's receiver "
                f"overran ({rr.s['rx_controller_overflows']} FIFO overruns): frames_lost at cycle "
