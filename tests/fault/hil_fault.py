@@ -122,6 +122,9 @@ def window_check(cond, msg, t0, t1):
 kDriveIds = {0x181, 0x182, 0x281, 0x282, 0x081, 0x082, 0x701, 0x702, 0x581, 0x582}
 
 
+kEchoLessTail = 2
+
+
 def locate_losses(peer_frames, frames):
     """Capture times (can1) of the drives' frames that can0 never received:
     the chip's receive FIFO overran (a frame it drops no socket on can0
@@ -129,19 +132,24 @@ def locate_losses(peer_frames, frames):
     can0 got are matched in order against those can1 sent. None when the
     match fails (can0 holds a drive frame can1 never sent, or a socket drop
     that no capture shows): such losses cannot be located."""
-    got = [(cid, d) for _, _, cid, d in frames if cid in kDriveIds]
-    if not got:
+    got = [(t, cid, d) for t, _, cid, d in frames if cid in kDriveIds]
+    sent = [(t, cid, d) for t, _, cid, d in peer_frames if cid in kDriveIds]
+    if not got or not sent:
         return None
-    t_end = max(t for t, _, cid, _ in frames if cid in kDriveIds)
+    # The captures stop one after the other: what can1 sent past can0's last
+    # drive frame is no loss. The other way round up to kEchoLessTail frames:
+    # the drive's last frames before it exits can leave without an echo on
+    # can1 (seen: its last heartbeat, on can0 only).
+    t_end = got[-1][0]
     lost, j = [], 0
-    for t, _, cid, d in peer_frames:
-        if cid not in kDriveIds or t > t_end:
-            continue
-        if j < len(got) and got[j] == (cid, d):
+    for t, cid, d in sent:
+        if t > t_end:
+            break
+        if j < len(got) and got[j][1:] == (cid, d):
             j += 1
         else:
             lost.append(t)
-    return lost if j == len(got) else None
+    return lost if len(got) - j <= kEchoLessTail else None
 
 
 def losses_in_window(err, located):

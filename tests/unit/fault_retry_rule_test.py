@@ -44,9 +44,11 @@ for k in range(10):
 lost = f.locate_losses(can1, can0)
 expect("the frame can0 never got is located at its can1 time", lost, [1.0062])
 expect("nothing lost: nothing located", f.locate_losses(can1, can1), [])
-stray = can0 + [frame(1.0095, "can0", 0x181, "FFFFFFFFFFFFFFFF")]
+stray = sorted(can0 + [frame(1.0045, "can0", 0x181, "FFFFFFFFFFFFFFFF")])
 expect("a drive frame on can0 that can1 never sent: not locatable", f.locate_losses(can1, stray), None)
 
+expect("a drive frame at can0's end without a can1 echo (its exit) is no loss",
+       f.locate_losses(can1, can0 + [frame(1.0099, "can0", 0x702, "05")]), [1.0062])
 f.LOST_AT[0] = []
 f.note_located(can1, can0, [{"rx_controller_overflows": 1, "rx_socket_drops": 0}])
 expect("one overrun, one frame located", f.LOST_AT[0], [1.0062])
