@@ -898,8 +898,8 @@ def flood_foreign(r):
     if overran:
         report("bus flood, foreign ids", f"SJA1000 at {rate:.0f} frames/s: the controller's receiver "
                f"overran ({rr.s['rx_controller_overflows']} FIFO overruns): frames_lost at cycle "
-               f"{rr.s['fault']['cycle']}, bit-identical to ftsmc-sim for its {len(rows)} cycles, "
-               f"torque within the limit")
+               f"{rr.s['fault']['cycle']}, " + (f"bit-identical to ftsmc-sim for its {len(rows)} cycles"
+               if rows else "before the first cycle") + ", torque within the limit")
         return
     # (The summaries' tracking figures differ by design: the controller's come
     # from its wire measurements, ftsmc-sim's from the true state.)
