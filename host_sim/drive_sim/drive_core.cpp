@@ -526,10 +526,12 @@ uint32_t DriveSim::od_read(int i, uint16_t index, uint8_t sub) const {
 
 uint32_t DriveSim::od_write(int i, uint16_t index, uint8_t sub, uint32_t value, uint64_t now_us) {
   Drive& d = d_[i];
-  (void)sub;
   switch (index) {
     case 0x1005:
       return value == kCobSync ? 0 : kSdoAbortRange;  // consumer of 0x080 only
+    case 0x1016:  // the consumed node and time are --controller-node / --hb-timeout-ms
+    case kObjRatedTorque:  // the simulated motor's rating is fixed
+      return value == od_read(i, index, sub) ? 0 : kSdoAbortRange;
     case 0x1006:
       d.sync_period_us = value;  // from the next SYNC gap on; 0 turns the watchdog off
       return 0;

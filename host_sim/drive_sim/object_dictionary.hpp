@@ -102,7 +102,9 @@ constexpr Entry kTable[] = {
   {0x1014, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, canopen::kCobEmcy, true, "COB-ID EMCY", "COB-ID EMCY"},
   {0x1016, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 1, false, "Consumer heartbeat time", "Highest sub-index supported"},
   // node 127 (the controller), 1000 ms; set by --controller-node / --hb-timeout-ms.
-  {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kRo, false, 0x007F03E8, false, "Consumer heartbeat time", "Consumer heartbeat time 1"},
+  // rw as CiA 301 7.5.2.19 requires; a write of any other value than the
+  // present one aborts 0x06090030 (value range), see DriveSim::od_write.
+  {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kRw, false, 0x007F03E8, false, "Consumer heartbeat time", "Consumer heartbeat time 1"},
   {0x1017, 0, OC::kVar, DT::kUnsigned16, AC::kRw, false, 100, false, "Producer heartbeat time", "Producer heartbeat time"},
   {0x1018, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 4, false, "Identity object", "Highest sub-index supported"},
   {0x1018, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kVendorId, false, "Identity object", "Vendor-ID"},
@@ -143,7 +145,9 @@ constexpr Entry kTable[] = {
   // Written by RPDO1 each cycle; an SDO write sets it until the next RPDO1.
   {0x6071, 0, OC::kVar, DT::kInteger16, AC::kRw, true, 0, false, "Target torque", "Target torque"},
   {0x6072, 0, OC::kVar, DT::kUnsigned16, AC::kRw, false, 30000, false, "Max torque", "Max torque"},
-  {0x6076, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kRatedTorque_mNm, false, "Motor rated torque", "Motor rated torque"},
+  // rw as CiA 402-2 requires; the simulated motor's rating is fixed, so a
+  // write of any other value aborts 0x06090030 (value range).
+  {0x6076, 0, OC::kVar, DT::kUnsigned32, AC::kRw, false, kRatedTorque_mNm, false, "Motor rated torque", "Motor rated torque"},
   {0x6077, 0, OC::kVar, DT::kInteger16, AC::kRo, true, 0, false, "Torque actual value", "Torque actual value"},
   {0x6502, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kSupportedModesCst, false, "Supported drive modes", "Supported drive modes"},
 };

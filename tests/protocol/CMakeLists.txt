@@ -10,6 +10,7 @@ target_link_libraries(ftsmc_protocol_tests PRIVATE ftsmc::firmware ftsmc::drive_
 target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
   FTSMC_DRIVE_EDS="${PROJECT_SOURCE_DIR}/host_sim/drive_sim/ftsmc-drive.eds"
+  FTSMC_CIA_OBJECTS="${CMAKE_CURRENT_SOURCE_DIR}/cia_objects.txt"
   FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds"
   FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}"
   FTSMC_DOCS_HIL="${PROJECT_SOURCE_DIR}/docs/hil.md")

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cstring>
 #include <memory>
 #include <cstdio>
@@ -527,6 +528,168 @@ TEST(DriveConformance, EdsMarksControlwordRwStatuswordMappableAnd1016AsArray) {
   EXPECT_EQ(eds.at("6040").at("AccessType"), "rw");
   EXPECT_EQ(eds.at("6041").at("PDOMapping"), "1");
   EXPECT_EQ(eds_number(eds.at("1016").at("ObjectType"), 0), 0x8u);
+}
+
+// ---- the standard's object descriptions (tests/protocol/cia_objects.txt,
+// written by hand from CiA 301 and CiA 402-2, not from the drive's table).
+struct SpecEntry {
+  uint16_t index = 0;
+  uint8_t sub = 0;
+  uint32_t object = 0;           // 7 VAR, 8 ARRAY, 9 RECORD
+  uint32_t data_type = 0;        // CiA 301 table 44
+  std::set<std::string> access;  // the accesses the standard allows
+  std::string pdo;               // no / optional / tpdo / rpdo
+  std::string source;
+};
+
+std::vector<SpecEntry> read_spec(const std::string& path) {
+  const std::map<std::string, uint32_t> objects = {{"VAR", 7}, {"ARRAY", 8}, {"RECORD", 9}};
+  const std::map<std::string, uint32_t> types = {
+      {"INTEGER8", 2}, {"INTEGER16", 3}, {"INTEGER32", 4},
+      {"UNSIGNED8", 5}, {"UNSIGNED16", 6}, {"UNSIGNED32", 7}};
+  std::ifstream in(path);
+  std::vector<SpecEntry> out;
+  std::string line;
+  while (std::getline(in, line)) {
+    const size_t hash = line.find('#');
+    if (hash != std::string::npos) line.erase(hash);
+    std::istringstream ls(line);
+    std::string idx, sub, obj, type, acc, pdo, src;
+    if (!(ls >> idx)) continue;
+    if (!(ls >> sub >> obj >> type >> acc >> pdo >> src)) {
+      ADD_FAILURE() << "short line in " << path << ": " << line;
+      continue;
+    }
+    SpecEntry e;
+    e.index = static_cast<uint16_t>(std::stoul(idx, nullptr, 0));
+    e.sub = static_cast<uint8_t>(std::stoul(sub, nullptr, 0));
+    EXPECT_TRUE(objects.count(obj) && types.count(type)) << line;
+    e.object = objects.count(obj) ? objects.at(obj) : 0;
+    e.data_type = types.count(type) ? types.at(type) : 0;
+    std::string a;
+    for (std::istringstream as(acc); std::getline(as, a, '|');) e.access.insert(a);
+    for (const std::string& x : e.access) {
+      EXPECT_TRUE(x == "ro" || x == "const" || x == "rw" || x == "wo") << line;
+    }
+    e.pdo = pdo;
+    EXPECT_TRUE(pdo == "no" || pdo == "optional" || pdo == "tpdo" || pdo == "rpdo") << line;
+    e.source = src;
+    out.push_back(e);
+  }
+  return out;
+}
+
+// The drive against the standard, not against its own table: every entry of
+// the EDS that is a CiA 301 or CiA 402 object (0x1000-0x1FFF, 0x6000-0x9FFF)
+// is one the list describes, with the object code and data type the standard
+// gives, an AccessType the standard allows and PDO mapping only where the
+// standard allows it; the PDO mapping objects map only objects the standard
+// lets into a PDO of that direction; and over SDO on both nodes a read-only
+// object refuses a write (0x06010002) while an object the standard makes
+// read-write accepts its present value back.
+TEST(DriveConformance, EdsAndSdoServerAgreeWithTheCiaObjectDescriptions) {
+  const auto spec = read_spec(FTSMC_CIA_OBJECTS);
+  ASSERT_GT(spec.size(), 40u) << FTSMC_CIA_OBJECTS;
+  const auto eds = read_eds(FTSMC_DRIVE_EDS);
+  ASSERT_FALSE(eds.empty()) << FTSMC_DRIVE_EDS;
+  std::map<std::pair<uint16_t, uint8_t>, const SpecEntry*> by_key;
+  for (const SpecEntry& e : spec) by_key[{e.index, e.sub}] = &e;
+
+  // The EDS's entries of the standard's index ranges.
+  std::map<std::pair<uint16_t, uint8_t>, const Section*> eds_entries;
+  std::map<uint16_t, uint32_t> eds_object;
+  for (const auto& [name, sec] : eds) {
+    if (name.size() < 4 || !std::isxdigit(static_cast<unsigned char>(name[0]))) continue;
+    const size_t sub_at = name.find("SUB");
+    if (name.size() != 4 && sub_at != 4) continue;
+    const uint16_t idx = static_cast<uint16_t>(std::stoul(name.substr(0, 4), nullptr, 16));
+    if (!((idx >= 0x1000 && idx <= 0x1FFF) || (idx >= 0x6000 && idx <= 0x9FFF))) continue;
+    if (sub_at == std::string::npos) {
+      const uint32_t ot = sec.count("ObjectType") ? eds_number(sec.at("ObjectType"), 0) : 7u;
+      eds_object[idx] = ot;
+      if (ot == 7) eds_entries[{idx, 0}] = &sec;
+    } else {
+      eds_entries[{idx, static_cast<uint8_t>(std::stoul(name.substr(7), nullptr, 16))}] = &sec;
+    }
+  }
+  for (const auto& [key, sec] : eds_entries) {
+    const std::string what = hex4(key.first) + ":" + std::to_string(key.second);
+    auto it = by_key.find(key);
+    if (it == by_key.end()) {
+      ADD_FAILURE() << what << " is in the EDS but not in the list of the standard's objects";
+      continue;
+    }
+    const SpecEntry& s = *it->second;
+    EXPECT_EQ(eds_object[key.first], s.object) << what << " object code (" << s.source << ")";
+    EXPECT_EQ(eds_number(sec->at("DataType"), 0), s.data_type) << what << " DataType (" << s.source << ")";
+    const std::string acc = sec->at("AccessType");
+    EXPECT_TRUE(s.access.count(acc)) << what << " AccessType " << acc << " is not one " << s.source
+                                     << " allows";
+    const bool mappable = sec->count("PDOMapping") && sec->at("PDOMapping") == "1";
+    if (mappable) {
+      EXPECT_NE(s.pdo, "no") << what << " is PDO-mappable in the EDS; " << s.source << " forbids it";
+    }
+  }
+  for (const SpecEntry& s : spec) {
+    EXPECT_TRUE(eds_entries.count({s.index, s.sub}))
+        << hex4(s.index) << ":" << int(s.sub) << " of the list is missing from the EDS";
+  }
+
+  // What the mapping objects put into each direction of PDO.
+  const auto check_mapping = [&](uint16_t map_index, const char* direction) {
+    const auto n_it = eds_entries.find({map_index, 0});
+    ASSERT_NE(n_it, eds_entries.end()) << hex4(map_index);
+    const uint32_t n = eds_number(n_it->second->at("DefaultValue"), 0);
+    ASSERT_GT(n, 0u) << hex4(map_index);
+    for (uint8_t k = 1; k <= n; ++k) {
+      const auto m_it = eds_entries.find({map_index, k});
+      ASSERT_NE(m_it, eds_entries.end()) << hex4(map_index) << ":" << int(k);
+      const uint32_t v = eds_number(m_it->second->at("DefaultValue"), 0);
+      const auto key = std::make_pair(static_cast<uint16_t>(v >> 16), static_cast<uint8_t>((v >> 8) & 0xFF));
+      const std::string what = hex4(map_index) + ":" + std::to_string(k) + " maps " + hex4(key.first);
+      auto it = by_key.find(key);
+      ASSERT_NE(it, by_key.end()) << what << ", which is not in the list";
+      const SpecEntry& s = *it->second;
+      EXPECT_TRUE(s.pdo == "optional" || s.pdo == direction)
+          << what << " into a " << direction << "; " << s.source << " says PDO mapping " << s.pdo;
+      EXPECT_EQ(v & 0xFF, 8u * type_size(s.data_type)) << what << ": bit length";
+      if (std::string(direction) == "rpdo") {
+        EXPECT_TRUE(s.access.count("rw") || s.access.count("wo")) << what << ": not writable";
+      }
+    }
+  };
+  check_mapping(0x1600, "rpdo");
+  check_mapping(0x1A00, "tpdo");
+  check_mapping(0x1A01, "tpdo");
+
+  Master m;
+  int checked = 0;
+  for (uint8_t node : {1, 2}) {
+    for (const SpecEntry& s : spec) {
+      const std::string what = hex4(s.index) + ":" + std::to_string(s.sub) + " node " +
+                               std::to_string(node) + " (" + s.source + ")";
+      const SdoMessage r = m.sdo(node, false, s.index, s.sub);
+      ASSERT_EQ(r.kind, SdoKind::kUpload) << what << " abort 0x" << std::hex << r.value;
+      EXPECT_EQ(r.size, type_size(s.data_type)) << what;
+      const bool may_write = s.access.count("rw") || s.access.count("wo");
+      const bool must_write = may_write && !s.access.count("ro") && !s.access.count("const");
+      const SdoMessage w = m.sdo(node, true, s.index, s.sub, r.value, type_size(s.data_type));
+      if (!may_write) {
+        EXPECT_EQ(w.kind, SdoKind::kAbort) << what << ": a read-only object accepted a write";
+        EXPECT_EQ(w.value, kSdoAbortReadOnly) << what;
+      } else if (must_write) {
+        EXPECT_EQ(w.kind, SdoKind::kDownload) << what << ": the standard makes it rw; abort 0x"
+                                              << std::hex << w.value;
+      } else {
+        // The standard leaves the choice: the answer is the one the EDS declares.
+        const auto it = eds_entries.find({s.index, s.sub});
+        const bool eds_rw = it != eds_entries.end() && it->second->at("AccessType") == "rw";
+        EXPECT_EQ(w.kind, eds_rw ? SdoKind::kDownload : SdoKind::kAbort) << what;
+      }
+      ++checked;
+    }
+  }
+  std::printf("checked %d entries against the CiA 301 / CiA 402 object descriptions\n", checked);
 }
 
 #include "eds.hpp"
