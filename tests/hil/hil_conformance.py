@@ -9,7 +9,10 @@ the producer heartbeat period of 0x1017, NMT reset node per node (boot-up
 from that node only, the other keeps its state), the CiA 402 walk by SDO,
 and the cyclic PDOs as the EDS maps them (TPDO lengths and contents from
 0x1800/0x1A00.., RPDO from 0x1400/0x1600), plus a SYNC with a counter byte
-while 0x1019 = 0 (EMCY 0x8240, no PDO).
+while 0x1019 = 0 (EMCY 0x8240, no PDO). The EDS and the SDO server are also
+checked against tests/protocol/cia_objects.txt, the CiA 301 / CiA 402-2
+object descriptions written by hand (access types, PDO mapping), so that the
+drive is judged by the standard and not only by its own table.
 
 Part B: slow-resetting drives against ftsmc-controller: the drive sim
 answers an NMT reset only after --boot-delay-ms (50, 200, 300 ms) and has
@@ -177,6 +180,67 @@ def check_sdo_objects(bus, eds):
     print(f"SDO: {n} EDS entries checked on nodes {NODES} (size, default, access, sub-index range)")
 
 
+SPEC = os.path.join(HERE, "..", "protocol", "cia_objects.txt")
+SPEC_OBJECTS = {"VAR": 0x7, "ARRAY": 0x8, "RECORD": 0x9}
+SPEC_TYPES = {"INTEGER8": 0x2, "INTEGER16": 0x3, "INTEGER32": 0x4,
+              "UNSIGNED8": 0x5, "UNSIGNED16": 0x6, "UNSIGNED32": 0x7}
+
+
+def read_spec(path):
+    """{(index, sub): (object, data type, {accesses}, pdo, source)} from the
+    hand-written list of the CiA 301 / CiA 402-2 object descriptions (the
+    same file the unit test reads; not generated from the drive's table)."""
+    out = {}
+    with open(path) as f:
+        for line in f:
+            w = line.split("#", 1)[0].split()
+            if not w:
+                continue
+            h.check(len(w) >= 7, f"{path}: short line {line.strip()}")
+            out[(int(w[0], 0), int(w[1], 0))] = (SPEC_OBJECTS[w[2]], SPEC_TYPES[w[3]],
+                                                 set(w[4].split("|")), w[5], w[6])
+    h.check(len(out) > 40, f"{path}: {len(out)} entries")
+    return out
+
+
+def check_against_spec(bus, eds):
+    """The EDS and the SDO server against the standard's object descriptions:
+    every CiA 301 / 402 entry the EDS lists is in the list with its object
+    code, data type, an access and a PDO mapping the standard allows; over
+    SDO a read-only object refuses a write with 0x06010002 and an object the
+    standard makes rw accepts its present value back."""
+    spec = read_spec(SPEC)
+    seen = set()
+    for idx in listed_objects(eds):
+        if not (0x1000 <= idx <= 0x1FFF or 0x6000 <= idx <= 0x9FFF):
+            continue
+        ot = int(eds[f"{idx:04X}"].get("ObjectType", "0x7"), 0)
+        for sub, sec in entries(eds, idx):
+            what = f"0x{idx:04X}:{sub}"
+            h.check((idx, sub) in spec, f"{what} is in the EDS but not in {SPEC}")
+            obj, dt, acc, pdo, src = spec[(idx, sub)]
+            seen.add((idx, sub))
+            h.check(ot == obj, f"{what}: ObjectType 0x{ot:X}, {src} says 0x{obj:X}")
+            h.check(int(sec["DataType"], 0) == dt, f"{what}: DataType {sec['DataType']}, {src} says 0x{dt:04X}")
+            h.check(sec["AccessType"].lower() in acc, f"{what}: AccessType {sec['AccessType']} not in {src}'s {acc}")
+            if sec.get("PDOMapping", "0") == "1":
+                h.check(pdo != "no", f"{what}: PDO-mappable in the EDS, {src} forbids it")
+    h.check(seen == set(spec), f"in the list but not in the EDS: {sorted(set(spec) - seen)}")
+    n = 0
+    for node in NODES:
+        for (idx, sub), (_, dt, acc, _, src) in sorted(spec.items()):
+            what = f"node {node} 0x{idx:04X}:{sub} ({src})"
+            r = bus.sdo(node, False, idx, sub)
+            h.check(r[0] == "ok" and r[2] == SIZES[dt], f"{what}: read gave {r}")
+            w = bus.sdo(node, True, idx, sub, r[1], SIZES[dt])
+            if not acc & {"rw", "wo"}:
+                h.check(w == ("abort", 0x06010002, 0), f"{what}: write to a read-only object gave {w}")
+            elif not acc & {"ro", "const"}:
+                h.check(w[0] == "ok", f"{what}: the standard makes it rw, write gave {w}")
+            n += 1
+    print(f"standard: {len(spec)} CiA 301/402 entries agree with the EDS; {n} checked over SDO")
+
+
 def heartbeat_period(bus, eds):
     want = eds_num(eds["1017"]["DefaultValue"], 0)
     for node in NODES:
@@ -321,6 +385,7 @@ def part_a(bin_dir, out, ifname, drive_bin):
             fr = bus.wait(lambda f, n=n: f[1] == 0x700 + n and f[2] == b"\x00", 20)
             h.check(fr is not None, f"no boot-up from node {n}")
         check_sdo_objects(bus, eds)
+        check_against_spec(bus, eds)
         heartbeat_period(bus, eds)
         for n in NODES:
             walk_402(bus, n)
