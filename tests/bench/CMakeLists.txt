@@ -18,7 +18,12 @@ if(benchmark_FOUND)
     endif()
   endif()
 else()
-  message(STATUS "Google Benchmark not found: no ftsmc-bench")
+  # Not a silent skip: without the library its tests would vanish, so the
+  # unit label gets a failing test that says what to install.
+  message(WARNING "Google Benchmark not found: BenchSmokeWritesReport and HilBenchRigSmoke fail until 'host_sim/scripts/install-deps build'")
+  add_test(NAME Bench.NeedsGoogleBenchmark
+    COMMAND sh -c "echo 'libbenchmark-dev is not installed: run host_sim/scripts/install-deps build and reconfigure' >&2; exit 1")
+  set_tests_properties(Bench.NeedsGoogleBenchmark PROPERTIES LABELS unit)
 endif()
 
 if(Eigen3_FOUND)
@@ -42,7 +47,11 @@ if(Eigen3_FOUND)
   endif()
   gtest_discover_tests(ftsmc_baselines_test PROPERTIES LABELS unit)
 else()
-  message(STATUS "Eigen3 not found: no Eigen cross-check test")
+  # Not a silent skip (as for Google Benchmark above).
+  message(WARNING "Eigen3 not found: the Eigen cross-check and baseline tests fail until 'host_sim/scripts/install-deps build'")
+  add_test(NAME EigenCrossCheck.NeedsEigen3
+    COMMAND sh -c "echo 'libeigen3-dev is not installed: run host_sim/scripts/install-deps build and reconfigure' >&2; exit 1")
+  set_tests_properties(EigenCrossCheck.NeedsEigen3 PROPERTIES LABELS unit)
 endif()
 
 # Smokes of the benchmark report (tests/bench/run-bench) so that it cannot

@@ -7,5 +7,9 @@ if(FTSMC_CLANGXX)
   set_tests_properties(FuzzArbitraryCanTrafficNeverBreaksTheControlTask PROPERTIES
     LABELS fuzz TIMEOUT 900 ENVIRONMENT "FTSMC_FUZZ_CXX=${FTSMC_CLANGXX}")
 else()
-  message(STATUS "clang++ not found: no fuzz test")
+  # Not a silent skip: the fuzz label gets a failing test naming the package.
+  message(WARNING "clang++ not found: the fuzz test fails until 'host_sim/scripts/install-deps fuzz'")
+  add_test(NAME Fuzz.NeedsClang
+    COMMAND sh -c "echo 'clang is not installed: run host_sim/scripts/install-deps fuzz and reconfigure' >&2; exit 1")
+  set_tests_properties(Fuzz.NeedsClang PROPERTIES LABELS fuzz)
 endif()

@@ -62,3 +62,8 @@ gtest_discover_tests(ftsmc_hal_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEO
 add_test(NAME StudyCliIsReproducibleAndChecksV
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/study_cli.sh $<TARGET_FILE:ftsmc-study>)
 set_tests_properties(StudyCliIsReproducibleAndChecksV PROPERTIES LABELS unit)
+
+# tests/run-all fails a stage that runs fewer tests than its floor.
+add_test(NAME RunAllFailsAStageThatRunsFewerTestsThanItsFloor
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_all_floors.sh ${PROJECT_SOURCE_DIR}/tests/run-all ${PROJECT_BINARY_DIR})
+set_tests_properties(RunAllFailsAStageThatRunsFewerTestsThanItsFloor PROPERTIES LABELS unit)
