@@ -67,3 +67,10 @@ set_tests_properties(StudyCliIsReproducibleAndChecksV PROPERTIES LABELS unit)
 add_test(NAME RunAllFailsAStageThatRunsFewerTestsThanItsFloor
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_all_floors.sh ${PROJECT_SOURCE_DIR}/tests/run-all ${PROJECT_BINARY_DIR})
 set_tests_properties(RunAllFailsAStageThatRunsFewerTestsThanItsFloor PROPERTIES LABELS unit)
+
+# README.md and the docs quote the figures of the committed run-paper and
+# run-study outputs (docs/paper/figures.json, docs/study.md); the paper's
+# cases are re-run.
+add_test(NAME DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_figures_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns PROPERTIES LABELS unit TIMEOUT 120)
