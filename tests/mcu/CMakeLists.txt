@@ -55,9 +55,9 @@ set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
 set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
 set(_fdcanlib ${FTSMC_MCU_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)  # STM32G4 FDCAN driver (docs/fdcan.md)
 
-# The scenario calls no libm (trig, e^x and the NTSMC power are ftsmc's own
-# float code) and both sides build with -ffp-contract=off: every field must
-# be bit-identical, a stricter check than the ulp-derived tolerances, which
+# The scenario and the control task call no libm (trig, e^x and the NTSMC
+# power are ftsmc's own float code) and both sides build with
+# -ffp-contract=off: every field must be bit-identical, a stricter check than the ulp-derived tolerances, which
 # still apply to an FMA-contracted cross build (FTSMC_MCU_FP_CONTRACT=fast,
 # checked by hand without the flag: docs/mcu.md).
 set(_bit_identical --require-bit-identical)
@@ -66,13 +66,13 @@ add_test(NAME mcu.scenario_host_vs_target COMMAND ${_checks} scenario
 add_test(NAME mcu.control_task_host_vs_target COMMAND ${_checks} task
   --image ${_tc}/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
-  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware ${_bit_identical})
 add_test(NAME mcu.control_task_m7_host_vs_target COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM}
   task --machine mps2-an500
   --image ${FTSMC_MCU_M7_BUILD_DIR}/toolchain/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
-  --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware)
+  --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware ${_bit_identical})
 add_test(NAME mcu.firmware_footprint COMMAND ${_checks} footprint
   --image ${_tc}/ftsmc-mcu-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware

@@ -371,6 +371,12 @@ def cmd_budgets(args):
     need_cross(args, args.image, args.lib[0])
     budgets = read_budgets(args.budgets)
     fails = []
+    # Every library named must be there: one left out would shrink the
+    # counted flash and RAM without a word.
+    missing = [l for l in args.lib if not os.path.exists(l)]
+    if missing:
+        fails.append("library missing, its size would not be counted: %s (rebuild: cmake --build %s)"
+                     % (", ".join(missing), args.mcu_build))
     libs = [l for l in args.lib if os.path.exists(l)]
     lt = ld = lb = 0
     for l in libs:
@@ -660,6 +666,11 @@ def cmd_task(args):
     for k, h, t, d, tol in rows:
         print("%-36s %16.9g %16.9g %10.3g %10.3g" % (k, h, t, d, tol))
     print("bit-identical fields: %d of %d" % (ident, n))
+    if args.require_bit_identical and ident != n:
+        differ = sorted(k for k in set(host) & set(target) if host[k] != target[k])
+        fails.append("%d of %d fields differ (%s); the task's float code runs with -ffp-contract=off on "
+                     "both sides and calls no libm, so host and target must agree bit for bit "
+                     "(--require-bit-identical)" % (n - ident, n, ", ".join(differ)))
     if rc_t != 0 or rc_h != 0:
         fails.append("exit status target %d host %d (expected 0: the bus case runs all its cycles)" % (rc_t, rc_h))
     if target.get("task_paper.fault_name") != "law_fault" or target.get("task_paper.fault_detail") != "7":
@@ -738,8 +749,13 @@ def cmd_footprint(args):
         ("firmware_flash", flash, "text+rodata+data of %s (vectors and startup included)" % os.path.basename(args.image)),
         ("firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
         ("cycle_stack", total, "deepest stack below ControlTask::poll() (one poll does a cycle's work)"),
+        ("cycle_stack_with_isr", total + EXCEPTION_FRAME_FP_BYTES + worst_isr,
+         "the same preempted by the deepest interrupt: + FP exception frame + that ISR's stack"),
     ]
-    fails += check_figures(figures, budgets, args.budgets, 16)
+    for key, _, _ in figures:
+        if key + "_max" not in budgets:
+            fails.append("no budget %s_max in %s" % (key, args.budgets))
+    fails += check_figures(figures, budgets, args.budgets, 20)
     print("interrupts: " + ", ".join("%s %d B" % kv for kv in sorted(isr.items())) +
           "; a cycle preempted by the deepest: %d + %d (FP exception frame) + %d = %d B"
           % (total, EXCEPTION_FRAME_FP_BYTES, worst_isr, total + EXCEPTION_FRAME_FP_BYTES + worst_isr))
@@ -782,7 +798,7 @@ def main():
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--image", required=True)
     s.add_argument("--lib", action="append", required=True,
-                   help="first: required (libftsmc_law.a); further ones counted if present")
+                   help="every one required; the first (libftsmc_law.a) decides whether there is a cross build")
     s.add_argument("--ci-dir", required=True)
     s = sub.add_parser("trace")
     s.add_argument("--image", required=True)
@@ -798,6 +814,8 @@ def main():
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
     s.add_argument("--machine", default="", help="QEMU machine (default mps2-an386; mps2-an500 for Cortex-M7)")
+    s.add_argument("--require-bit-identical", action="store_true",
+                   help="fail unless every field is bit-identical (as for scenario)")
     s = sub.add_parser("footprint")
     s.add_argument("--image", required=True)
     s.add_argument("--budgets", required=True)
