@@ -692,6 +692,24 @@ TEST(DriveConformance, EdsAndSdoServerAgreeWithTheCiaObjectDescriptions) {
   std::printf("checked %d entries against the CiA 301 / CiA 402 object descriptions\n", checked);
 }
 
+// 0x1016:1 and 0x6076 are rw as the standards require, but their values are
+// fixed by the drive's flags (the consumed node and timeout) and its motor:
+// a write of the present value is accepted, any other aborts 0x06090030
+// (value range) and leaves the value as it was.
+TEST(DriveConformance, ConsumerHeartbeatAndRatedTorqueAcceptOnlyTheirPresentValue) {
+  Master m;
+  for (uint8_t node : {1, 2}) {
+    for (const auto& [index, sub] : {std::pair<uint16_t, uint8_t>{0x1016, 1}, {kObjRatedTorque, 0}}) {
+      const uint32_t now = m.read(node, index, sub);
+      EXPECT_EQ(m.sdo(node, true, index, sub, now, 4).kind, SdoKind::kDownload) << hex4(index);
+      const SdoMessage w = m.sdo(node, true, index, sub, now + 1, 4);
+      EXPECT_EQ(w.kind, SdoKind::kAbort) << hex4(index);
+      EXPECT_EQ(w.value, kSdoAbortRange) << hex4(index);
+      EXPECT_EQ(m.read(node, index, sub), now) << hex4(index);
+    }
+  }
+}
+
 #include "eds.hpp"
 
 // One source of truth: the checked-in EDS is what the generator writes from
