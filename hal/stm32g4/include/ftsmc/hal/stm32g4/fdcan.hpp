@@ -298,11 +298,26 @@ constexpr size_t kRxRingDepth = 32;
 // back") is a few kernel clocks; 100 000 reads is milliseconds at 170 MHz.
 constexpr uint32_t kPollLimit = 100000;
 
-class FdcanPort {
+// ---- register access ----
+// The driver reaches its registers only through an Io type with
+//   uint32_t read(FdcanReg) const;  void write(FdcanReg, uint32_t) const;
+// On the MCU that is FdcanMmio (one volatile load or store, inlined); the
+// host tests pass a behavioural model of the peripheral instead
+// (tests/unit/fdcan_model.hpp), which sees every access in order.
+using FdcanReg = volatile uint32_t FdcanRegisters::*;
+struct FdcanMmio {
+  FdcanMmio(FdcanRegisters& r) : regs(&r) {}  // implicit: FdcanPort port{regs, ram}
+  uint32_t read(FdcanReg m) const { return regs->*m; }
+  void write(FdcanReg m, uint32_t v) const { regs->*m = v; }
+  FdcanRegisters* regs;
+};
+
+template <class Io>
+class BasicFdcanPort {
  public:
-  FdcanPort(FdcanRegisters& regs, volatile uint32_t* message_ram) : r_(regs), ram_(message_ram) {}
-  FdcanPort(const FdcanPort&) = delete;
-  FdcanPort& operator=(const FdcanPort&) = delete;
+  BasicFdcanPort(Io io, volatile uint32_t* message_ram) : io_(io), ram_(message_ram) {}
+  BasicFdcanPort(const BasicFdcanPort&) = delete;
+  BasicFdcanPort& operator=(const BasicFdcanPort&) = delete;
 
   // RM0440 44.3.4 "Software initialization": leave sleep (CSR = 0, CSA
   // reads 0), INIT = 1 and read back, CCE = 1, classic CAN with automatic
@@ -318,7 +333,7 @@ class FdcanPort {
   // put index has not caught up with the last add request yet).
   CanStatus send(const CanFrame& f);
   CanStatus receive(CanFrame& f) { return rx_.pop(f) ? CanStatus::kOk : CanStatus::kWouldBlock; }
-  BusState bus_state() const { return bus_state_from_psr(r_.PSR); }
+  BusState bus_state() const { return bus_state_from_psr(rd(&FdcanRegisters::PSR)); }
 
   // The interrupt handler of line 0 (FDCANx_IT0_IRQHandler calls it): clears
   // the flags it handles, copies every element of RX FIFO 0 into the ring,
@@ -355,7 +370,10 @@ class FdcanPort {
   bool wait_cccr(uint32_t mask, uint32_t value) const;
   void read_rx_element(uint32_t index, CanFrame& f) const;
 
-  FdcanRegisters& r_;
+  uint32_t rd(FdcanReg m) const { return io_.read(m); }
+  void wr(FdcanReg m, uint32_t v) const { io_.write(m, v); }
+
+  Io io_;
   volatile uint32_t* ram_;
   SpscRing<kRxRingDepth> rx_;
   std::atomic<uint32_t> fifo_lost_{0};  // written by the ISR only
@@ -363,4 +381,11 @@ class FdcanPort {
   bool started_ = false;
 };
 
+
+// The port on the MCU's registers (instantiated once, in fdcan.cpp).
+using FdcanPort = BasicFdcanPort<FdcanMmio>;
+extern template class BasicFdcanPort<FdcanMmio>;
+
 }  // namespace ftsmc::hal::stm32g4
+
+#include "ftsmc/hal/stm32g4/fdcan_port_impl.hpp"
