@@ -15,6 +15,7 @@
 #include "ftsmc/canopen/cia402.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+#include "fdcan_model.hpp"
 #include "fdcan_oracle.hpp"
 
 namespace {
@@ -148,30 +149,26 @@ TEST(FdcanOracle, MessageRamLayoutEqualsTheStHalLayout) {
 }
 
 // ===================================================================
-// A fake FDCAN: registers at their reset values (RM0440 44.4.38) and a
-// message RAM with guard words on both sides.
+// The driver against the behavioural model of the peripheral
+// (fdcan_model.hpp: registers at their reset values, RM0440 44.4.38, with
+// their documented side effects) and a message RAM with guard words on both
+// sides. `regs` is the model's register file: a test that assigns to it sets
+// hardware state directly, as the peripheral would have.
 // ===================================================================
 constexpr uint32_t kGuard = 16;
 constexpr uint32_t kGuardValue = 0xDEADBEEFu;
 constexpr uint32_t kJunk = 0xA5A5A5A5u;
 
+using ModelPort = BasicFdcanPort<fdcan_model::ModelIo>;
+
 struct FakeFdcan : ::testing::Test {
-  FdcanRegisters regs{};
   uint32_t mem[kGuard + ram::kWords + kGuard];
   volatile uint32_t* ram = mem + kGuard;
-  FdcanPort port{regs, mem + kGuard};
+  fdcan_model::Model model{mem + kGuard};
+  FdcanRegisters& regs = model.regs;
+  ModelPort port{fdcan_model::ModelIo{&model}, mem + kGuard};
 
   FakeFdcan() {
-    regs.CREL = 0x32141218u;
-    regs.ENDN = 0x87654321u;
-    regs.DBTP = 0x00000A33u;
-    regs.CCCR = 0x00000001u;  // INIT after reset (44.4.6)
-    regs.NBTP = 0x06000A03u;
-    regs.TOCC = 0xFFFF0000u;
-    regs.TOCV = 0x0000FFFFu;
-    regs.PSR = 0x00000707u;
-    regs.XIDAM = 0x1FFFFFFFu;
-    regs.TXFQS = 0x00000003u;  // 3 free, put index 0
     for (uint32_t i = 0; i < kGuard; ++i) mem[i] = mem[kGuard + ram::kWords + i] = kGuardValue;
     for (uint32_t i = 0; i < ram::kWords; ++i) ram[i] = kJunk;  // the RAM is not initialised by reset
   }
@@ -182,12 +179,11 @@ struct FakeFdcan : ::testing::Test {
     }
   }
   // An interrupt with the IR flags `flags` set. IR is write-1-to-clear
-  // (44.4.15): the driver must write back exactly the flags it handled;
-  // then the fake clears them, as the hardware does.
+  // (44.4.15): the handler must have cleared every flag it was raised for.
   void irq(uint32_t flags) {
     regs.IR = flags;
     port.on_interrupt();
-    EXPECT_EQ(regs.IR, flags) << "IR flags not cleared by writing 1";
+    EXPECT_EQ(regs.IR, 0u) << "IR flags not cleared by writing 1";
     regs.IR = 0;
   }
   FdcanConfig config(uint32_t clk, uint32_t rate) {
@@ -296,6 +292,7 @@ TEST_F(FakeFdcan, InitLeavesAClassicCanControllerOnTheBusWithFifo0InterruptsOnLi
   regs.CCCR = 1u | (1u << cmsis::FDCAN_CCCR_FDOE_Pos) | (1u << cmsis::FDCAN_CCCR_DAR_Pos) |
               (1u << cmsis::FDCAN_CCCR_MON_Pos);  // leftovers from a bootloader
   regs.TXBC = 1u << cmsis::FDCAN_TXBC_TFQM_Pos;
+  regs.IR = 0x00FFFFFFu;  // stale flags
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
   EXPECT_TRUE(port.started());
   const uint32_t cccr = regs.CCCR;
@@ -319,7 +316,7 @@ TEST_F(FakeFdcan, InitLeavesAClassicCanControllerOnTheBusWithFifo0InterruptsOnLi
   EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_RF0NE_Pos), 0u);
   EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_RF0LE_Pos), 0u);
   EXPECT_NE(regs.IE & (1u << cmsis::FDCAN_IE_BOE_Pos), 0u);
-  EXPECT_EQ(regs.IR, 0x00FFFFFFu);  // every flag of bits 23:0 written 1 = cleared
+  EXPECT_EQ(regs.IR, 0u);  // every flag of bits 23:0 written 1 = cleared
   EXPECT_EQ(regs.ILS, 0u);  // everything on line 0
   EXPECT_EQ(regs.ILE, 1u << cmsis::FDCAN_ILE_EINT0_Pos);
   // The message RAM is cleared except the 5 filter elements.
@@ -389,9 +386,9 @@ TEST_F(FakeFdcan, AnEmptyOrOverlongFilterListIsRefused) {
 // ---- TX (RM0440 44.3.6 "Tx FIFO", 44.3.9 table 413, 44.4.27, 44.4.29) ----
 TEST_F(FakeFdcan, ACia402Rpdo1IsWrittenAsATxElementAtThePutIndexAndRequested) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
-  // Put index 2, one buffer free (TFFL = 1).
+  // Put index 2, one buffer free (TFFL = 1): buffers 0 and 1 pending.
   regs.TXFQS = (2u << cmsis::FDCAN_TXFQS_TFQPI_Pos) | (1u << cmsis::FDCAN_TXFQS_TFFL_Pos);
-  regs.TXBAR = 0;
+  regs.TXBRP = 0x3u;
   // RPDO1 of drive 1 (ftsmc's mapping, pdo_map.hpp): 0x201, 4 bytes,
   // [0x6071 target torque int16 LE, 0x6040 controlword u16 LE].
   const CanFrame f = ftsmc::canopen::encode_rpdo1(1, {-300, ftsmc::canopen::kCwEnableOperation});
@@ -402,7 +399,9 @@ TEST_F(FakeFdcan, ACia402Rpdo1IsWrittenAsATxElementAtThePutIndexAndRequested) {
   // -300 = 0xFED4 -> D4 FE, controlword 0x000F -> 0F 00; T2 = DB3..DB0
   EXPECT_EQ(t[2], 0x000FFED4u);
   EXPECT_EQ(t[3], 0u);
-  EXPECT_EQ(regs.TXBAR, 1u << 2);  // add request for buffer 2
+  EXPECT_EQ(regs.TXBRP, 0x7u);  // add request for buffer 2 taken: pending
+  EXPECT_EQ(model.add_requests, 1u);
+  EXPECT_EQ(model.add_requests_off_put_index, 0u);
   // Buffers 0 and 1 untouched (still cleared by init).
   for (uint32_t i = 0; i < 2 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
 }
@@ -416,16 +415,16 @@ TEST_F(FakeFdcan, ExtendedAndRemoteFramesSetXtdAndRtr) {
   ASSERT_EQ(port.send(f), CanStatus::kOk);
   const volatile uint32_t* t = ram + cmsis::SRAMCAN_TFQSA / 4;
   EXPECT_EQ(t[0], (1u << 30) | (1u << 29) | 0x1ABCDEF1u);  // XTD bit 30, RTR bit 29, ID[28:0]
-  EXPECT_EQ(regs.TXBAR, 1u);
+  EXPECT_EQ(regs.TXBRP, 1u);
 }
 
 TEST_F(FakeFdcan, AFullTxFifoWouldBlockAndTouchesNothing) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
   regs.TXFQS = 1u << cmsis::FDCAN_TXFQS_TFQF_Pos;  // full, free level 0
-  regs.TXBAR = 0;
+  regs.TXBRP = 0x7u;
   const CanFrame f = ftsmc::canopen::encode_rpdo1(1, {1, 2});
   EXPECT_EQ(port.send(f), CanStatus::kWouldBlock);
-  EXPECT_EQ(regs.TXBAR, 0u);
+  EXPECT_EQ(model.add_requests, 0u);
   for (uint32_t i = 0; i < 3 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
 }
 
@@ -447,7 +446,8 @@ TEST_F(FakeFdcan, ABufferWhoseRequestIsStillPendingIsNeverOverwritten) {
   regs.TXBRP = 1u << 1;
   regs.TXFQS = (2u << cmsis::FDCAN_TXFQS_TFQPI_Pos) | 1u;
   EXPECT_EQ(port.send(f), CanStatus::kOk);
-  EXPECT_EQ(regs.TXBAR, 1u << 2);
+  EXPECT_EQ(regs.TXBRP, (1u << 1) | (1u << 2));
+  EXPECT_EQ(model.add_requests_ignored, 0u);
   EXPECT_EQ(ram[ram::kTbsa + 2 * 18], 0x202u << 18);
 }
 
@@ -465,9 +465,10 @@ TEST_F(FakeFdcan, SendRefusesBeforeInitInvalidFramesAndBusOff) {
   bad = ok;
   bad.flags = kCanFlagError;
   EXPECT_EQ(port.send(bad), CanStatus::kInvalidFrame);
-  regs.PSR = 1u << cmsis::FDCAN_PSR_BO_Pos;
+  model.bus_off();
+  model.service(port);
   EXPECT_EQ(port.send(ok), CanStatus::kBusOff);
-  EXPECT_EQ(regs.TXBAR, 0u);
+  EXPECT_EQ(model.add_requests, 0u);
   for (uint32_t i = 0; i < 3 * 18; ++i) EXPECT_EQ(ram[ram::kTbsa + i], 0u);
 }
 
@@ -571,41 +572,132 @@ TEST(FdcanBusState, PsrBitsMapToTheIsoFaultConfinementStates) {
   }
 }
 
-TEST_F(FakeFdcan, BusStateReadsPsrAndAStateChangeQueuesAnErrorFrame) {
+TEST_F(FakeFdcan, AStateChangeInterruptUpdatesTheBusStateAndQueuesAnErrorFrame) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
   EXPECT_EQ(port.bus_state(), BusState::kErrorActive);  // PSR reset value 0x707
-  regs.PSR = 1u << cmsis::FDCAN_PSR_EW_Pos;
+  model.error_state(true, false, 1);  // REC or TEC >= 96 after a stuff error
+  model.service(port);
   EXPECT_EQ(port.bus_state(), BusState::kErrorWarning);
-  regs.PSR = (1u << cmsis::FDCAN_PSR_EW_Pos) | (1u << cmsis::FDCAN_PSR_EP_Pos) | (1u << cmsis::FDCAN_PSR_BO_Pos);
-  regs.ECR = (0x10u << cmsis::FDCAN_ECR_REC_Pos) | (0xF8u << cmsis::FDCAN_ECR_TEC_Pos);
-  regs.RXF0S = 0;
-  irq(1u << cmsis::FDCAN_IR_BO_Pos);
+  regs.ECR = 0x10u << cmsis::FDCAN_ECR_REC_Pos;
+  model.bus_off();  // TEC 0xF8 as the model leaves it, REC 0x10
+  model.service(port);
   EXPECT_EQ(port.bus_state(), BusState::kBusOff);
   CanFrame f;
   ASSERT_EQ(port.receive(f), CanStatus::kOk);
   EXPECT_TRUE(f.error());
+  EXPECT_EQ(f.id, 0x40u);  // EW
+  ASSERT_EQ(port.receive(f), CanStatus::kOk);
+  EXPECT_TRUE(f.error());
   EXPECT_EQ(f.id, 0xE0u);  // BO | EW | EP
-  EXPECT_EQ(f.dlc, 2u);
   EXPECT_EQ(f.data[0], 0xF8);  // TEC
   EXPECT_EQ(f.data[1], 0x10);  // REC
 }
 
 // ---- bus-off recovery (RM0440 44.4.13: clearing INIT starts 129 x 11 recessive bits) ----
-TEST_F(FakeFdcan, BusOffRecoveryClearsInitOnlyWhenBusOffAndStillInInit) {
+TEST_F(FakeFdcan, BusOffRecoveryStartsOnlyWhenBusOffAndEndsAfter129TimesElevenRecessiveBits) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
-  // Not bus-off: nothing to do, CCCR untouched.
-  regs.CCCR = 1u;
-  regs.PSR = 0;
-  EXPECT_FALSE(port.start_bus_off_recovery());
-  EXPECT_EQ(regs.CCCR, 1u);
-  // Bus-off: hardware has set INIT; software clears it.
-  regs.PSR = 1u << cmsis::FDCAN_PSR_BO_Pos;
-  regs.CCCR = 1u;
+  model.settle();
+  const uint32_t cccr = regs.CCCR;
+  EXPECT_FALSE(port.start_bus_off_recovery());  // not bus-off: nothing to do
+  EXPECT_EQ(regs.CCCR, cccr);
+  model.bus_off();
+  model.service(port);
   EXPECT_TRUE(port.start_bus_off_recovery());
-  EXPECT_EQ(regs.CCCR & (1u << cmsis::FDCAN_CCCR_INIT_Pos), 0u);
-  // Recovery running (BO still set, INIT already clear): not started twice.
-  EXPECT_FALSE(port.start_bus_off_recovery());
-  EXPECT_EQ(regs.CCCR, 0u);
+  model.settle();
+  EXPECT_EQ(regs.CCCR & reg::kCccrInit, 0u);
+  EXPECT_FALSE(port.start_bus_off_recovery());  // running: not started twice
+  // 1 Mbit/s from 170 MHz is exactly 1 us per bit: 129 x 11 = 1419 bits.
+  model.advance_us(1418);
+  model.service(port);
+  EXPECT_TRUE(model.recovering());
+  EXPECT_EQ(port.bus_state(), BusState::kBusOff);
+  model.advance_us(1);
+  EXPECT_FALSE(model.recovering());
+  model.service(port);
+  EXPECT_EQ(port.bus_state(), BusState::kErrorActive);
+}
+
+// ===================================================================
+// Behaviour only silicon shows (the model's side effects). Each of these
+// failed against the driver before it handled the behaviour.
+// ===================================================================
+CanFrame rpdo(uint8_t node, int16_t torque) {
+  return ftsmc::canopen::encode_rpdo1(node, {torque, ftsmc::canopen::kCwEnableOperation});
+}
+
+TEST_F(FakeFdcan, FramesQueuedBeforeABusOffNeverLeaveAfterTheRecovery) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  // Three frames in the TX FIFO; the bus goes off before any of them left.
+  ASSERT_EQ(port.send(rpdo(1, 11)), CanStatus::kOk);
+  ASSERT_EQ(port.send(rpdo(2, 22)), CanStatus::kOk);
+  ASSERT_EQ(port.send(ftsmc::canopen::encode_sync()), CanStatus::kOk);
+  model.bus_off();
+  model.service(port);
+  ASSERT_TRUE(port.start_bus_off_recovery());
+  model.settle();
+  // Recovery (1419 bits at 1 us each) and then 1000 bits of idle bus: room
+  // for 9 frames of 111 bits, so any stale request would have left.
+  model.advance_us(129 * 11 + 1000);
+  ASSERT_FALSE(model.recovering());
+  EXPECT_TRUE(model.sent().empty()) << model.sent().size() << " stale frame(s) sent after recovery";
+  // The FIFO works afterwards: a new frame leaves, alone.
+  model.service(port);
+  ASSERT_EQ(port.send(rpdo(1, 33)), CanStatus::kOk);
+  model.advance_us(200);
+  ASSERT_EQ(model.sent().size(), 1u);
+  EXPECT_EQ(model.sent()[0].id, 0x201u);
+  EXPECT_EQ(model.sent()[0].data[0], 33);
+}
+
+TEST_F(FakeFdcan, AnInitThatTimesOutOnTheLastStepLeavesTheControllerOffTheBus) {
+  // The reset CCCR already reads INIT = 1, so the first INIT change init()
+  // makes is the final INIT = 0; it does not read back within kPollLimit.
+  model.init_sync_accesses = 4 * kPollLimit;
+  EXPECT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kTimeout);
+  model.settle();  // time passes: the last INIT value written takes effect
+  EXPECT_NE(regs.CCCR & reg::kCccrInit, 0u);
+  EXPECT_FALSE(model.on_bus());
+  EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kNotOpen);
+}
+
+TEST_F(FakeFdcan, AMessageRamAccessFailureMakesSendFailInsteadOfGoingSilent) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  model.message_ram_access_failure();  // IR.MRAF and CCCR.ASM, set by the peripheral
+  EXPECT_TRUE(model.line0()) << "MRAF does not raise interrupt line 0";
+  model.service(port);
+  EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kError);
+  EXPECT_EQ(model.add_requests, 0u);
+}
+
+TEST_F(FakeFdcan, AConfigurationTheControllerDidNotTakeFailsInitAndStaysOffTheBus) {
+  model.cce_stuck = true;  // CCE never sets: every protected write is ignored
+  EXPECT_NE(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  EXPECT_EQ(regs.NBTP, fdcan_model::kResetNbtp);  // the reset timing: 16 tq at 170 MHz
+  EXPECT_FALSE(model.on_bus());
+  EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kNotOpen);
+}
+
+TEST_F(FakeFdcan, SendAndBusStateLeavePsrUnreadSoTheLastErrorCodeReachesTheErrorFrame) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  const uint32_t reads = model.psr_reads;
+  regs.PSR = (regs.PSR & ~0x7u) | 5u;  // LEC 5: bit0 error, seen by the protocol unit
+  ASSERT_EQ(port.send(rpdo(1, 1)), CanStatus::kOk);
+  ASSERT_EQ(port.send(rpdo(2, 2)), CanStatus::kOk);
+  for (int i = 0; i < 5; ++i) EXPECT_EQ(port.bus_state(), BusState::kErrorActive);
+  EXPECT_EQ(model.psr_reads, reads) << "PSR read outside the interrupt: LEC reset to 7";
+  model.error_state(true, false, 5);
+  model.service(port);
+  EXPECT_EQ(model.psr_reads, reads + 1);  // once, in the handler
+  EXPECT_EQ(port.bus_state(), BusState::kErrorWarning);
+  CanFrame e;
+  ASSERT_EQ(port.receive(e), CanStatus::kOk);
+  ASSERT_TRUE(e.error());
+  EXPECT_EQ(e.dlc, 3u);
+  EXPECT_EQ(e.data[2], 5u);  // LEC at the state change
 }
 
 static_assert(is_can_port_v<FdcanPort>, "the driver meets the CanPort contract");

@@ -13,6 +13,7 @@ const char* to_string(FdcanStatus s) {
     case FdcanStatus::kBitTimingInexact: return "bit_timing_inexact";
     case FdcanStatus::kTimeout: return "timeout";
     case FdcanStatus::kBadFilterList: return "bad_filter_list";
+    case FdcanStatus::kConfigRejected: return "config_rejected";
   }
   return "unknown";
 }

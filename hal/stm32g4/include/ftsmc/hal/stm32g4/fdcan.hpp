@@ -112,7 +112,11 @@ constexpr uint32_t kNbtpNsjwMask = 0x7Fu;
 // ECR (44.4.12)
 constexpr uint32_t kEcrTecPos = 0;   // 8 bits
 constexpr uint32_t kEcrRecPos = 8;   // 7 bits
-// PSR (44.4.13)
+// PSR (44.4.13). Reading PSR resets LEC and DLEC to 7 and clears PXE,
+// REDL, RBRS and RESI: the driver reads it in one place (poll_status()).
+constexpr uint32_t kPsrLecMask = 0x7u;  // last error code, bits 2:0
+constexpr uint32_t kPsrLecNoError = 0u;
+constexpr uint32_t kPsrLecNoChange = 7u;
 constexpr uint32_t kPsrEp = 1u << 5;
 constexpr uint32_t kPsrEw = 1u << 6;
 constexpr uint32_t kPsrBo = 1u << 7;
@@ -120,6 +124,7 @@ constexpr uint32_t kPsrBo = 1u << 7;
 constexpr uint32_t kIrRf0n = 1u << 0;   // RX FIFO 0 new message
 constexpr uint32_t kIrRf0f = 1u << 1;   // RX FIFO 0 full
 constexpr uint32_t kIrRf0l = 1u << 2;   // RX FIFO 0 message lost
+constexpr uint32_t kIrMraf = 1u << 14;  // message RAM access failure (sets CCCR.ASM)
 constexpr uint32_t kIrEp = 1u << 17;    // error-passive status changed
 constexpr uint32_t kIrEw = 1u << 18;    // error-warning status changed
 constexpr uint32_t kIrBo = 1u << 19;    // bus-off status changed
@@ -208,15 +213,24 @@ struct BitTiming {
 };
 
 // Search bounds (choices, not RM limits): 8..25 tq per bit (at least 8 for
-// resynchronisation resolution), sample point in [80 %, 87.5 %] (CiA 301's
-// recommended 87.5 % from below), SJW = min(tseg2, 4) (44.3.3: "programmable
-// between one and four time quanta"; ISO 11898-1: SJW <= PHASE_SEG2).
+// resynchronisation resolution), sample point in [80 %, 87.5 %], as late as
+// the clock allows, SJW = min(tseg2, 4) (44.3.3: "programmable between one
+// and four time quanta"; ISO 11898-1: SJW <= PHASE_SEG2). CiA's CANopen bit
+// timing table (CiA 301, reproduced in the CANopen devices' manuals, e.g.
+// Beckhoff EL6751 "CANopen baud rate and bit timing") recommends 87.5 % up to
+// 500 kbit/s but 80 % at 800 kbit/s and 75 % at 1 Mbit/s; at 1 Mbit/s this
+// search gives 82.4 % (170 MHz) or 87.5 % (80 MHz), later than CiA's figure:
+// fine on a short bench bus, to be revisited for a long one.
 constexpr uint32_t kMinTqPerBit = 8;
 constexpr uint32_t kMaxTqPerBit = 25;
 constexpr uint32_t kMinSamplePointPermille = 800;
 constexpr uint32_t kMaxSamplePointPermille = 875;
 constexpr uint32_t kMaxSjwTq = 4;
-constexpr uint32_t kMinBitrate = 10000;     // CiA 301 lowest bit rate, 10 kbit/s
+// The lowest rate accepted at all; whether a clock reaches it is
+// compute_bit_timing's answer: at most 512 x 25 kernel clocks per bit, i.e.
+// >= 13.3 kbit/s at 170 MHz and 12.5 kbit/s at 160 MHz, so there CiA's
+// 10 kbit/s is refused and 20 kbit/s is the lowest CiA rate (80 MHz: 10 kbit/s).
+constexpr uint32_t kMinBitrate = 10000;
 constexpr uint32_t kMaxBitrate = 1000000;   // classic CAN
 
 // Exact timing for `bitrate` from `kernel_hz`: the sample point closest to
@@ -275,6 +289,7 @@ enum class FdcanStatus : uint8_t {
   kBitTimingInexact = 1,  // no exact bit timing for this kernel clock and bit rate (see compute_bit_timing)
   kTimeout = 2,           // CCCR.INIT or CSA did not read back within kPollLimit reads
   kBadFilterList = 3,     // no ids, or more than kMaxStdIds
+  kConfigRejected = 4,    // CCE or a protected register (NBTP, RXGFC, TXBC) did not read back what was written
 };
 const char* to_string(FdcanStatus s);
 
@@ -286,8 +301,8 @@ struct FdcanConfig {
 
 // Error frames pushed into the ring when PSR's state bits change (IR.EW/EP/BO):
 // flags = kCanFlagError, id = PSR & (BO | EW | EP) at that moment, data[0] =
-// TEC, data[1] = REC (ECR), dlc = 2. The control task reacts to any error
-// frame by reading bus_state().
+// TEC, data[1] = REC (ECR), data[2] = PSR.LEC of that read, dlc = 3. The
+// control task reacts to any error frame by reading bus_state().
 constexpr uint32_t kErrorFrameStateMask = reg::kPsrBo | reg::kPsrEw | reg::kPsrEp;
 
 // RX ring depth: 32 frames = 5 cycles of the control task's 6 frames per
@@ -319,42 +334,74 @@ class BasicFdcanPort {
   BasicFdcanPort(const BasicFdcanPort&) = delete;
   BasicFdcanPort& operator=(const BasicFdcanPort&) = delete;
 
-  // RM0440 44.3.4 "Software initialization": leave sleep (CSR = 0, CSA
-  // reads 0), INIT = 1 and read back, CCE = 1, classic CAN with automatic
-  // retransmission, NBTP, message RAM cleared, filters, RXGFC, TX FIFO mode,
-  // RX FIFO 0 / bus state interrupts on line 0, then INIT = 0 (read back)
-  // to join the bus. On failure the controller stays in INIT (off the bus).
+  // RM0440 44.3.4 "Software initialization": interrupt line 0 off (ILE = 0)
+  // and the ring emptied (a re-init starts clean), leave sleep (CSR = 0, CSA
+  // reads 0), INIT = 1 and read back, CCE = 1 and read back, classic CAN with
+  // automatic retransmission and restricted operation left (ASM = 0), NBTP,
+  // message RAM cleared, filters, RXGFC, TX FIFO mode, each protected
+  // register read back (kConfigRejected if one differs), RX FIFO 0 / bus
+  // state / message RAM failure interrupts on line 0, then INIT = 0 (read
+  // back) to join the bus. On any failure the controller stays in INIT (off
+  // the bus): when the final INIT = 0 does not read back in time, INIT = 1 is
+  // written again before kTimeout is returned.
   FdcanStatus init(const FdcanConfig& cfg);
 
   // CanPort (hal/can.hpp). send(): kNotOpen before init, kInvalidFrame for
-  // an invalid or error frame, kBusOff while PSR.BO (nothing written),
-  // kWouldBlock when the 3-element TX FIFO is full (TXFQS.TFQF) or the
-  // buffer at the put index still has a request pending (TXBRP/TXBAR: the
-  // put index has not caught up with the last add request yet).
+  // an invalid or error frame, kBusOff while bus-off (the state the
+  // interrupt last read) or while CCCR.INIT is set, which the controller
+  // does itself on bus-off, kError in restricted operation (a message RAM
+  // access failure set CCCR.ASM: the controller sends nothing; recovery is
+  // init() again, which clears ASM), kWouldBlock when the 3-element TX FIFO
+  // is full (TXFQS.TFQF) or the buffer at the put index still has a request
+  // pending (TXBRP/TXBAR: the put index has not caught up with the last add
+  // request yet). Nothing is written unless it returns kOk. Never reads PSR.
   CanStatus send(const CanFrame& f);
   CanStatus receive(CanFrame& f) { return rx_.pop(f) ? CanStatus::kOk : CanStatus::kWouldBlock; }
-  BusState bus_state() const { return bus_state_from_psr(rd(&FdcanRegisters::PSR)); }
+  // The bus state of the last PSR read (poll_status()); the state-change
+  // interrupts (IR.EW/EP/BO) make the handler read it on every change.
+  BusState bus_state() const { return static_cast<BusState>(state_.load(std::memory_order_relaxed)); }
+
+  // Reads PSR once (its read clears LEC, DLEC and the FD flags) and keeps
+  // what it says: the bus state and, when LEC names an error, that error
+  // code (last_error_code()). The handler calls it on a state change; an
+  // application that watches a bus-off recovery or error counters may call
+  // it once per cycle. Returns the PSR value read.
+  uint32_t poll_status();
+  // PSR.LEC of the last read that saw an error (1 stuff, 2 form, 3 ack,
+  // 4 bit1, 5 bit0, 6 CRC; 0 = none seen since init).
+  uint8_t last_error_code() const { return last_lec_.load(std::memory_order_relaxed); }
+  // A message RAM access failure (IR.MRAF) or CCCR.ASM was seen since init.
+  bool restricted() const { return restricted_.load(std::memory_order_relaxed); }
 
   // The interrupt handler of line 0 (FDCANx_IT0_IRQHandler calls it): clears
   // the flags it handles, copies every element of RX FIFO 0 into the ring,
-  // acknowledges them (RXF0A), and queues an error frame when the bus state
-  // changed. Runs in bounded time (at most 3 elements).
+  // acknowledges them (RXF0A), notes a message RAM access failure
+  // (restricted()), and on a bus state change reads PSR once and queues an
+  // error frame. Runs in bounded time (at most 3 elements).
   void on_interrupt();
 
-  // Bus-off recovery exactly as RM0440 44.4.13 documents it: on bus-off
-  // the controller sets CCCR.INIT itself; once software clears INIT it waits
-  // for 129 occurrences of 11 recessive bits and resumes with the error
-  // counters reset. Returns true when it cleared INIT (PSR.BO and INIT were
-  // set), false otherwise (not bus-off, or recovery already running). Never
-  // called by the driver itself: the task decides (it latches a fault first).
+  // Bus-off recovery as RM0440 44.4.13 documents it: on bus-off the
+  // controller sets CCCR.INIT itself; once software clears INIT it waits for
+  // 129 occurrences of 11 recessive bits and resumes with the error counters
+  // reset. Setting INIT changes no configuration and keeps every pending
+  // request (44.3.4), so first CCE = 1, which resets TXBRP and TXFQS: frames
+  // queued before the bus-off never leave after it. Returns true when it
+  // flushed and cleared INIT (bus-off and INIT set, CCE and the INIT clear
+  // read back), false otherwise (not bus-off, recovery already running, or
+  // the controller did not follow: INIT stays set; init() again is the way
+  // out). Never called by the driver itself: the task decides (it latches a
+  // fault first).
   bool start_bus_off_recovery();
 
-  // Frames lost: ring full (the task did not drain it) and hardware RX
-  // FIFO 0 full (IR.RF0L, the ISR was late). Both should be latched as faults.
+  // Frames lost: ring full (the task did not drain it), counted per frame,
+  // and hardware RX FIFO 0 full (IR.RF0L, the ISR was late), counted per
+  // RF0L interrupt: the flag says "at least one frame was lost since it was
+  // cleared", so rx_fifo_lost() is a lower bound on the frames lost there.
+  // Both should be latched as faults.
   uint32_t rx_overflows() const { return rx_.overflow_count(); }
   uint32_t rx_fifo_lost() const { return fifo_lost_.load(std::memory_order_relaxed); }
   // hal/can.hpp's optional rx_lost(): both kinds, what the control task
-  // watches (TaskFault::kFramesLost).
+  // watches (TaskFault::kFramesLost); a lower bound, as rx_fifo_lost().
   uint32_t rx_lost() const { return rx_overflows() + rx_fifo_lost(); }
   const BitTiming& bit_timing() const { return timing_; }
   bool started() const { return started_; }
@@ -369,6 +416,7 @@ class BasicFdcanPort {
  private:
   bool wait_cccr(uint32_t mask, uint32_t value) const;
   void read_rx_element(uint32_t index, CanFrame& f) const;
+  FdcanStatus configure(const FdcanConfig& cfg, const BitTiming& t);
 
   uint32_t rd(FdcanReg m) const { return io_.read(m); }
   void wr(FdcanReg m, uint32_t v) const { io_.write(m, v); }
@@ -377,10 +425,12 @@ class BasicFdcanPort {
   volatile uint32_t* ram_;
   SpscRing<kRxRingDepth> rx_;
   std::atomic<uint32_t> fifo_lost_{0};  // written by the ISR only
+  std::atomic<uint8_t> state_{static_cast<uint8_t>(BusState::kErrorActive)};
+  std::atomic<uint8_t> last_lec_{0};
+  std::atomic<bool> restricted_{false};
   BitTiming timing_;
   bool started_ = false;
 };
-
 
 // The port on the MCU's registers (instantiated once, in fdcan.cpp).
 using FdcanPort = BasicFdcanPort<FdcanMmio>;
