@@ -40,11 +40,12 @@ constexpr uint32_t FDCAN_NBTP_NTSEG1_Pos = 8, FDCAN_NBTP_NTSEG1_Msk = 0xFFUL << 
 constexpr uint32_t FDCAN_NBTP_NBRP_Pos = 16, FDCAN_NBTP_NBRP_Msk = 0x1FFUL << 16;
 constexpr uint32_t FDCAN_NBTP_NSJW_Pos = 25, FDCAN_NBTP_NSJW_Msk = 0x7FUL << 25;
 constexpr uint32_t FDCAN_ECR_TEC_Pos = 0, FDCAN_ECR_REC_Pos = 8;
+constexpr uint32_t FDCAN_PSR_LEC_Msk = 0x7UL << 0;
 constexpr uint32_t FDCAN_PSR_EP_Pos = 5, FDCAN_PSR_EW_Pos = 6, FDCAN_PSR_BO_Pos = 7;
 constexpr uint32_t FDCAN_IR_RF0N_Pos = 0, FDCAN_IR_RF0F_Pos = 1, FDCAN_IR_RF0L_Pos = 2,
-                   FDCAN_IR_EP_Pos = 17, FDCAN_IR_EW_Pos = 18, FDCAN_IR_BO_Pos = 19,
+                   FDCAN_IR_MRAF_Pos = 14, FDCAN_IR_EP_Pos = 17, FDCAN_IR_EW_Pos = 18, FDCAN_IR_BO_Pos = 19,
                    FDCAN_IR_ARA_Pos = 23;
-constexpr uint32_t FDCAN_IE_RF0NE_Pos = 0, FDCAN_IE_RF0LE_Pos = 2, FDCAN_IE_EPE_Pos = 17,
+constexpr uint32_t FDCAN_IE_RF0NE_Pos = 0, FDCAN_IE_RF0LE_Pos = 2, FDCAN_IE_MRAFE_Pos = 14, FDCAN_IE_EPE_Pos = 17,
                    FDCAN_IE_EWE_Pos = 18, FDCAN_IE_BOE_Pos = 19;
 constexpr uint32_t FDCAN_ILE_EINT0_Pos = 0;
 constexpr uint32_t FDCAN_RXGFC_RRFE_Pos = 0, FDCAN_RXGFC_RRFS_Pos = 1, FDCAN_RXGFC_ANFE_Pos = 2,

@@ -100,6 +100,9 @@ TEST(FdcanOracle, BitPositionsEqualTheCmsisDefines) {
   EXPECT_EQ(reg::kIrEp, 1u << FDCAN_IR_EP_Pos);
   EXPECT_EQ(reg::kIrEw, 1u << FDCAN_IR_EW_Pos);
   EXPECT_EQ(reg::kIrBo, 1u << FDCAN_IR_BO_Pos);
+  EXPECT_EQ(reg::kIrMraf, 1u << FDCAN_IR_MRAF_Pos);
+  EXPECT_EQ(reg::kIrMraf, 1u << FDCAN_IE_MRAFE_Pos);
+  EXPECT_EQ(reg::kPsrLecMask, FDCAN_PSR_LEC_Msk);
   EXPECT_EQ(reg::kIrAll, (1u << (FDCAN_IR_ARA_Pos + 1)) - 1u);
   // IE uses IR's positions (the driver writes IE with the kIr* constants).
   EXPECT_EQ(reg::kIrRf0n, 1u << FDCAN_IE_RF0NE_Pos);
@@ -669,11 +672,30 @@ TEST_F(FakeFdcan, AMessageRamAccessFailureMakesSendFailInsteadOfGoingSilent) {
   model.service(port);
   EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kError);
   EXPECT_EQ(model.add_requests, 0u);
+  EXPECT_TRUE(port.restricted());
+  // The documented recovery: init() again leaves restricted operation.
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  EXPECT_EQ(regs.CCCR & reg::kCccrAsm, 0u);
+  EXPECT_FALSE(port.restricted());
+  ASSERT_EQ(port.send(rpdo(1, 7)), CanStatus::kOk);
+  model.advance_us(200);  // 11 bits to join + 111 bits of frame at 1 us
+  ASSERT_EQ(model.sent().size(), 1u);
+  EXPECT_EQ(model.sent()[0].data[0], 7);
+}
+
+TEST_F(FakeFdcan, RestrictedOperationSeenInCccrAloneAlsoStopsSend) {
+  // ASM set without the interrupt having run yet (the handler is late).
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  regs.CCCR = regs.CCCR | reg::kCccrAsm;
+  EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kError);
+  EXPECT_EQ(model.add_requests, 0u);
 }
 
 TEST_F(FakeFdcan, AConfigurationTheControllerDidNotTakeFailsInitAndStaysOffTheBus) {
   model.cce_stuck = true;  // CCE never sets: every protected write is ignored
-  EXPECT_NE(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  EXPECT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kConfigRejected);
   model.settle();
   EXPECT_EQ(regs.NBTP, fdcan_model::kResetNbtp);  // the reset timing: 16 tq at 170 MHz
   EXPECT_FALSE(model.on_bus());
@@ -698,6 +720,42 @@ TEST_F(FakeFdcan, SendAndBusStateLeavePsrUnreadSoTheLastErrorCodeReachesTheError
   ASSERT_TRUE(e.error());
   EXPECT_EQ(e.dlc, 3u);
   EXPECT_EQ(e.data[2], 5u);  // LEC at the state change
+  EXPECT_EQ(port.last_error_code(), 5u);
+  // A later read that finds "no change" (7) keeps the last error code.
+  EXPECT_EQ(port.poll_status() & 0x7u, 7u);
+  EXPECT_EQ(port.last_error_code(), 5u);
+}
+
+TEST_F(FakeFdcan, AReInitTurnsTheInterruptLineOffFirstAndStartsWithAnEmptyRing) {
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  model.settle();
+  put_rx_element(ram, 0, 0x181u << 18, 1u << 16, 0x11, 0);
+  regs.RXF0S = rxf0s(1, 0);
+  irq(1u << cmsis::FDCAN_IR_RF0N_Pos);  // one frame waiting in the ring
+  model.writes.clear();
+  ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
+  ASSERT_FALSE(model.writes.empty());
+  EXPECT_TRUE(model.writes[0].first == &FdcanRegisters::ILE && model.writes[0].second == 0u)
+      << "first write of a re-init is not ILE = 0";
+  EXPECT_EQ(regs.ILE, reg::kIleEint0);  // on again at the end
+  CanFrame f;
+  EXPECT_EQ(port.receive(f), CanStatus::kWouldBlock);
+  EXPECT_EQ(model.init_rewritten_before_readback, 0u);  // every INIT write read back first
+}
+
+TEST(FdcanBitTiming, TheLowestRateAClockReachesIsBoundedBy512TimesTwentyFiveClocks) {
+  // 512 x 25 = 12800 kernel clocks per bit at most: 170 MHz / 12800 =
+  // 13.3 kbit/s and 160 MHz / 12800 = 12.5 kbit/s, so CiA's 10 kbit/s is
+  // out of reach there and 20 kbit/s (8500 = 500 x 17, 8000 = 500 x 16) is
+  // not; 80 MHz reaches 10 kbit/s (8000 = 500 x 16).
+  BitTiming t;
+  EXPECT_FALSE(compute_bit_timing(170000000, 10000, t));
+  EXPECT_FALSE(compute_bit_timing(160000000, 10000, t));
+  EXPECT_TRUE(compute_bit_timing(170000000, 20000, t));
+  EXPECT_TRUE(compute_bit_timing(160000000, 20000, t));
+  EXPECT_TRUE(compute_bit_timing(80000000, 10000, t));
+  EXPECT_EQ(t.prescaler, 500u);
+  EXPECT_EQ(t.tq_per_bit(), 16u);
 }
 
 static_assert(is_can_port_v<FdcanPort>, "the driver meets the CanPort contract");
