@@ -1,17 +1,18 @@
-// The control task over the STM32G4 FDCAN driver: ControlTask<FdcanPort>
-// boots and runs the simulated CiA 402 drives (host_sim/drive_sim) through a
-// model of the FDCAN hardware around the fake register block. The model
-// takes each TX element the driver requested in TXBAR (RM0440 44.3.9) onto
-// the wire, runs the drives' frames through RM0440's acceptance-filter path
-// (44.3.6, fdcan_oracle.hpp) into RX FIFO 0 (44.3.8) and raises the
-// interrupt. A frame the filter rejects never reaches the task, so a filter
-// list that misses one of the task's ids shows up as a protocol failure.
+// The control task over the STM32G4 FDCAN driver: ControlTask on the driver
+// boots and runs the simulated CiA 402 drives (host_sim/drive_sim) through
+// the behavioural model of the peripheral (fdcan_model.hpp): the 3-element
+// TX FIFO drains at 1 Mbit/s onto the wire, the drives' frames pass RM0440's
+// acceptance-filter path (44.3.6, fdcan_oracle.hpp) into RX FIFO 0 (44.3.8)
+// and raise interrupt line 0. A frame the filter rejects never reaches the
+// task, so a filter list that misses one of the task's ids shows up as a
+// protocol failure.
 #include <gtest/gtest.h>
 
 #include <cstdint>
 #include <memory>
 
 #include "drive_core.hpp"
+#include "fdcan_model.hpp"
 #include "fdcan_oracle.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
@@ -42,82 +43,13 @@ struct Recorder {
   void on_note(const char*, uint8_t, uint32_t) {}
 };
 
-// The FDCAN as the driver sees it: registers, message RAM, and what the
-// hardware does between two polls.
-struct FdcanModel {
-  FdcanRegisters regs{};
-  uint32_t ram[ram::kWords] = {};
-  uint32_t tx_put = 0;
-  uint32_t rx_put = 0, rx_get = 0, rx_fill = 0;
-  uint32_t accepted = 0, rejected = 0;
+using ModelPort = BasicFdcanPort<fdcan_model::ModelIo>;
+using Task = ControlTask<ModelPort, hal::ManualClock, Recorder>;
 
-  FdcanModel() {
-    regs.CCCR = 1;  // reset values (RM0440 44.4.38)
-    regs.PSR = 0x707;
-    regs.TXFQS = 3;
-  }
-  // TX: every buffer requested in TXBAR goes onto the wire at once.
-  void transmit(Wire::Port& wire) {
-    const uint32_t bar = regs.TXBAR;
-    regs.TXBAR = 0;
-    for (uint32_t b = 0; b < 3; ++b) {
-      if ((bar & (1u << b)) == 0) continue;
-      const uint32_t* t = ram + cmsis::SRAMCAN_TFQSA / 4 + b * 18;  // 44.3.9 table 413
-      hal::CanFrame f;
-      if (t[0] & (1u << 30)) {
-        f.flags |= hal::kCanFlagExtended;
-        f.id = t[0] & 0x1FFFFFFFu;
-      } else {
-        f.id = (t[0] >> 18) & 0x7FFu;
-      }
-      f.dlc = static_cast<uint8_t>((t[1] >> 16) & 0xFu);
-      for (int i = 0; i < 4; ++i) {
-        f.data[i] = static_cast<uint8_t>(t[2] >> (8 * i));
-        f.data[4 + i] = static_cast<uint8_t>(t[3] >> (8 * i));
-      }
-      EXPECT_EQ(b, tx_put) << "driver wrote another buffer than the put index";
-      tx_put = (tx_put + 1) % 3;
-      wire.send(f);
-    }
-    regs.TXFQS = (tx_put << cmsis::FDCAN_TXFQS_TFQPI_Pos) | 3u;  // all sent: 3 free
-  }
-  // RX: up to 3 frames from the wire through the filters into FIFO 0, then
-  // the interrupt, then the get index the driver acknowledged.
-  void receive(Wire::Port& wire, FdcanPort& port) {
-    hal::CanFrame f;
-    uint32_t irq = 0;
-    while (rx_fill < 3 && wire.receive(f) == hal::CanStatus::kOk) {
-      if (fdcan_oracle::filter_std(regs, ram, f.id, f.rtr()) != fdcan_oracle::Dest::kFifo0) {
-        ++rejected;
-        continue;
-      }
-      ++accepted;
-      uint32_t* e = ram + cmsis::SRAMCAN_RF0SA / 4 + rx_put * 18;  // 44.3.8 table 411
-      e[0] = (f.id & 0x7FFu) << 18;
-      e[1] = static_cast<uint32_t>(f.dlc) << 16;
-      e[2] = f.data[0] | (f.data[1] << 8) | (f.data[2] << 16) | (static_cast<uint32_t>(f.data[3]) << 24);
-      e[3] = f.data[4] | (f.data[5] << 8) | (f.data[6] << 16) | (static_cast<uint32_t>(f.data[7]) << 24);
-      rx_put = (rx_put + 1) % 3;
-      ++rx_fill;
-      irq |= 1u << cmsis::FDCAN_IR_RF0N_Pos;
-    }
-    if (irq == 0) return;
-    regs.RXF0S = rx_fill | (rx_get << cmsis::FDCAN_RXF0S_F0GI_Pos) | (rx_put << 16);
-    regs.RXF0A = 0xFFu;  // "not written"
-    regs.IR = irq;
-    port.on_interrupt();
-    regs.IR = 0;
-    ASSERT_NE(regs.RXF0A, 0xFFu) << "filled FIFO not acknowledged";
-    const uint32_t ack = regs.RXF0A;  // get index := ack + 1 (44.4.23)
-    const uint32_t read = (ack + 3 - rx_get) % 3 + 1;
-    ASSERT_LE(read, rx_fill);
-    rx_fill -= read;
-    rx_get = (ack + 1) % 3;
-  }
-};
-
-using Task = ControlTask<FdcanPort, hal::ManualClock, Recorder>;
-
+// One 10 us step: the drives' frames arrive one by one (the handler runs
+// after each, as an interrupt would well within a frame time), the task
+// polls, the modelled bus runs 10 us (10 bits at 1 Mbit/s: the TX FIFO
+// drains one frame per 47..111 bits), what it sent reaches the drives.
 struct G4Rig {
   explicit G4Rig(const ControlConfig& c, const StdIdList& accept) : cfg(c) {
     FdcanConfig fc;
@@ -125,6 +57,7 @@ struct G4Rig {
     fc.bitrate = 1000000;
     fc.accept = accept;
     init_status = port.init(fc);
+    hw.settle();
     drive::DriveConfig d;
     d.lockstep = c.lockstep;
     d.rate_hz = c.rate_hz;
@@ -135,9 +68,18 @@ struct G4Rig {
     task->start();
   }
   void step() {
-    hw.receive(wire.port(0), port);
+    hal::CanFrame f;
+    while (wire.port(0).receive(f) == hal::CanStatus::kOk) {
+      hw.deliver(f);
+      hw.service(port);
+    }
     task->poll();
-    hw.transmit(wire.port(0));
+    hw.advance_us(10);
+    for (const hal::CanFrame& s : hw.take_sent()) {
+      wire.port(0).send(s);
+      ++frames_sent;
+    }
+    hw.service(port);
     drives->poll(clock.now_us());
     clock.advance_us(10);
   }
@@ -148,13 +90,15 @@ struct G4Rig {
   }
 
   ControlConfig cfg;
-  FdcanModel hw;
-  FdcanPort port{hw.regs, hw.ram};
+  uint32_t ram[ram::kWords] = {};
+  fdcan_model::Model hw{ram};
+  ModelPort port{fdcan_model::ModelIo{&hw}, ram};
   FdcanStatus init_status = FdcanStatus::kTimeout;
   Wire wire;
   hal::ManualClock clock;
   PaperReference ref;
   Recorder obs;
+  uint32_t frames_sent = 0;
   std::unique_ptr<DriveAdapter> drive_port;
   std::unique_ptr<drive::DriveSim> drives;
   std::unique_ptr<Task> task;
@@ -182,9 +126,18 @@ TEST(FdcanControlTask, BootsTheDrivesAndRunsTheCyclesThroughTheFilteredFifo) {
   EXPECT_EQ(r.drives->syncs(), 21u);  // 20 cycles + the stopping SYNC
   EXPECT_NE(r.drives->state(0), canopen::DriveState::kOperationEnabled);
   EXPECT_NE(r.drives->state(1), canopen::DriveState::kOperationEnabled);
-  EXPECT_GT(r.hw.accepted, 40u);      // at least 2 TPDO1 per cycle came through
   EXPECT_EQ(r.port.rx_overflows(), 0u);
   EXPECT_EQ(r.port.rx_fifo_lost(), 0u);
+  EXPECT_EQ(r.hw.rx_dropped, 0u);
+  EXPECT_GT(r.hw.rx_accepted, 40u);  // at least 2 TPDO1 per cycle came through
+  // The 3-deep TX FIFO is really used: a cycle's SYNC and two RPDO1 are
+  // requested in one poll, none on a pending buffer or off the put index,
+  // and every request left on the bus.
+  EXPECT_EQ(r.hw.max_add_requests_between_bits, 3u);
+  EXPECT_EQ(r.hw.add_requests_ignored, 0u);
+  EXPECT_EQ(r.hw.add_requests_off_put_index, 0u);
+  EXPECT_EQ(r.frames_sent, r.hw.add_requests);
+  EXPECT_EQ(r.task->tx_dropped(), 0u);
 }
 
 TEST(FdcanControlTask, AFilterListWithoutTheHeartbeatIdsMakesTheBootFail) {
@@ -203,7 +156,7 @@ TEST(FdcanControlTask, AFilterListWithoutTheHeartbeatIdsMakesTheBootFail) {
   ASSERT_EQ(r.init_status, FdcanStatus::kOk);
   ASSERT_TRUE(r.run_until_done(3'000'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kBootTimeout);
-  EXPECT_GT(r.hw.rejected, 0u);
+  EXPECT_GT(r.hw.rx_rejected, 0u);
 }
 
 TEST(FdcanControlTask, BusOffReportedByTheControllerLatchesTheBusOffFault) {
@@ -214,16 +167,40 @@ TEST(FdcanControlTask, BusOffReportedByTheControllerLatchesTheBusOffFault) {
   for (int i = 0; i < 300000 && r.obs.cycles < 10; ++i) r.step();
   ASSERT_GE(r.obs.cycles, 10u);
   ASSERT_FALSE(r.task->done());
-  r.hw.regs.PSR = 1u << cmsis::FDCAN_PSR_BO_Pos;
-  r.hw.regs.CCCR = r.hw.regs.CCCR | 1u;
-  r.hw.regs.RXF0S = 0;
-  r.hw.regs.IR = 1u << cmsis::FDCAN_IR_BO_Pos;
-  r.port.on_interrupt();
-  r.hw.regs.IR = 0;
+  r.hw.bus_off();
+  r.hw.service(r.port);
   for (int i = 0; i < 1000 && !r.task->done(); ++i) r.step();
   ASSERT_TRUE(r.task->done());
   EXPECT_EQ(r.task->fault().fault, TaskFault::kBusOff);
   EXPECT_TRUE(r.port.start_bus_off_recovery());  // the application's decision, afterwards
+  // Whatever the task queued before and after the bus-off stays off the
+  // bus after the recovery (1419 bits) and 2 ms more.
+  r.hw.settle();
+  const uint32_t sent_before = r.frames_sent;
+  for (int i = 0; i < 400; ++i) r.step();
+  EXPECT_FALSE(r.hw.recovering());
+  EXPECT_EQ(r.frames_sent, sent_before);
+}
+
+TEST(FdcanControlTask, AMessageRamAccessFailureLatchesSendFailedWithTheErrorStatus) {
+  G4Rig r(lockstep(0), controller_rx_ids(lockstep(0).node_id));
+  ASSERT_EQ(r.init_status, FdcanStatus::kOk);
+  for (int i = 0; i < 300000 && r.obs.cycles < 10; ++i) r.step();
+  ASSERT_GE(r.obs.cycles, 10u);
+  r.hw.message_ram_access_failure();
+  r.hw.service(r.port);
+  const uint64_t t0 = r.clock.now_us();
+  for (int i = 0; i < 100000 && !r.task->done(); ++i) r.step();
+  // The fault comes with the task's first send after the failure. In
+  // lockstep the cycle's SYNC is stuck in the FIFO, no feedback comes, so
+  // that send is the task's own heartbeat: within one heartbeat period
+  // (plus the 1 ms tick it is issued on) of the failure, not before it.
+  const uint64_t latency_us = r.clock.now_us() - t0;
+  EXPECT_GT(latency_us, 0u);
+  EXPECT_LE(latency_us, r.cfg.heartbeat_period_ms * 1000u + 1000u);
+  ASSERT_TRUE(r.task->done());
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kSendFailed) << int(r.task->fault().fault);
+  EXPECT_EQ(r.task->fault().detail, static_cast<uint32_t>(hal::CanStatus::kError));
 }
 
 }  // namespace

@@ -97,7 +97,7 @@ struct Model {
   uint32_t protected_writes_ignored = 0;
   uint32_t add_requests = 0, add_requests_ignored = 0, add_requests_off_put_index = 0;
   uint32_t max_add_requests_between_bits = 0;
-  uint32_t rx_dropped = 0, rx_overwritten = 0;
+  uint32_t rx_accepted = 0, rx_rejected = 0, rx_dropped = 0, rx_overwritten = 0;
   std::vector<std::pair<FdcanReg, uint32_t>> writes;  // every register write, in order
 
   explicit Model(volatile uint32_t* message_ram) : ram(message_ram) {
@@ -181,7 +181,11 @@ struct Model {
   // A frame from another node, received whole.
   void deliver(const CanFrame& f) {
     if (!on_bus() || (regs.CCCR & bit::kCsa)) return;
-    if (!accepted(f)) return;
+    if (!accepted(f)) {
+      ++rx_rejected;
+      return;
+    }
+    ++rx_accepted;
     uint32_t s = regs.RXF0S;
     uint32_t fill = s & 0xFu, gi = (s >> 8) & 3u, pi = (s >> 16) & 3u;
     if (fill >= kFifo) {
