@@ -90,6 +90,7 @@ struct Model {
   // Fault injection.
   uint32_t init_sync_accesses = kInitSyncAccesses;  // latency of the next INIT write
   bool cce_stuck = false;                           // CCE writes do not take effect
+  FdcanReg drop_writes_to = nullptr;                // this register ignores every write
 
   // What the driver did (read by tests).
   uint32_t psr_reads = 0;
@@ -133,6 +134,7 @@ struct Model {
   void write(FdcanReg m, uint32_t v) {
     tick_access();
     writes.emplace_back(m, v);
+    if (m == drop_writes_to) return;
     const bool init = regs.CCCR & bit::kInit;
     const bool cce = regs.CCCR & bit::kCce;
     if (m == &FdcanRegisters::CCCR) return write_cccr(v);

@@ -702,6 +702,20 @@ TEST_F(FakeFdcan, AConfigurationTheControllerDidNotTakeFailsInitAndStaysOffTheBu
   EXPECT_EQ(port.send(rpdo(1, 1)), CanStatus::kNotOpen);
 }
 
+TEST_F(FakeFdcan, EachProtectedRegisterThatDoesNotReadBackFailsInit) {
+  // CCE reads back set, but one register keeps its value (a write lost in
+  // the clock-domain crossing, or a register the controller protects).
+  for (FdcanReg m : {&FdcanRegisters::NBTP, &FdcanRegisters::RXGFC, &FdcanRegisters::TXBC}) {
+    fdcan_model::Model hw{ram};
+    ModelPort p{fdcan_model::ModelIo{&hw}, ram};
+    hw.drop_writes_to = m;
+    hw.regs.TXBC = 1u << cmsis::FDCAN_TXBC_TFQM_Pos;  // a value init() must change (TXBC = 0)
+    EXPECT_EQ(p.init(config(170000000, 1000000)), FdcanStatus::kConfigRejected);
+    hw.settle();
+    EXPECT_FALSE(hw.on_bus());
+  }
+}
+
 TEST_F(FakeFdcan, SendAndBusStateLeavePsrUnreadSoTheLastErrorCodeReachesTheErrorFrame) {
   ASSERT_EQ(port.init(config(170000000, 1000000)), FdcanStatus::kOk);
   model.settle();
