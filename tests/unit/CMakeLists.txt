@@ -51,7 +51,7 @@ set_tests_properties(BusToolsRejectEachInvalidFlagWithoutWritingFiles PROPERTIES
 # STM32G4 FDCAN driver against its behavioural model (docs/fdcan.md).
 find_package(Threads REQUIRED)
 add_executable(ftsmc_hal_unit_tests spsc_ring_test.cpp board_test.cpp fdcan_test.cpp
-  fdcan_control_task_test.cpp storage_test.cpp)
+  fdcan_control_task_test.cpp storage_test.cpp flash_pages_test.cpp)
 target_link_libraries(ftsmc_hal_unit_tests PRIVATE ftsmc::fdcan ftsmc::firmware ftsmc::hal
   ftsmc::drive_core Threads::Threads GTest::gtest_main)
 target_compile_options(ftsmc_hal_unit_tests PRIVATE -Wall -Wextra -Werror)
