@@ -621,8 +621,8 @@ TEST_F(FakeFdcan, BusOffRecoveryStartsOnlyWhenBusOffAndEndsAfter129TimesElevenRe
 }
 
 // ===================================================================
-// Behaviour only silicon shows (the model's side effects). Each of these
-// failed against the driver before it handled the behaviour.
+// Behaviour only silicon shows (the model's side effects): each test fails
+// for a driver that ignores the behaviour it names.
 // ===================================================================
 CanFrame rpdo(uint8_t node, int16_t torque) {
   return ftsmc::canopen::encode_rpdo1(node, {torque, ftsmc::canopen::kCwEnableOperation});
