@@ -16,6 +16,7 @@
 // (the plant does not move).
 #pragma once
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -49,8 +50,9 @@ struct DriveConfig {
   // quick-stop (EMCY 0x8100, reason 7). A dead controller stops its SYNCs
   // with everything else, so this is what bounds the time its last torque
   // stays applied: 5 periods = 5 ms at 1 kHz, instead of watchdog_ms.
-  // 1000 = 1e6 / rate_hz at the default rate (ftsmc-drive-sim derives it
-  // from --rate-hz unless --sync-period-us is given).
+  // 1000 = sync_period_us_for(rate_hz) at the default rate (ftsmc-drive-sim
+  // derives it from --rate-hz with that function unless --sync-period-us is
+  // given).
   uint32_t sync_period_us = 1000;
   uint32_t sync_timeout_periods = 5;
   double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
@@ -66,6 +68,12 @@ struct DriveConfig {
   plant::TwoLinkPlant::Params plant = plant::TwoLinkPlant::Params::from(kPaperTrueModel);
   plant::TwoLinkPlant::State x0 = plant::TwoLinkPlant::paper_initial_state();
 };
+
+// The 0x1006 value for a SYNC producer at rate_hz: the period rounded to
+// the microsecond.
+inline uint32_t sync_period_us_for(double rate_hz) {
+  return static_cast<uint32_t>(std::lround(1e6 / rate_hz));
+}
 
 class DriveSim {
  public:

@@ -194,7 +194,7 @@ int main(int argc, char** argv) {
     }
   }
 
-  if (!sync_period_set) cfg.sync_period_us = static_cast<uint32_t>(std::lround(1e6 / cfg.rate_hz));
+  if (!sync_period_set) cfg.sync_period_us = drive::sync_period_us_for(cfg.rate_hz);
   for (const drive::FaultSpec& s : faults) {
     if (s.node != cfg.node_id[0] && s.node != cfg.node_id[1]) {
       std::fprintf(stderr, "ftsmc-drive-sim: --inject: node %u is not one of --nodes %u,%u\n", s.node,
