@@ -457,10 +457,19 @@ void DriveSim::service(uint64_t now_us) {
       quick_stop(i, kEmcyCommunication, kReasonSyncLost, why);
     } else if (cfg_.controller_heartbeat_timeout_ms > 0 && ctrl_hb_seen_ &&
         now_us - last_ctrl_hb_us_ > uint64_t{cfg_.controller_heartbeat_timeout_ms} * 1000u) {
-      quick_stop(i, kEmcyHeartbeatLost, kReasonHeartbeat, "controller heartbeat lost");
+      // The gaps by this drive's clock, as for the SYNC watchdog.
+      char why[96];
+      std::snprintf(why, sizeof why, "controller heartbeat lost (none for %llu us, 0x1016 %u ms)",
+                    static_cast<unsigned long long>(now_us - last_ctrl_hb_us_),
+                    static_cast<unsigned>(cfg_.controller_heartbeat_timeout_ms));
+      quick_stop(i, kEmcyHeartbeatLost, kReasonHeartbeat, why);
     } else if (cfg_.watchdog_ms > 0 && started_ &&
                now_us - d.last_rpdo_us > uint64_t{cfg_.watchdog_ms} * 1000u) {
-      quick_stop(i, kEmcyRpdoTimeout, kReasonRpdoTime, "command watchdog (no RPDO in time)");
+      char why[96];
+      std::snprintf(why, sizeof why, "command watchdog (no RPDO for %llu us, watchdog %u ms)",
+                    static_cast<unsigned long long>(now_us - d.last_rpdo_us),
+                    static_cast<unsigned>(cfg_.watchdog_ms));
+      quick_stop(i, kEmcyRpdoTimeout, kReasonRpdoTime, why);
     }
   }
 }
