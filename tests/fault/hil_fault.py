@@ -280,6 +280,28 @@ def lost_tpdo(r):
            f"{r.s['cycles_done']} cycles done")
 
 
+# The most SYNCs the controller's TX path can hold at once, which bounds
+# the SYNCs that reach the bus after a frame the controller had not read yet
+# when it queued them. Every SYNC in the controller's TX stream is followed
+# by both RPDO1s (computed, or held at the next tick) before the next SYNC,
+# so n SYNCs take at least 3 n - 2 frames of the path: n <= (C + 2) // 3 for
+# a path of C frames.
+#  - vcan: C = 0. vcan has no queue (txqueuelen 0) and delivers a frame to
+#    every socket, the capture's included, inside the send call, so a SYNC
+#    is on the bus before the controller's next read.
+#  - SJA1000: the driver's queue (txqueuelen 10, host_sim/scripts/vcan-run)
+#    and the chip's one transmit buffer: C = 11, 4 SYNCs. When the kernel
+#    pushed back (summary tx_would_block > 0) also the port's queue
+#    (SocketCanPort::kTxQueue, 128) and the task's (32): C = 171, 57 SYNCs.
+kTxPathFrames = {"vcan": 0, "sja1000": 10 + 1}
+kTxPathFramesPushedBack = {"vcan": 0, "sja1000": 10 + 1 + 128 + 32}
+
+
+def tx_path_syncs(r):
+    c = (kTxPathFramesPushedBack if r.s["tx_would_block"] > 0 else kTxPathFrames)[h.bus()]
+    return (c + 2) // 3 if c > 0 else 0
+
+
 def silent_window(r, node):
     """(SYNCs between the node's last TPDO1 and the quick stop, the most that
     may be counted). The controller counts one miss per SYNC after the node's
@@ -293,19 +315,34 @@ def silent_window(r, node):
     (the SJA1000's one transmit buffer behind a busy vCPU: 4.9 ms between two
     RPDOs of one cycle seen) they leave in a burst, less than 0.75 period
     apart, one per tick the controller kept (seen: 0.51 and 0.55 ms, 202 SYNCs
-    for M = 200). Each SYNC in the burst right after the last frame may have
-    been queued before it was read: one more allowed."""
+    for M = 200). Each SYNC in that burst after the first may have been
+    queued before the frame was read, up to what the TX path holds
+    (tx_path_syncs: none on vcan). And SYNCs that follow the frame in the
+    capture but carry an earlier timestamp: the controller sent them before
+    the frame was even sent, so before it could read it. On vcan a frame is
+    stamped when it is queued on the sending CPU's backlog and delivered
+    (to the capture and to every socket alike) when that CPU's softirq runs,
+    which a busy vCPU delays: seen, a SYNC stamped 20.4 ms before the drive's
+    last TPDO1 and delivered after it, 202 SYNCs for M = 200."""
     qs = r.first_quick_stop()
     h.check(qs is not None, "no quick stop")
     last = max(n for n in range(qs) if r.frames[n][2] == TPDO[node])
-    syncs = [r.frames[n][0] for n in range(last + 1, qs) if r.frames[n][2] == SYNC]
-    backlog = 0
-    while backlog + 1 < len(syncs) and syncs[backlog + 1] - syncs[backlog] < 0.75 * kPeriodS:
-        backlog += 1
-    if backlog:
-        print(f"note: the first {backlog + 1} SYNCs after node {node}'s last TPDO1 left in a burst "
-              f"(the controller's TX backlog): {backlog} more allowed")
-    return len(syncs), kMissLimit + 1 + backlog
+    t_last = r.frames[last][0]
+    all_syncs = [r.frames[n][0] for n in range(last + 1, qs) if r.frames[n][2] == SYNC]
+    early = sum(1 for t in all_syncs if t < t_last)
+    syncs = [t for t in all_syncs if t >= t_last]
+    if early:
+        print(f"note: {early} SYNCs after node {node}'s last TPDO1 in the capture were stamped before it "
+              f"(sent before it, delivered after): allowed")
+    burst = 0
+    while burst + 1 < len(syncs) and syncs[burst + 1] - syncs[burst] < 0.75 * kPeriodS:
+        burst += 1
+    queued = min(burst, tx_path_syncs(r))
+    if burst:
+        print(f"note: the first {burst + 1} SYNCs after node {node}'s last TPDO1 left in a burst; "
+              f"{queued} allowed as the controller's TX backlog (its TX path holds at most "
+              f"{tx_path_syncs(r)} SYNCs on {h.bus()}, tx_would_block {r.s['tx_would_block']})")
+    return len(all_syncs), kMissLimit + 1 + early + queued
 
 
 def lost_burst(r):
@@ -519,10 +556,28 @@ def nmt_reset_comm(r):
     report("NMT reset communication mid-run", "drives quick-stop at once (EMCY 0x8100 reason 6)")
 
 
+def send_sdo_download_u32(ifname, node, index, sub, value):
+    """One expedited SDO download (4 bytes) from a raw CAN socket: no
+    process start between it and what follows."""
+    import socket
+    import struct
+    data = bytes([0x23, index & 0xFF, index >> 8, sub]) + struct.pack("<I", value)
+    with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
+        s.bind((ifname,))
+        s.send(struct.pack("=IB3x8s", 0x600 + node, 8, data))
+
+
 def controller_killed(r):
-    # Default drive settings (no TCG margins): the SYNC watchdog (0x1006 =
-    # 1000 us, 5 periods). Measured: last SYNC -> EMCY of both drives.
-    rr = r("ctrlkill", ["--exit-on-stop", "--max-runtime", "120"], [], duration=60, drive_args=[])
+    # Default drive settings (no TCG margins): the SYNC watchdog, 5 periods
+    # of 0x1006 = 1000 us (what ftsmc-drive-sim derives from its default
+    # rate). 0x1006 starts at 0 (not used) and the test writes 1000 over SDO,
+    # as a CANopen master configures it, right before the kill: under TCG a
+    # controller stall of more than 5 ms during the run trips the armed
+    # watchdog before the kill (seen in most runs), and such a trip does not
+    # count. Measured: last SYNC -> EMCY of both drives.
+    kSyncPeriodUs = 1000
+    rr = r("ctrlkill", ["--exit-on-stop", "--max-runtime", "120", "--sync-period-us", "0"], [], duration=60,
+           drive_args=[])
     rr.dump_path = f"{rr.out}/ctrlkill-candump.log"
     dump = capture("ctrlkill-candump", rr.out, rr.ifname)
     # The drives' view for the timing (SJA1000 pair): the SYNC as they
@@ -535,6 +590,8 @@ def controller_killed(r):
         ctrl, js = rr.controller("ctrlkill-controller")
         h.check(rr.drive.wait_for("plant started", 60), "drives never ran:\n" + ctrl.text())
         time.sleep(0.3)
+        for node in (1, 2):
+            send_sdo_download_u32(rr.ifname, node, 0x1006, 0, kSyncPeriodUs)
         rr.t_kill = time.time()
         ctrl.signal(signal.SIGKILL)
         ctrl.stop()
@@ -552,16 +609,24 @@ def controller_killed(r):
     if peer:
         rr.frames = h.parse_candump(f"{rr.out}/ctrlkill-peer-candump.log")
     t_kill = rr.t_kill
-    # --exit-on-stop needs a plant step first; a stall right after the first
-    # SYNC trips the watchdog before one (seen): then the log is the proof.
     for node in (1, 2):
+        h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
+                f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs}")
         h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
-    h.check(drc in (3, None), f"drive sim exit {drc}")
+    # --exit-on-stop: the drive sim exits 3 once both drives stopped after
+    # running; a drive that never stops (or never ran) does not exit.
+    h.check(drc == 3, f"drive sim exit {drc}: expected 3 (both drives stopped after running)")
     em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
     h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
     for _, _, d in em[:2]:
         h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
     t_em = max(t for t, _, _ in em[:2])
+    # A trip on a controller stall before the kill is a reaction to a SYNC
+    # gap, but not to the kill: it does not pass (the capture and the kill
+    # time are on the guest's one realtime clock).
+    h.check(min(t for t, _, _ in em[:2]) >= t_kill,
+            f"the drives quick-stopped {(t_kill - min(t for t, _, _ in em[:2])) * 1000:.1f} ms before the "
+            f"kill (a controller stall): the kill was not what stopped them")
     syncs = [t for t, _, cid, _ in rr.frames if cid == SYNC and t < t_em]
     # The drives answer every SYNC they process, in order, with one TPDO1
     # each (operational from before the first SYNC): the n-th TPDO1 answers
@@ -577,26 +642,28 @@ def controller_killed(r):
     dt_ms = (t_em - syncs[-1]) * 1000
     h.check(1 <= n_tpdo <= len(syncs), f"{n_tpdo} TPDO1s for {len(syncs)} SYNCs")
     gap_ms = (t_em - syncs[n_tpdo - 1]) * 1000
-    # Each drive's own measure of the gap that tripped it (its clock at the
-    # last SYNC it processed): more than 5 periods, not much more.
+    # The watchdog compares `now - last SYNC > 5 ms` at each poll of the
+    # drive sim, which wakes at least every kDrivePollMs: by its own clock a
+    # drive trips in (5, 5 + kDrivePollMs] ms, later only while the guest
+    # does not schedule it (kStallMs: the longest process stall seen in the
+    # loaded guest). The exact value is ShippedTimeouts.DeadController...
+    # (label unit); this row shows the kill over real sockets.
+    kDrivePollMs, kStallMs = 1.0, 440.0
+    high_ms = 5.0 + kDrivePollMs + kStallMs
     gaps = [int(g) / 1000 for g in re.findall(r"quick stop: SYNC lost \(no SYNC for (\d+) us", dlog)]
-    h.check(len(gaps) == 2 and all(5.0 < g <= 5.0 + kSlackMs for g in gaps),
-            f"SYNC gaps the drives measured: {gaps} ms (watchdog 5 ms)")
+    h.check(len(gaps) == 2 and all(5.0 < g <= high_ms for g in gaps),
+            f"SYNC gaps the drives measured: {gaps} ms (watchdog 5 ms, expected in (5, {high_ms}])")
     # From the capture: at least 5 periods after the last SYNC they answered,
-    # and not much more than 5 ms after the last SYNC on the bus (the drive
-    # process polls every 1 ms; TCG stalls add). On the SJA1000 pair a
+    # and at most high_ms after the last SYNC on the bus. On the SJA1000 pair a
     # frame is stamped as the chip's interrupt thread reads it, which can
     # precede its delivery by milliseconds: that only lengthens both.
-    h.check(gap_ms >= 5.0 and dt_ms <= 5.0 + kSlackMs,
+    h.check(gap_ms >= 5.0 and dt_ms <= high_ms,
             f"quick stop {gap_ms:.1f} ms after the last SYNC the drives answered, {dt_ms:.1f} ms after "
-            f"the last on the bus")
-    # Under TCG the default 5 ms also trips on a controller stall before the
-    # kill; that is the same reaction to a SYNC gap, and is reported as such.
-    why = "after the kill" if t_em >= t_kill else "on a stall before the kill"
+            f"the last on the bus (expected >= 5 and <= {high_ms})")
     report("controller dies (kill -9), default settings",
            f"both drives quick-stop {gap_ms:.1f} ms after the last SYNC they answered ({dt_ms:.1f} ms "
-           f"after the last on the bus), gaps {gaps[0]:.1f} / {gaps[1]:.1f} ms by their own clocks "
-           f"({why}; EMCY 0x8100 reason 7)")
+           f"after the last on the bus, {(t_em - t_kill) * 1000:.1f} ms after the kill), gaps "
+           f"{gaps[0]:.1f} / {gaps[1]:.1f} ms by their own clocks (EMCY 0x8100 reason 7)")
 
 
 def sigterm(r):
