@@ -610,8 +610,6 @@ def controller_killed(r):
         rr.frames = h.parse_candump(f"{rr.out}/ctrlkill-peer-candump.log")
     t_kill = rr.t_kill
     for node in (1, 2):
-        h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
-                f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs}")
         h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
     # --exit-on-stop: the drive sim exits 3 once both drives stopped after
     # running; a drive that never stops (or never ran) does not exit.
@@ -627,6 +625,9 @@ def controller_killed(r):
     h.check(min(t for t, _, _ in em[:2]) >= t_kill,
             f"the drives quick-stopped {(t_kill - min(t for t, _, _ in em[:2])) * 1000:.1f} ms before the "
             f"kill (a controller stall): the kill was not what stopped them")
+    for node in (1, 2):
+        h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
+                f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs}")
     syncs = [t for t, _, cid, _ in rr.frames if cid == SYNC and t < t_em]
     # The drives answer every SYNC they process, in order, with one TPDO1
     # each (operational from before the first SYNC): the n-th TPDO1 answers
