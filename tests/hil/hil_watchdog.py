@@ -118,8 +118,10 @@ def check_drive_reaction(dlog, frames, what, code, reason, timeout_ms, fed_by, l
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
+    # --sdo-timeout-ms: a TCG margin for the boot, which this test is not
+    # about (the SJA1000 guest answered an SDO after more than 500 ms).
     ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit),
-                 "--hb-timeout-ms", str(kFarMs), *h.frames_lost_margin()]
+                 "--hb-timeout-ms", str(kFarMs), "--sdo-timeout-ms", str(kFarMs), *h.frames_lost_margin()]
 
     # 1. Controller dies: the RPDO time watchdog (heartbeat consumer far).
     dlog, frames = kill_controller(out, "wd-ctrl", ifname, ctrl_bin, drive_bin, ctrl_args,
@@ -174,17 +176,21 @@ def main():
     delay_ms = (zero_t - last_tpdo) * 1000
     # The controller latches at the tick that closes the M-th cycle without
     # the node's TPDO1: more than M - 1 periods after its last one (M - 1
-    # when that frame crossed a tick); ticks never come early (a stalled
-    # controller skips them). The upper bound adds two periods and the stall
-    # allowance. The lower bound holds on vcan's send timestamps; on the
+    # when that frame crossed a tick); ticks never come early. A stalled
+    # controller skips ticks (counted in the summary's missed_ticks, for the
+    # whole run) and counts no miss for them, so every period in between is
+    # a counted miss (at most M + 1), a skipped tick, or the partial periods
+    # at either end: at most (M + 2 + missed_ticks) periods, plus kStallMs
+    # for a stall between the latch and its RPDO1 reaching the bus. The
+    # lower bound holds on vcan's send timestamps; on the
     # SJA1000 pair the TPDO1 is timestamped when can0 takes it in, which a
     # busy vCPU delays: there the count (detail = M, and the SYNC count of
     # FaultDriveProcessDeathIsFeedbackMissingAfterTheMissLimit) bounds it.
     low = (kMissLimit - 1) * kPeriodMs if h.bus() == "vcan" else 0.0
-    high = (kMissLimit + 2) * kPeriodMs + kStallMs
+    high = (kMissLimit + 2 + s["missed_ticks"]) * kPeriodMs + kStallMs
     print(f"drives killed: controller fault {s['fault']['name']} node {s['fault']['node']} detail "
           f"{s['fault']['detail']}, zero torque + quick stop {delay_ms:.1f} ms after its last TPDO1 "
-          f"(miss limit {kMissLimit} cycles)")
+          f"(miss limit {kMissLimit} cycles, {s['missed_ticks']} ticks missed in the run)")
     h.check(low <= delay_ms <= high, f"fault {delay_ms:.1f} ms after node {node}'s last TPDO1, expected in "
             f"[{low}, {high}]")
 
