@@ -556,15 +556,20 @@ def nmt_reset_comm(r):
     report("NMT reset communication mid-run", "drives quick-stop at once (EMCY 0x8100 reason 6)")
 
 
-def send_sdo_download_u32(ifname, node, index, sub, value):
-    """One expedited SDO download (4 bytes) from a raw CAN socket: no
-    process start between it and what follows."""
+def send_1006(ifname, nodes, value):
+    """Expedited SDO downloads of 0x1006 = value to each node from a raw CAN
+    socket: no process start between them and the kill that follows. The
+    acknowledgements are checked in the capture afterwards (on the SJA1000
+    pair a request can be lost in a receive FIFO that overran; waiting for
+    the answer before the kill would give a controller stall that long to
+    trip the armed watchdog first)."""
     import socket
     import struct
-    data = bytes([0x23, index & 0xFF, index >> 8, sub]) + struct.pack("<I", value)
+    data = bytes([0x23, 0x06, 0x10, 0x00]) + struct.pack("<I", value)
     with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
         s.bind((ifname,))
-        s.send(struct.pack("=IB3x8s", 0x600 + node, 8, data))
+        for node in nodes:
+            s.send(struct.pack("=IB3x8s", 0x600 + node, 8, data))
 
 
 def controller_killed(r):
@@ -590,8 +595,7 @@ def controller_killed(r):
         ctrl, js = rr.controller("ctrlkill-controller")
         h.check(rr.drive.wait_for("plant started", 60), "drives never ran:\n" + ctrl.text())
         time.sleep(0.3)
-        for node in (1, 2):
-            send_sdo_download_u32(rr.ifname, node, 0x1006, 0, kSyncPeriodUs)
+        send_1006(rr.ifname, (1, 2), kSyncPeriodUs)
         rr.t_kill = time.time()
         ctrl.signal(signal.SIGKILL)
         ctrl.stop()

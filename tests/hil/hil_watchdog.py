@@ -63,6 +63,12 @@ def kill_controller(out, tag, ifname, ctrl_bin, drive_bin, ctrl_args, drive_watc
     code, drive log, capture frames)."""
     dump_path = f"{out}/{tag}-candump.log"
     dump = h.candump(f"{tag}-candump", out, ifname)
+    # On the SJA1000 pair the drives' view, on their own interface: their
+    # EMCYs as they left (the driver's echo) and the controller's frames as
+    # they arrived; can0's receive FIFO can overrun behind a stalled vCPU.
+    peer = None
+    if h.peer_iface() != ifname:
+        peer = h.candump(f"{tag}-peer-candump", out, h.peer_iface())
     drive = h.Proc(f"{tag}-drive", [drive_bin, "--iface", h.peer_iface(), "--sync-timeout-periods", "0",
                                     "--watchdog-ms", str(drive_watchdog_ms), "--hb-timeout-ms", str(drive_hb_ms),
                                     "--position-limit", "1000", "--velocity-limit", "1000",
@@ -72,6 +78,7 @@ def kill_controller(out, tag, ifname, ctrl_bin, drive_bin, ctrl_args, drive_watc
         ctrl = h.Proc(f"{tag}-controller", ctrl_args, out)
         h.check(drive.wait_for("plant started", 30), "drives never ran:\n" + ctrl.text())
         time.sleep(0.5)
+        t_kill = time.time()  # the capture's clock (the guest's realtime clock)
         ctrl.signal(signal.SIGKILL)
         ctrl.stop()
         # Both drives stop within timeout + kStallMs or the phase fails: a
@@ -82,9 +89,17 @@ def kill_controller(out, tag, ifname, ctrl_bin, drive_bin, ctrl_args, drive_watc
     finally:
         drive.stop()
         dump.stop()
+        if peer:
+            peer.stop()
     print(dlog)
+    frames = h.parse_candump(f"{out}/{tag}-peer-candump.log" if peer else dump_path)
+    # A watchdog that tripped on a controller stall before the kill did not
+    # answer the kill: that fails (the phase judges the kill).
+    early = [t for t, _, cid, _ in frames if cid in EMCY.values() and t < t_kill]
+    h.check(not early, f"a drive quick-stopped {(t_kill - min(early or [0])) * 1000:.0f} ms before the kill "
+            f"(a controller stall):\n" + "\n".join(l for l in dlog.splitlines() if "quick stop" in l))
     h.check(rc == 3, f"drive sim exit {rc}: the drives did not both stop after the controller died")
-    return dlog, h.parse_candump(dump_path)
+    return dlog, frames
 
 
 def check_drive_reaction(dlog, frames, what, code, reason, timeout_ms, fed_by, log_re):
