@@ -613,15 +613,11 @@ def controller_killed(r):
     if peer:
         rr.frames = h.parse_candump(f"{rr.out}/ctrlkill-peer-candump.log")
     t_kill = rr.t_kill
-    for node in (1, 2):
-        h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
     # --exit-on-stop: the drive sim exits 3 once both drives stopped after
     # running; a drive that never stops (or never ran) does not exit.
     h.check(drc == 3, f"drive sim exit {drc}: expected 3 (both drives stopped after running)")
     em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
     h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
-    for _, _, d in em[:2]:
-        h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
     t_em = max(t for t, _, _ in em[:2])
     # A trip on a controller stall before the kill is a reaction to a SYNC
     # gap, but not to the kill: it does not pass (the capture and the kill
@@ -631,7 +627,10 @@ def controller_killed(r):
             f"kill (a controller stall): the kill was not what stopped them")
     for node in (1, 2):
         h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
-                f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs}")
+                f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs} (the request lost: not armed)")
+        h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
+    for _, _, d in em[:2]:
+        h.check(d[2:4] + d[0:2] == "8100" and d[8:10] == "07", f"EMCY {d}: expected 0x8100 reason 7 (SYNC lost)")
     syncs = [t for t, _, cid, _ in rr.frames if cid == SYNC and t < t_em]
     # The drives answer every SYNC they process, in order, with one TPDO1
     # each (operational from before the first SYNC): the n-th TPDO1 answers
