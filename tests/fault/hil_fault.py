@@ -658,12 +658,16 @@ def controller_killed(r):
     h.check(len(gaps) == 2 and all(5.0 < g <= high_ms for g in gaps),
             f"SYNC gaps the drives measured: {gaps} ms (watchdog 5 ms, expected in (5, {high_ms}])")
     # From the capture: at least 5 periods after the last SYNC they answered,
-    # and at most high_ms after the last SYNC on the bus. On the SJA1000 pair a
-    # frame is stamped as the chip's interrupt thread reads it, which can
-    # precede its delivery by milliseconds: that only lengthens both.
-    h.check(gap_ms >= 5.0 and dt_ms <= high_ms,
+    # and at most high_ms after the last SYNC on the bus, plus on the SJA1000
+    # pair the drives' TX path (the EMCY waits behind the driver's 10-frame
+    # queue; 0.7-1 s stalls seen, HilSja1000TxQueueFull...: kTxStallMs; vcan
+    # sends inside the call). There a frame is also stamped as the chip's
+    # interrupt thread reads it, which can precede its delivery by
+    # milliseconds: that only lengthens both.
+    kTxStallMs = 1000.0 if h.bus() == "sja1000" else 0.0
+    h.check(gap_ms >= 5.0 and dt_ms <= high_ms + kTxStallMs,
             f"quick stop {gap_ms:.1f} ms after the last SYNC the drives answered, {dt_ms:.1f} ms after "
-            f"the last on the bus (expected >= 5 and <= {high_ms})")
+            f"the last on the bus (expected >= 5 and <= {high_ms + kTxStallMs})")
     report("controller dies (kill -9), default settings",
            f"both drives quick-stop {gap_ms:.1f} ms after the last SYNC they answered ({dt_ms:.1f} ms "
            f"after the last on the bus, {(t_em - t_kill) * 1000:.1f} ms after the kill), gaps "
