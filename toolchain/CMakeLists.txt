@@ -39,7 +39,7 @@ target_link_libraries(ftsmc_mcu_runtime PRIVATE ftsmc::firmware_flags)
 include(${PROJECT_SOURCE_DIR}/host_sim/plant/float_plant.cmake)
 add_library(ftsmc_mcu_scenario STATIC ${_target_dir}/scenario.cpp)
 target_include_directories(ftsmc_mcu_scenario PUBLIC ${_target_dir})
-target_link_libraries(ftsmc_mcu_scenario PUBLIC ftsmc::law ftsmc::float_plant PRIVATE ftsmc::firmware_flags)
+target_link_libraries(ftsmc_mcu_scenario PUBLIC ftsmc::firmware ftsmc::float_plant PRIVATE ftsmc::firmware_flags)
 
 function(ftsmc_mcu_image name)
   cmake_parse_arguments(A "" "" "SOURCES;LIBS;DEFINES" ${ARGN})

@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <limits>
 
 #include "drive_io.hpp"
 #include "float_plant.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/task/cycle.hpp"
 #include "cli.hpp"
 #include "rng.hpp"
 
@@ -153,7 +155,21 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   // The controller's nominal model in double, only for the M0^-1 d diagnostic.
   plant::TwoLinkPlant nominal(plant::TwoLinkPlant::Params::from(c.law.nominal, false), c.x0);
   const PaperReference ref;
-  law::State st;
+  // The paper's law runs in the firmware's cycle (task/cycle.hpp), the one
+  // the controller runs on the bus. Its limits are open: the plausibility
+  // checks a transport, and this loop has none (the law still checks the
+  // speed and error limits itself); the torque limit is the drives' clamp
+  // below (actuate), after the wire, as on the bus.
+  task::Cycle cycle(c.law);
+  {
+    task::CycleLimits lim;
+    lim.feedback.max_abs_velocity_radps = std::numeric_limits<float>::max();
+    lim.feedback.dt_s = 1.0f / static_cast<float>(c.rate_hz);
+    lim.torque_limit_Nm = std::numeric_limits<float>::max();
+    cycle.reset(lim);
+  }
+  task::CycleInput cin;
+  task::CycleOutput cout;
 
   const double dt = 1.0 / c.rate_hz;
   const float dt_f = 1.0f / static_cast<float>(c.rate_hz);
@@ -182,16 +198,27 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     const float t_f = static_cast<float>(k) * dt_f;
     const law::Measurement y = sense(c, x, noisy ? &noise_rng : nullptr);
     const RefSample r = ref.sample(t_f);
-    if (k == 0 && c.controller == baselines::Kind::kFtsmc) {
-      const law::Fault f = law::arm(c.law, st, y, r);
-      if (f != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
-        sum.first_fault = f;
-        sum.first_fault_sample = 0;
-      }
-    }
     law::Command cmd;
     switch (c.controller) {
-      case baselines::Kind::kFtsmc: cmd = law::step(c.law, st, t_f, y, r); break;
+      case baselines::Kind::kFtsmc:
+        cin.k = k;
+        cin.t_s = t_f;
+        cin.m = y;
+        cycle.step(cin, ref, cout);
+        cmd = cout.cmd;
+        if (cout.fault == TaskFault::kImplausibleFeedback) {
+          // With open limits only a non-finite value is implausible: the
+          // command the law gives for it.
+          cmd.fault = law::Fault::kNonFiniteMeasurement;
+          cmd.phase = law::phase_at(c.law, t_f);
+        }
+        if (cout.fault != TaskFault::kNone && sum.first_fault == law::Fault::kNone) {
+          // The arming's fault on the first cycle, else the step's.
+          sum.first_fault = cout.fault == TaskFault::kLawFault ? static_cast<law::Fault>(cout.detail)
+                                                               : cmd.fault;
+          sum.first_fault_sample = k;
+        }
+        break;
       case baselines::Kind::kCtcPd: cmd = baselines::step(ctc, y, r); break;
       case baselines::Kind::kBlSmc: cmd = baselines::step(bl, y, r); break;
       case baselines::Kind::kNtsmc: cmd = baselines::step(nt, y, r); break;

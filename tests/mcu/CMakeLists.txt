@@ -20,7 +20,7 @@ set(_target ${CMAKE_SOURCE_DIR}/toolchain/target)
 # as the MCU presets (x86-64 without -march has no FMA to contract into).
 add_executable(ftsmc-mcu-scenario-host scenario_host_main.cpp ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host PRIVATE ftsmc::firmware ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 
 # The yardstick for the tolerance: every libm result moved by +-1 ulp
@@ -28,7 +28,7 @@ target_compile_options(ftsmc-mcu-scenario-host PRIVATE -ffp-contract=off)
 add_executable(ftsmc-mcu-scenario-host-ulp scenario_host_main.cpp ulp_perturb.cpp
   ${_target}/scenario.cpp)
 target_include_directories(ftsmc-mcu-scenario-host-ulp PRIVATE ${_target})
-target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::law ftsmc::float_plant ftsmc::firmware_flags)
+target_link_libraries(ftsmc-mcu-scenario-host-ulp PRIVATE ftsmc::firmware ftsmc::float_plant ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-scenario-host-ulp PRIVATE -ffp-contract=off)
 target_link_options(ftsmc-mcu-scenario-host-ulp PRIVATE
   -Wl,--wrap=sinf,--wrap=cosf,--wrap=expf,--wrap=powf

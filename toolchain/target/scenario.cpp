@@ -2,10 +2,12 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 #include "ftsmc/math.hpp"
 #include "ftsmc/model.hpp"
 #include "ftsmc/reference.hpp"
+#include "ftsmc/task/cycle.hpp"
 #include "float_plant.hpp"
 
 namespace ftsmc {
@@ -24,7 +26,16 @@ Summary run_scenario(const ScenarioConfig& cfg) {
   Summary s;
   s.v = params.v;
   PlantState x = paper_initial_state();
-  law::State st;
+  // The firmware's cycle (task/cycle.hpp) with open limits: this plant has
+  // no bus that could garble a frame, and the law checks the speed itself.
+  task::Cycle cycle(params);
+  task::CycleLimits lim;
+  lim.feedback.max_abs_velocity_radps = std::numeric_limits<float>::max();
+  lim.feedback.dt_s = cfg.dt_s;
+  lim.torque_limit_Nm = std::numeric_limits<float>::max();
+  cycle.reset(lim);
+  task::CycleInput in;
+  task::CycleOutput out;
   // t_k = k / rate is correctly rounded: t = 1 s (= T) and t = 5 s (= tf)
   // are hit exactly, unlike k * 1e-3f.
   const float rate_hz = 1.0f / cfg.dt_s;
@@ -32,19 +43,16 @@ Summary run_scenario(const ScenarioConfig& cfg) {
 
   for (uint32_t k = 0; k < cfg.steps; ++k) {
     const float t = static_cast<float>(k) / rate_rounded;
-    const law::Measurement m{x.q_rad, x.dq_radps};
-    const RefSample r = ref.sample(t);
-    if (k == 0) {
-      const law::Fault f = law::arm(params, st, m, r);
-      if (f != law::Fault::kNone) {
-        s.fault = f;
-        s.fault_step = 0;
-        return s;
-      }
-    }
-    const law::Command c = law::step(params, st, t, m, r);
-    if (c.fault != law::Fault::kNone) {
-      s.fault = c.fault;
+    in.k = k;
+    in.t_s = t;
+    in.m = law::Measurement{x.q_rad, x.dq_radps};
+    cycle.step(in, ref, out);
+    const law::Command& c = out.cmd;
+    if (out.fault != TaskFault::kNone) {
+      // kLawFault (arming or step): the plant's state is finite (plant_step
+      // stops the run otherwise), so no plausibility fault can occur.
+      s.fault = out.fault == TaskFault::kLawFault ? static_cast<law::Fault>(out.detail)
+                                                  : law::Fault::kNonFiniteMeasurement;
       s.fault_step = k;
       return s;
     }

@@ -46,11 +46,10 @@
 #include "ftsmc/hal/clock.hpp"
 #include "ftsmc/law.hpp"
 #include "ftsmc/reference.hpp"
+#include "ftsmc/task/cycle.hpp"
 #include "ftsmc/task/cyclic_exchange.hpp"
 #include "ftsmc/task/drive_monitor.hpp"
 #include "ftsmc/task/drive_setup.hpp"
-#include "ftsmc/task/feedback_check.hpp"
-#include "ftsmc/task/output_guard.hpp"
 #include "ftsmc/task/sdo_client.hpp"
 #include "ftsmc/task/telemetry.hpp"
 #include "ftsmc/task/tx_queue.hpp"
@@ -72,7 +71,7 @@ class ControlTask {
  public:
   ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Ref& ref,
               Observer& obs)
-      : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs), tx_(port) {}
+      : port_(port), clock_(clock), cfg_(cfg), ref_(ref), obs_(obs), tx_(port), control_(cfg_.law) {}
 
   // Validates the configuration and starts the boot sequence.
   void start() {
@@ -309,7 +308,11 @@ class ControlTask {
     cycles_done_ = 0;
     cyc_.reset(/*require_status=*/true);
     tel_phase_ = 0;
-    armed_ = false;
+    task::CycleLimits lim;
+    lim.feedback = task::FeedbackLimits{cfg_.law.max_abs_velocity_radps, dt_s_,
+                                        counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    lim.torque_limit_Nm = cfg_.torque_limit_Nm;
+    control_.reset(lim);
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
@@ -336,11 +339,9 @@ class ControlTask {
     // second frame that replaces the first) is checked here, and so is the
     // frame it replaces: each frame is checked once, none twice on the
     // normal path (the cycle's instruction budget).
-    if (armed_ && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) return;
+    if (control_.armed() && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) return;
     switch (cyc_.on_feedback(i, p)) {
-      case task::CyclicExchange::Accept::kComplete:
-        if (drives_enabled()) complete_cycle(now);
-        break;
+      case task::CyclicExchange::Accept::kComplete: complete_cycle(now); break;
       case task::CyclicExchange::Accept::kReplaced: ++replaced_feedback_; break;
       default: break;
     }
@@ -354,13 +355,9 @@ class ControlTask {
   // stale. Out of line: its locals are gone before complete_cycle() runs the
   // law (the cycle's stack budget).
   __attribute__((noinline)) bool arrival_plausible(int i, const canopen::FeedbackPdo& p) {
-    law::Measurement one;
-    one.q_rad = last_q_;
-    one.q_rad[i] = canopen::position_rad(p.position_counts, cfg_.wire);
-    one.dq_radps[i] = canopen::velocity_radps(p.velocity_raw, cfg_.wire);
-    const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
-                                   counts_lsb_rad(cfg_.wire.encoder_cpr)};
-    const task::FeedbackCheck fc = task::check_feedback(one, last_q_, true, cycle_ - last_cycle_ + 1u, lim);
+    const task::FeedbackCheck fc =
+        control_.check_arrival(i, canopen::position_rad(p.position_counts, cfg_.wire),
+                               canopen::velocity_radps(p.velocity_raw, cfg_.wire), cycle_);
     if (fc.verdict == task::FeedbackVerdict::kOk) return true;
     latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
     return false;
@@ -382,28 +379,13 @@ class ControlTask {
       latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
       return;
     }
-    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete && drives_enabled()) {
-      complete_cycle(now);
-    }
+    if (cyc_.on_status(i, sw) == task::CyclicExchange::Accept::kComplete) complete_cycle(now);
   }
 
-  // A drive that left operation enabled (a third party's controlword, a
-  // drive-side stop) is a fault, latched before the cycle runs: the cyclic
-  // 0x000F must not silently re-enable it. noinline and called before
-  // complete_cycle, not from it: the latch path stays off the law's stack.
-  __attribute__((noinline)) bool drives_enabled() {
-    for (int i = 0; i < kDrives; ++i) {
-      const uint16_t sw = cyc_.statusword(i);
-      if (!canopen::statusword_operation_enabled(sw)) {
-        cyc_.close();
-        latch(TaskFault::kDriveLeftOperationEnabled, cfg_.node_id[i], sw);
-        return false;
-      }
-    }
-    return true;
-  }
-
-  // Feedback of both drives -> measurement -> checks -> law -> guard -> RPDO1s.
+  // Both drives' frames -> the cycle's input -> task::Cycle (statuswords,
+  // plausibility, law, guard) -> RPDO1s. A drive that left operation
+  // enabled (a third party's controlword, a drive-side stop) is a fault
+  // before the law runs: the cyclic 0x000F must not silently re-enable it.
   // The record is a member, not a local: it keeps this frame small (the
   // law's step runs below it) and costs RAM once.
   void complete_cycle(uint64_t now) {
@@ -415,32 +397,14 @@ class ControlTask {
     for (int i = 0; i < kDrives; ++i) {
       r.m.q_rad[i] = canopen::position_rad(cyc_.feedback(i).position_counts, cfg_.wire);
       r.m.dq_radps[i] = canopen::velocity_radps(cyc_.feedback(i).velocity_raw, cfg_.wire);
+      r.statusword[i] = cyc_.statusword(i);
     }
-    const task::FeedbackLimits lim{cfg_.law.max_abs_velocity_radps, dt_s_,
-                                   counts_lsb_rad(cfg_.wire.encoder_cpr)};
-    const task::FeedbackCheck fc = task::check_feedback(r.m, last_q_, armed_, cycle_ - last_cycle_, lim);
-    if (fc.verdict != task::FeedbackVerdict::kOk) {
-      latch(TaskFault::kImplausibleFeedback, cfg_.node_id[fc.drive], static_cast<uint32_t>(fc.verdict));
-      return;
-    }
-    last_q_ = r.m.q_rad;
-    last_cycle_ = cycle_;
-    r.ref = ref_.sample(r.t_s);
-    if (!armed_) {
-      const law::Fault af = law::arm(cfg_.law, law_state_, r.m, r.ref);
-      if (af != law::Fault::kNone) {
-        latch(TaskFault::kLawFault, 0, static_cast<uint32_t>(af));
-        return;
-      }
-      armed_ = true;
-    }
-    r.cmd = law::step(cfg_.law, law_state_, r.t_s, r.m, r.ref);
-    if (r.cmd.fault != law::Fault::kNone) {
-      latch(TaskFault::kLawFault, 0, static_cast<uint32_t>(r.cmd.fault));
+    control_.step(r, ref_, r);
+    if (r.fault != TaskFault::kNone) {
+      latch(r.fault, r.drive < 0 ? uint8_t{0} : cfg_.node_id[r.drive], r.detail);
       return;
     }
     for (int i = 0; i < kDrives; ++i) {
-      r.torque_Nm[i] = task::guard_torque(r.cmd.torque_Nm[i], cfg_.torque_limit_Nm);
       canopen::torque_to_raw(r.torque_Nm[i], cfg_.wire, r.torque_raw[i]);
       send(canopen::encode_rpdo1(cfg_.node_id[i],
                                  canopen::CommandPdo{r.torque_raw[i], canopen::kCwEnableOperation}));
@@ -543,7 +507,7 @@ class ControlTask {
         // heard from them: the next SYNC is the next cycle.
         if (!end_incomplete_cycle()) return;
         // Law time starts (t = 0, arming) at the first completed cycle.
-        if (armed_) ++cycle_;
+        if (control_.armed()) ++cycle_;
         if (cfg_.cycles != 0 && cycle_ >= cfg_.cycles) {
           quick_stop_drives();
           enter(TaskState::kStopped, now);
@@ -561,7 +525,7 @@ class ControlTask {
     // skipped ticks do not slow the reference down. Cycle 0 (t = 0, arming)
     // is the first cycle that completes, even when the first tick came late
     // or the first SYNCs went unanswered.
-    if (first_sync_ || !armed_) {
+    if (first_sync_ || !control_.armed()) {
       tick_base_ = tick_.count() - 1u;
       first_sync_ = false;
     }
@@ -581,7 +545,7 @@ class ControlTask {
   bool end_incomplete_cycle() {
     // What the cycle got is discarded, but it is feedback all the same.
     for (int d = 0; d < kDrives; ++d) {
-      if (armed_ && cyc_.have(d) && !arrival_plausible(d, cyc_.feedback(d))) return false;
+      if (control_.armed() && cyc_.have(d) && !arrival_plausible(d, cyc_.feedback(d))) return false;
     }
     const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
     cyc_.close();
@@ -620,19 +584,16 @@ class ControlTask {
 
   task::CyclicExchange cyc_;
   uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider
+  task::Cycle control_;
   CycleRecord rec_;
   uint32_t cycle_ = 0;
   uint32_t cycles_done_ = 0;
-  Vec2 last_q_;
-  law::State law_state_;
   uint32_t late_cycles_ = 0;
   uint32_t incomplete_cycles_ = 0;
   uint32_t replaced_feedback_ = 0;
   uint32_t syncs_sent_ = 0;
   int16_t last_raw_[kDrives] = {0, 0};
-  uint32_t last_cycle_ = 0;
   bool first_sync_ = true;
-  bool armed_ = false;  // the law was armed on the first completed cycle
   uint64_t tick_base_ = 0;
   uint32_t error_frames_ = 0;
   uint32_t rx_lost_at_start_ = 0;

@@ -154,17 +154,8 @@ struct FaultReport {
   TaskState state = TaskState::kIdle;  // state in which it happened
 };
 
-struct CycleRecord {
-  uint32_t k = 0;
-  float t_s = 0.0f;
-  law::Measurement m;
-  RefSample ref;
-  law::Command cmd;
-  Vec2 torque_Nm;            // after the guard (what is encoded)
-  int16_t torque_raw[kDrives] = {0, 0};
-  uint64_t sync_us = 0;      // SYNC sent
-  uint64_t command_us = 0;   // both RPDO1 handed to the port
-};
+// What the task tells its observer after each cycle (task/cycle.hpp).
+struct CycleRecord;
 
 // Observer: what the task tells its caller. All calls happen inside poll().
 struct NullObserver {
