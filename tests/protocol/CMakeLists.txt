@@ -5,7 +5,8 @@ add_executable(ftsmc_protocol_tests
   cia402_test.cpp
   control_task_test.cpp
   drive_conformance_test.cpp
-  task_units_test.cpp)
+  task_units_test.cpp
+  cycle_test.cpp)
 target_link_libraries(ftsmc_protocol_tests PRIVATE ftsmc::firmware ftsmc::drive_core ftsmc::simcore GTest::gtest_main)
 target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
