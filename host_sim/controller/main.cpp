@@ -249,13 +249,8 @@ int main(int argc, char** argv) {
   if (cs != ConfigStatus::kOk) return fail(std::string("configuration: ") + to_string(cs));
 
   hal::SocketCanPort port;
-  for (uint8_t node : cfg.node_id) {
-    port.add_filter(canopen::cob_id(canopen::kCobTpdo1, node));
-    port.add_filter(canopen::cob_id(canopen::kCobTpdo2, node));  // statusword, every cycle
-    port.add_filter(canopen::cob_id(canopen::kCobSdoTx, node));
-    port.add_filter(canopen::cob_id(canopen::kCobHeartbeat, node));
-    port.add_filter(canopen::cob_id(canopen::kCobEmcy, node));
-  }
+  const task::RxIds rx = task::rx_ids(cfg.node_id);  // the ids ControlTask receives
+  for (size_t k = 0; k < rx.count; ++k) port.add_filter(rx.id[k]);
   if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", port.message());
     return 1;

@@ -49,8 +49,8 @@ void DriveSim::send(const hal::CanFrame& f) {
   hal::CanStatus s = hal::CanStatus::kWouldBlock;
   for (int n = 0; n < 100 && s == hal::CanStatus::kWouldBlock; ++n) s = port_.send(f);
   if (s == hal::CanStatus::kOk) return;
-  const int i = index_of(static_cast<uint8_t>(f.id & 0x7Fu));
-  if ((f.id & 0x780u) == kCobTpdo1 && i >= 0) ++tpdo1_dropped_[i];
+  const int i = index_of(canopen::node_of(f.id));
+  if (canopen::function_code(f.id) == kCobTpdo1 && i >= 0) ++tpdo1_dropped_[i];
   if (tx_dropped_++ < 10) {
     char b[96];
     std::snprintf(b, sizeof b, "TX: frame 0x%03X dropped (port status %u; %llu dropped so far)",
@@ -259,10 +259,10 @@ void DriveSim::on_frame(const hal::CanFrame& f, uint64_t now_us) {
     }
     return;
   }
-  const int i = index_of(static_cast<uint8_t>(f.id & 0x7Fu));
+  const int i = index_of(canopen::node_of(f.id));
   if (i < 0) return;
   if (d_[i].resetting) return;  // a node in reset hears nothing
-  const uint32_t fc = f.id & 0x780u;
+  const uint32_t fc = canopen::function_code(f.id);
   if (fc == kCobSdoRx) {
     on_sdo(i, f, now_us);
   } else if (fc == kCobRpdo1) {

@@ -156,8 +156,8 @@ void InjectingPort::note(const FaultSpec& s, const char* what) {
 
 hal::CanStatus InjectingPort::send(const hal::CanFrame& f) {
   if (!f.is_std_data()) return inner_.send(f);
-  const uint32_t fc = f.id & 0x780u;
-  const uint8_t node = static_cast<uint8_t>(f.id & 0x7Fu);
+  const uint32_t fc = canopen::function_code(f.id);
+  const uint8_t node = canopen::node_of(f.id);
   if (node == 0) return inner_.send(f);
   if (fc == kCobHeartbeat && hb_stopped_[node]) return hal::CanStatus::kOk;  // lost
   if (fc == kCobSdoTx && sdo_silent_[node]) return hal::CanStatus::kOk;

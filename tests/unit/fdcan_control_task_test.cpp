@@ -15,7 +15,8 @@
 #include "fdcan_oracle.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
-#include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+#include "ftsmc/hal/stm32g4/accept_list.hpp"
+#include "ftsmc/task/rx_ids.hpp"
 #include "ftsmc/hal/stm32g4/fdcan.hpp"
 
 namespace {
@@ -169,7 +170,7 @@ ControlConfig lockstep(uint32_t cycles) {
 
 TEST(FdcanControlTask, BootsTheDrivesAndRunsTheCyclesThroughTheFilteredFifo) {
   const ControlConfig c = lockstep(20);
-  G4Rig r(c, controller_rx_ids(c.node_id));
+  G4Rig r(c, accept_list(task::rx_ids(c.node_id)));
   ASSERT_EQ(r.init_status, FdcanStatus::kOk);
   ASSERT_TRUE(r.run_until_done(3'000'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone) << int(r.task->fault().fault) << " node " << int(r.task->fault().node)
@@ -191,10 +192,10 @@ TEST(FdcanControlTask, AFilterListWithoutTheHeartbeatIdsMakesTheBootFail) {
   // The same list minus 0x700 + n: the drives' boot-up messages never pass
   // the filter, so the task cannot see them.
   const ControlConfig c = lockstep(20);
-  const StdIdList full = controller_rx_ids(c.node_id);
+  const StdIdList full = accept_list(task::rx_ids(c.node_id));
   StdIdList no_hb;
   for (uint32_t k = 0; k < full.count; ++k) {
-    if ((full.id[k] & 0x780u) != canopen::kCobHeartbeat) no_hb.add(full.id[k]);
+    if (canopen::function_code(full.id[k]) != canopen::kCobHeartbeat) no_hb.add(full.id[k]);
   }
   ASSERT_EQ(no_hb.count, 8u);  // 10 ids (5 per node) minus the two heartbeat ids
   ControlConfig c2 = c;
@@ -207,7 +208,7 @@ TEST(FdcanControlTask, AFilterListWithoutTheHeartbeatIdsMakesTheBootFail) {
 }
 
 TEST(FdcanControlTask, BusOffReportedByTheControllerLatchesTheBusOffFault) {
-  G4Rig r(lockstep(0), controller_rx_ids(lockstep(0).node_id));
+  G4Rig r(lockstep(0), accept_list(task::rx_ids(lockstep(0).node_id)));
   ASSERT_EQ(r.init_status, FdcanStatus::kOk);
   // Run until cycling, then the controller goes bus-off (44.4.13: BO set,
   // INIT set by hardware) and raises IR.BO.

@@ -14,7 +14,8 @@
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/canopen/cia402.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
-#include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+#include "ftsmc/hal/stm32g4/accept_list.hpp"
+#include "ftsmc/task/rx_ids.hpp"
 #include "fdcan_oracle.hpp"
 
 namespace {
@@ -195,7 +196,7 @@ struct FakeFdcan : ::testing::Test {
     c.kernel_clock_hz = clk;
     c.bitrate = rate;
     const uint8_t nodes[2] = {1, 2};
-    c.accept = controller_rx_ids(nodes);
+    c.accept = accept_list(ftsmc::task::rx_ids(nodes));
     return c;
   }
 };
@@ -357,18 +358,18 @@ TEST_F(FakeFdcan, FiltersStoreExactlyTheTaskIdsInFifo0AndRejectEveryOtherId) {
 
 TEST(FdcanFilterIds, TheListComesFromTheNodeIdsAndRefusesInvalidNodes) {
   const uint8_t nodes[2] = {1, 2};
-  const StdIdList l = controller_rx_ids(nodes);
+  const StdIdList l = accept_list(ftsmc::task::rx_ids(nodes));
   ASSERT_EQ(l.count, 10u);
   EXPECT_EQ(std::set<uint32_t>(l.id, l.id + l.count), kTaskIds);
   const uint8_t other[2] = {5, 127};
-  const StdIdList m = controller_rx_ids(other);
+  const StdIdList m = accept_list(ftsmc::task::rx_ids(other));
   EXPECT_EQ(std::set<uint32_t>(m.id, m.id + m.count),
             (std::set<uint32_t>{0x185, 0x1FF, 0x585, 0x5FF, 0x705, 0x77F, 0x085, 0x0FF, 0x285, 0x2FF}));
   const uint8_t bad0[2] = {0, 2}, bad128[2] = {1, 128};
-  EXPECT_EQ(controller_rx_ids(bad0).count, 0u);
-  EXPECT_EQ(controller_rx_ids(bad128).count, 0u);
+  EXPECT_EQ(accept_list(ftsmc::task::rx_ids(bad0)).count, 0u);
+  EXPECT_EQ(accept_list(ftsmc::task::rx_ids(bad128)).count, 0u);
   static constexpr uint8_t kNodes[2] = {1, 2};
-  static_assert(controller_rx_ids(kNodes).count == 10, "usable at compile time");
+  static_assert(accept_list(ftsmc::task::rx_ids(kNodes)).count == 10, "usable at compile time");
 }
 
 TEST_F(FakeFdcan, AnEmptyOrOverlongFilterListIsRefused) {

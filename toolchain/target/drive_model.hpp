@@ -114,9 +114,9 @@ class DriveModel {
       if (canopen::decode_sync(f) == canopen::DecodeStatus::kOk) on_sync();
       return;
     }
-    const int i = index_of(static_cast<uint8_t>(f.id & 0x7Fu));
+    const int i = index_of(canopen::node_of(f.id));
     if (i < 0) return;
-    const uint32_t fc = f.id & 0x780u;
+    const uint32_t fc = canopen::function_code(f.id);
     if (fc == canopen::kCobSdoRx) {
       on_sdo(i, f);
     } else if (fc == canopen::kCobRpdo1 && d_[i].nmt == canopen::NmtState::kOperational) {

@@ -13,7 +13,8 @@
 
 #define FTSMC_SYSTICK_DEFINE_HANDLER
 #include "ftsmc/control_task.hpp"
-#include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+#include "ftsmc/hal/stm32g4/accept_list.hpp"
+#include "ftsmc/task/rx_ids.hpp"
 #include "ftsmc/hal/stm32g4/fdcan.hpp"
 #include "systick_clock.hpp"
 
@@ -55,7 +56,7 @@ int main() {
   ftsmc::hal::stm32g4::FdcanConfig fc;
   fc.kernel_clock_hz = 80000000u;  // fdcan_ker_ck = 80 MHz (PLLQ)
   fc.bitrate = 1000000u;
-  fc.accept = ftsmc::hal::stm32g4::controller_rx_ids(cfg.node_id);
+  fc.accept = ftsmc::hal::stm32g4::accept_list(ftsmc::task::rx_ids(cfg.node_id));
   if (port().init(fc) != ftsmc::hal::stm32g4::FdcanStatus::kOk) return 1;
   static Task task(port(), g_clock, cfg, g_ref, g_obs);
   task.start();

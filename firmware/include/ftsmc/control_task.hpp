@@ -50,6 +50,7 @@
 #include "ftsmc/task/cyclic_exchange.hpp"
 #include "ftsmc/task/drive_monitor.hpp"
 #include "ftsmc/task/drive_setup.hpp"
+#include "ftsmc/task/rx_ids.hpp"
 #include "ftsmc/task/sdo_client.hpp"
 #include "ftsmc/task/telemetry.hpp"
 #include "ftsmc/task/tx_queue.hpp"
@@ -226,8 +227,10 @@ class ControlTask {
       return;
     }
     if (done()) return;
-    const uint32_t fc = f.id & 0x780u;
-    const uint8_t node = static_cast<uint8_t>(f.id & 0x7Fu);
+    // The cases below are task::kRxFunctionCodes (task/rx_ids.hpp), the list
+    // every receive filter is built from.
+    const uint32_t fc = canopen::function_code(f.id);
+    const uint8_t node = canopen::node_of(f.id);
     const int i = drive_index(node);
     if (i < 0 || f.id > hal::kCanStdIdMask) return;  // not ours (the filter normally drops these)
     switch (fc) {

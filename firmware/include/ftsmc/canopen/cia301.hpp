@@ -32,6 +32,14 @@ constexpr uint8_t kMinNodeId = 1;
 constexpr uint8_t kMaxNodeId = 127;
 constexpr bool node_id_valid(uint32_t node) { return node >= kMinNodeId && node <= kMaxNodeId; }
 constexpr uint32_t cob_id(uint32_t function_code, uint8_t node) { return function_code + node; }
+// The two halves of an 11-bit COB-ID: bits 10..7 and bits 6..0.
+constexpr uint32_t kFunctionCodeMask = 0x780;
+constexpr uint32_t kNodeIdMask = 0x7F;
+constexpr uint32_t function_code(uint32_t cob) { return cob & kFunctionCodeMask; }
+constexpr uint8_t node_of(uint32_t cob) { return static_cast<uint8_t>(cob & kNodeIdMask); }
+static_assert(function_code(cob_id(kCobTpdo2, kMaxNodeId)) == kCobTpdo2 &&
+                  node_of(cob_id(kCobTpdo2, kMaxNodeId)) == kMaxNodeId,
+              "cob_id, function_code and node_of agree");
 
 // Why a frame was not accepted. Numbered, never renumbered.
 enum class DecodeStatus : uint8_t {

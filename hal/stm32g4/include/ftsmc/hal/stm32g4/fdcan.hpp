@@ -281,7 +281,7 @@ const char* to_string(FdcanStatus s);
 struct FdcanConfig {
   uint32_t kernel_clock_hz = 0;  // fdcan_ker_ck after CKDIV (RM0440 44.4.37)
   uint32_t bitrate = 1000000;    // bit/s
-  StdIdList accept;              // the only 11-bit ids stored; e.g. controller_rx_ids() (canopen_filters.hpp)
+  StdIdList accept;              // the only 11-bit ids stored; e.g. accept_list(task::rx_ids()) (accept_list.hpp)
 };
 
 // Error frames pushed into the ring when PSR's state bits change (IR.EW/EP/BO):

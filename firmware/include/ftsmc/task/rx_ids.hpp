@@ -1,0 +1,40 @@
+// The 11-bit ids the control task receives: for each drive node n, TPDO1
+// (0x180 + n, feedback), SDO server response (0x580 + n), heartbeat/boot-up
+// (0x700 + n), EMCY (0x080 + n) and TPDO2 (0x280 + n, the statusword checked
+// every cycle). ControlTask::on_frame dispatches exactly these function
+// codes; every receive filter is built from this list (the SocketCAN
+// filters of ftsmc-controller, the FDCAN acceptance list of a board), so a
+// filter cannot drop a frame the task needs. SYNC, RPDO1, SDO requests and
+// NMT are sent only.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "ftsmc/canopen/cia301.hpp"
+#include "ftsmc/task/types.hpp"
+
+namespace ftsmc::task {
+
+constexpr uint32_t kRxFunctionCodes[] = {canopen::kCobTpdo1, canopen::kCobSdoTx, canopen::kCobHeartbeat,
+                                         canopen::kCobEmcy, canopen::kCobTpdo2};
+constexpr size_t kRxFunctionCodeCount = sizeof kRxFunctionCodes / sizeof kRxFunctionCodes[0];
+
+struct RxIds {
+  uint32_t id[kDrives * kRxFunctionCodeCount] = {};
+  size_t count = 0;
+};
+
+// Empty (count 0) when a node id is outside 1..127.
+template <size_t N>
+constexpr RxIds rx_ids(const uint8_t (&node_id)[N]) {
+  static_assert(N <= kDrives, "at most kDrives drives");
+  RxIds l;
+  for (size_t i = 0; i < N; ++i) {
+    if (!canopen::node_id_valid(node_id[i])) return RxIds{};
+    for (uint32_t fc : kRxFunctionCodes) l.id[l.count++] = canopen::cob_id(fc, node_id[i]);
+  }
+  return l;
+}
+
+}  // namespace ftsmc::task
