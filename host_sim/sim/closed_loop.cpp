@@ -209,6 +209,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
         if (cout.fault == TaskFault::kImplausibleFeedback) {
           // With open limits only a non-finite value is implausible: the
           // command the law gives for it.
+          cmd = law::Command{};
           cmd.fault = law::Fault::kNonFiniteMeasurement;
           cmd.phase = law::phase_at(c.law, t_f);
         }

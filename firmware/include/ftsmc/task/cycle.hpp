@@ -48,6 +48,9 @@ struct CycleInput {
 };
 
 struct CycleOutput {
+  // ref and cmd are the cycle's when fault is kNone or kLawFault; a fault
+  // found before the law runs leaves them as they were (no copy of a zero
+  // command on the MCU's cycle).
   RefSample ref;
   law::Command cmd;
   Vec2 torque_Nm;  // after the guard; zero whenever fault != kNone
@@ -75,40 +78,38 @@ class Cycle {
   // that fails is reported and not retried (the law then answers
   // kNotArmed, as law::step documents). Ref: any Reference; a final class
   // makes the call direct (the MCU's stack bound needs it).
+  // Inlined into its caller: the control task's cycle then has one frame
+  // above law::step, within the MCU's 512 B stack budget for a poll().
   template <class Ref>
-  void step(const CycleInput& in, const Ref& ref, CycleOutput& out) {
-    out.fault = TaskFault::kNone;
-    out.drive = -1;
-    out.detail = 0;
-    out.torque_Nm = Vec2{};
+  __attribute__((always_inline)) void step(const CycleInput& in, const Ref& ref, CycleOutput& out) {
     for (int i = 0; i < kDrives; ++i) {
       if (!canopen::statusword_operation_enabled(in.statusword[i])) {
-        out.cmd = law::Command{};
         report(out, TaskFault::kDriveLeftOperationEnabled, i, in.statusword[i]);
         return;
       }
     }
     const FeedbackCheck fc = check_feedback(in.m, last_q_, armed(), in.k - last_k_, lim_.feedback);
     if (fc.verdict != FeedbackVerdict::kOk) {
-      out.cmd = law::Command{};
       report(out, TaskFault::kImplausibleFeedback, fc.drive, static_cast<uint32_t>(fc.verdict));
       return;
     }
     last_q_ = in.m.q_rad;
     last_k_ = in.k;
     out.ref = ref.sample(in.t_s);
+    law::Fault arm_fault = law::Fault::kNone;
     if (!started_) {
       started_ = true;
-      const law::Fault af = law::arm(law_, law_state_, in.m, out.ref);
-      if (af != law::Fault::kNone) report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(af));
+      arm_fault = law::arm(law_, law_state_, in.m, out.ref);
     }
     out.cmd = law::step(law_, law_state_, in.t_s, in.m, out.ref);
-    if (out.cmd.fault != law::Fault::kNone) {
-      if (out.fault == TaskFault::kNone) {
-        report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(out.cmd.fault));
-      }
+    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
+      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
+      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
       return;
     }
+    out.fault = TaskFault::kNone;
+    out.drive = -1;
+    out.detail = 0;
     for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
   }
 
@@ -130,6 +131,7 @@ class Cycle {
 
  private:
   static void report(CycleOutput& out, TaskFault f, int drive, uint32_t detail) {
+    out.torque_Nm = Vec2{};
     out.fault = f;
     out.drive = drive;
     out.detail = detail;
