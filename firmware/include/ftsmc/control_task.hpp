@@ -81,7 +81,12 @@ class ControlTask {
       latch(TaskFault::kInvalidConfig, 0, static_cast<uint32_t>(cs));
       return;
     }
-    dt_s_ = 1.0f / static_cast<float>(cfg_.rate_hz);
+    const float dt_s = 1.0f / static_cast<float>(cfg_.rate_hz);
+    task::CycleLimits lim;
+    lim.feedback = task::FeedbackLimits{cfg_.law.max_abs_velocity_radps, dt_s,
+                                        counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    lim.torque_limit_Nm = cfg_.torque_limit_Nm;
+    control_.reset(lim);
     period_us_ = 1000000u / cfg_.rate_hz;
     const uint64_t now = clock_.now_us();
     next_heartbeat_us_ = now;
@@ -150,7 +155,6 @@ class ControlTask {
   uint32_t error_frames() const { return error_frames_; }
   // Frames the TX queue dropped because it was full (all time).
   uint32_t tx_dropped() const { return tx_.dropped(); }
-  float dt_s() const { return dt_s_; }
   // When poll() should run next at the latest (for the caller's wait).
   uint64_t next_deadline_us() const {
     const uint64_t now = clock_.now_us();
@@ -311,11 +315,7 @@ class ControlTask {
     cycles_done_ = 0;
     cyc_.reset(/*require_status=*/true);
     tel_phase_ = 0;
-    task::CycleLimits lim;
-    lim.feedback = task::FeedbackLimits{cfg_.law.max_abs_velocity_radps, dt_s_,
-                                        counts_lsb_rad(cfg_.wire.encoder_cpr)};
-    lim.torque_limit_Nm = cfg_.torque_limit_Nm;
-    control_.reset(lim);
+    control_.reset();
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
     tick_ = hal::PeriodicTick(now, period_us_);
@@ -395,7 +395,7 @@ class ControlTask {
     cyc_.close();
     CycleRecord& r = rec_;
     r.k = cycle_;
-    r.t_s = static_cast<float>(cycle_) * dt_s_;
+    r.t_s = static_cast<float>(cycle_) * control_.limits().feedback.dt_s;
     r.sync_us = cyc_.sync_us();
     for (int i = 0; i < kDrives; ++i) {
       r.m.q_rad[i] = canopen::position_rad(cyc_.feedback(i).position_counts, cfg_.wire);
@@ -573,7 +573,6 @@ class ControlTask {
   TaskState state_ = TaskState::kIdle;
   FaultReport fault_;
   uint64_t state_since_us_ = 0;
-  float dt_s_ = 1e-3f;
   uint64_t period_us_ = 1000;
   hal::PeriodicTick tick_;
 

@@ -69,7 +69,11 @@ class Cycle {
   // Before the first cycle of a run: disarmed, no accepted feedback yet.
   void reset(const CycleLimits& lim) {
     lim_ = lim;
-    law_state_ = law::State{};
+    reset();
+  }
+  // The same with the limits already set.
+  void reset() {
+    law_state_.armed = false;  // law::arm rebuilds the whole state
     started_ = false;
     last_k_ = 0;
   }
