@@ -15,7 +15,7 @@ if(FTSMC_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
-# The firmware's rules (DEVELOPERS.md): no exceptions, no RTTI, float only.
+# The firmware's rules: no exceptions, no RTTI, float only.
 # -Wdouble-promotion catches float->double promotion, -Wfloat-conversion a
 # silent narrowing; -Werror makes both fatal.
 add_library(ftsmc_firmware_flags INTERFACE)
