@@ -11,14 +11,12 @@ fail=0
 "$deps" build plots hil fuzz mcu bench 2>"$d/err0"; rc=$?
 if [ $rc -ne 0 ]; then echo "FAIL: full PATH: exit $rc: $(cat "$d/err0")" >&2; fail=1; fi
 mkdir "$d/bin"
+# One ln per directory (the first directory on PATH wins, as in a lookup;
+# ln refuses the names already linked and goes on), then strace goes.
 for dir in /usr/local/bin /usr/bin /usr/sbin /bin /sbin; do
-  [ -d "$dir" ] || continue
-  for f in "$dir"/*; do
-    n=$(basename "$f")
-    [ "$n" = strace ] && continue
-    [ -e "$d/bin/$n" ] || ln -s "$f" "$d/bin/$n"
-  done
+  [ -d "$dir" ] && ln -s "$dir"/* "$d/bin/" 2>/dev/null
 done
+rm -f "$d/bin/strace"
 PATH="$d/bin" "$deps" bench hil 2>"$d/err1"; rc=$?
 msg=$(cat "$d/err1")
 if [ $rc -ne 1 ]; then echo "FAIL: no strace: exit $rc, want 1 ($msg)" >&2; fail=1; fi
