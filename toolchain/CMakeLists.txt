@@ -75,3 +75,25 @@ ftsmc_mcu_image(ftsmc-mcu-task-image SOURCES ${_target_dir}/task_main.cpp LIBS f
 ftsmc_mcu_image(ftsmc-mcu-footprint SOURCES ${_target_dir}/footprint_main.cpp LIBS ftsmc::firmware ftsmc::fdcan)
 target_include_directories(ftsmc-mcu-footprint PRIVATE ${_target_dir})
 target_link_options(ftsmc-mcu-footprint PRIVATE -Wl,--undefined=FDCAN1_IT0_IRQHandler)
+
+# The NUCLEO-G474RE board image (docs/mcu.md, "The NUCLEO-G474RE image"):
+# its own startup, vector table and linker script (STM32G474RE flash and
+# SRAM), no semihosting; .bin and .hex beside the ELF for st-flash/openocd.
+# Untested on silicon; tests/mcu checks its vectors, symbols and budgets.
+set(_nucleo_dir ${CMAKE_CURRENT_SOURCE_DIR}/nucleo_g474re)
+set(_nucleo_ld ${_nucleo_dir}/stm32g474re.ld)
+add_executable(ftsmc-nucleo-g474re ${_nucleo_dir}/main.cpp ${_nucleo_dir}/startup.cpp)
+set_target_properties(ftsmc-nucleo-g474re PROPERTIES SUFFIX ".elf" LINK_DEPENDS ${_nucleo_ld})
+target_include_directories(ftsmc-nucleo-g474re PRIVATE ${_nucleo_dir} ${_target_dir})
+# SysTickClock at HCLK = 170 MHz, one interrupt per 1 ms (board_init.hpp).
+target_compile_definitions(ftsmc-nucleo-g474re PRIVATE FTSMC_SYSCLK_PER_US=170 FTSMC_SYSTICK_PERIOD_US=1000)
+target_link_options(ftsmc-nucleo-g474re PRIVATE -nostartfiles --specs=nano.specs -T${_nucleo_ld}
+  -Wl,-Map=$<TARGET_FILE_DIR:ftsmc-nucleo-g474re>/ftsmc-nucleo-g474re.map -Wl,--print-memory-usage)
+target_link_libraries(ftsmc-nucleo-g474re PRIVATE ftsmc::firmware ftsmc::fdcan ftsmc::firmware_flags m)
+add_custom_command(TARGET ftsmc-nucleo-g474re POST_BUILD
+  COMMAND ${CMAKE_OBJCOPY} -O binary $<TARGET_FILE:ftsmc-nucleo-g474re>
+          $<TARGET_FILE_DIR:ftsmc-nucleo-g474re>/ftsmc-nucleo-g474re.bin
+  COMMAND ${CMAKE_OBJCOPY} -O ihex $<TARGET_FILE:ftsmc-nucleo-g474re>
+          $<TARGET_FILE_DIR:ftsmc-nucleo-g474re>/ftsmc-nucleo-g474re.hex
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/ftsmc-nucleo-g474re.bin ${CMAKE_CURRENT_BINARY_DIR}/ftsmc-nucleo-g474re.hex
+  VERBATIM)

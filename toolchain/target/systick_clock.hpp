@@ -1,6 +1,7 @@
 // A monotonic microsecond clock from the Cortex-M SysTick: the interrupt
-// counts 100 us periods, the down-counter gives the fraction. Used by the
-// images (task_main.cpp, footprint_main.cpp). One definition of
+// counts periods (100 us unless FTSMC_SYSTICK_PERIOD_US says otherwise), the
+// down-counter gives the fraction. Used by the images (task_main.cpp,
+// footprint_main.cpp; the NUCLEO-G474RE image at 1 ms and 170 MHz). One definition of
 // SysTick_Handler per image: the translation unit that includes this header
 // with FTSMC_SYSTICK_DEFINE_HANDLER defined provides it.
 //
@@ -19,24 +20,30 @@ inline volatile uint32_t* const kSystCvr = reinterpret_cast<volatile uint32_t*>(
 #ifndef FTSMC_SYSCLK_PER_US
 #define FTSMC_SYSCLK_PER_US 25
 #endif
+#ifndef FTSMC_SYSTICK_PERIOD_US
+#define FTSMC_SYSTICK_PERIOD_US 100
+#endif
 constexpr uint32_t kSysclkPerUs = FTSMC_SYSCLK_PER_US;
-// One interrupt per 100 us: 10 kHz, ten per control period at 1 kHz, so a
-// WFI wakes the loop within 100 us of the task's deadline.
-constexpr uint32_t kReload = 100u * kSysclkPerUs - 1u;
+// QEMU images: one interrupt per 100 us (10 kHz, ten per control period at
+// 1 kHz), so a WFI wakes the loop within 100 us of the task's deadline. A
+// board at 1 ms wakes once per period; FDCAN interrupts wake it too.
+constexpr uint32_t kPeriodUs = FTSMC_SYSTICK_PERIOD_US;
+constexpr uint32_t kReload = kPeriodUs * kSysclkPerUs - 1u;
+static_assert(kReload <= 0xFFFFFFu, "SysTick reload is 24 bits");
 
-inline volatile uint32_t g_ticks_100us = 0;
+inline volatile uint32_t g_systick_periods = 0;
 
 // Monotonic microseconds from the SysTick interrupt count and the counter.
 // Read the count, the counter, the count again: a wrap in between (and its
 // interrupt) shows as a changed count and the read is retried. The 32-bit
-// count (5 days at 100 us) is extended to 64 bits here (main context only).
+// count (5 days at 100 us, 49 days at 1 ms) is extended to 64 bits here (main context only).
 // 32-bit divide only: (kReload - v) / kSysclkPerUs.
 // One consistent reading of (interrupt count, down-counter).
 inline void read_systick(uint32_t& count, uint32_t& value) {
   do {
-    count = g_ticks_100us;
+    count = g_systick_periods;
     value = *kSystCvr;
-  } while (count != g_ticks_100us);
+  } while (count != g_systick_periods);
 }
 
 class SysTickClock {
@@ -47,7 +54,7 @@ class SysTickClock {
     if (t1 < last_) high_ += 1u;
     last_ = t1;
     const uint64_t ticks = (static_cast<uint64_t>(high_) << 32) | t1;
-    return ticks * 100u + (kReload - v) / kSysclkPerUs;
+    return ticks * kPeriodUs + (kReload - v) / kSysclkPerUs;
   }
 
  private:
@@ -64,5 +71,5 @@ inline void systick_start() {
 }  // namespace ftsmc::mcu
 
 #ifdef FTSMC_SYSTICK_DEFINE_HANDLER
-extern "C" void SysTick_Handler() { ftsmc::mcu::g_ticks_100us = ftsmc::mcu::g_ticks_100us + 1u; }
+extern "C" void SysTick_Handler() { ftsmc::mcu::g_systick_periods = ftsmc::mcu::g_systick_periods + 1u; }
 #endif

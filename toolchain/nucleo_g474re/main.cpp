@@ -1,0 +1,78 @@
+// The NUCLEO-G474RE image: the control task (law, CANopen master, CiA 402
+// drives, fault latch) on FDCAN1 at 1 Mbit/s, SysTick at 1 kHz as its clock.
+// UNTESTED ON SILICON: what is checked here is listed in docs/mcu.md
+// ("The NUCLEO-G474RE image"). The task is the one of the other images: it
+// boots the drives, runs the cyclic exchange and stops at its end or at a
+// latched fault; main() then returns and the core halts (startup.cpp).
+#include <cstdint>
+
+#define FTSMC_SYSTICK_DEFINE_HANDLER
+#include "board_init.hpp"
+#include "ftsmc/control_task.hpp"
+#include "systick_clock.hpp"
+
+namespace board = ftsmc::nucleo_g474re;
+
+static_assert(board::kHclkHz == FTSMC_SYSCLK_PER_US * 1000000u, "SysTickClock's clock is HCLK");
+static_assert(board::kSysTickReload == ftsmc::mcu::kReload, "one SysTick period, one source");
+
+extern "C" {
+// The start-up's result for a debugger: BoardStatus, then the FDCAN driver's
+// FdcanStatus when it is kFdcanInit.
+volatile uint8_t g_ftsmc_board_status = 0xFF;
+volatile uint8_t g_ftsmc_fdcan_status = 0xFF;
+}
+
+namespace {
+
+using Port = ftsmc::hal::stm32g4::FdcanPort;
+using Task = ftsmc::ControlTask<Port, ftsmc::mcu::SysTickClock, ftsmc::NullObserver, ftsmc::PaperReference>;
+
+Port& port() {
+  static Port p(*reinterpret_cast<ftsmc::hal::stm32g4::FdcanRegisters*>(board::kFdcan1Base),
+                reinterpret_cast<volatile uint32_t*>(board::kSramcanBase));
+  return p;
+}
+
+const ftsmc::mcu::SysTickClock g_clock;
+const ftsmc::PaperReference g_ref;
+ftsmc::NullObserver g_obs;
+
+ftsmc::ControlConfig make_config() {
+  ftsmc::ControlConfig c;
+  c.law.v = 19.5f;  // the bus tuning (docs/paper-reproduction.md, section 4)
+  c.law.ntsmc_layer = ftsmc::law::NtsmcLayer::kScaledByOneOverN;
+  c.law.eps = 0.01f;
+  c.law.layer_dt_s = 0.004f;
+  return c;
+}
+
+}  // namespace
+
+extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
+
+int main() {
+  board::BoardMmio io;
+  const board::BoardStatus clocks = board::init_clocks(io);
+  g_ftsmc_board_status = static_cast<uint8_t>(clocks);
+  if (clocks != board::BoardStatus::kOk) return 100 + static_cast<int>(clocks);
+  board::init_fdcan_clock_and_pins(io);
+  ftsmc::mcu::systick_start();
+
+  static const ftsmc::ControlConfig cfg = make_config();
+  const ftsmc::hal::stm32g4::FdcanStatus can = port().init(board::fdcan_config(cfg.node_id));
+  g_ftsmc_fdcan_status = static_cast<uint8_t>(can);
+  if (can != ftsmc::hal::stm32g4::FdcanStatus::kOk) {
+    g_ftsmc_board_status = static_cast<uint8_t>(board::BoardStatus::kFdcanInit);
+    return 100 + static_cast<int>(board::BoardStatus::kFdcanInit);
+  }
+  board::enable_fdcan_irq(io);
+
+  static Task task(port(), g_clock, cfg, g_ref, g_obs);
+  task.start();
+  while (!task.done()) {
+    task.poll();
+    __asm volatile("wfi" ::: "memory");
+  }
+  return static_cast<int>(task.fault().fault);
+}
