@@ -48,6 +48,14 @@ add_executable(ftsmc_task_equivalence_tests task_equivalence_test.cpp)
 target_link_libraries(ftsmc_task_equivalence_tests PRIVATE ftsmc_task_scenario_host ftsmc::simcore GTest::gtest_main)
 gtest_discover_tests(ftsmc_task_equivalence_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
+# The NUCLEO-G474RE start-up against a register model (label mcu).
+add_executable(ftsmc_nucleo_board_tests nucleo_board_test.cpp)
+target_include_directories(ftsmc_nucleo_board_tests PRIVATE ${CMAKE_SOURCE_DIR}/toolchain/nucleo_g474re
+  ${CMAKE_SOURCE_DIR}/tests/unit)
+target_link_libraries(ftsmc_nucleo_board_tests PRIVATE ftsmc::fdcan ftsmc::firmware GTest::gtest_main)
+target_compile_options(ftsmc_nucleo_board_tests PRIVATE -Wall -Wextra -Werror)
+gtest_discover_tests(ftsmc_nucleo_board_tests PROPERTIES LABELS mcu DISCOVERY_TIMEOUT 60)
+
 set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
   --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
 set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
@@ -77,11 +85,24 @@ add_test(NAME mcu.firmware_footprint COMMAND ${_checks} footprint
   --image ${_tc}/ftsmc-mcu-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
   --ci-dir ${FTSMC_MCU_BUILD_DIR}/hal)
+# The NUCLEO-G474RE image: its vector table against IRQ numbers transcribed
+# by hand from ST's CMSIS stm32g474xx.h IRQn_Type (SysTick_IRQn = -1,
+# FDCAN1_IT0_IRQn = 21, FMAC_IRQn = 101 the last of 102 lines), and the
+# whole-firmware budgets of the footprint image (the same ControlTask, FDCAN
+# driver and SysTick clock, on the board's startup and clock code).
+add_test(NAME mcu.nucleo_vector_table COMMAND ${_checks} vectors
+  --image ${_tc}/ftsmc-nucleo-g474re.elf --irqs 102 --base 0x08000000
+  --expect SysTick_Handler=-1 --expect FDCAN1_IT0_IRQHandler=21)
+add_test(NAME mcu.nucleo_budgets COMMAND ${_checks} footprint
+  --image ${_tc}/ftsmc-nucleo-g474re.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/hal)
 add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
   --image ${_tc}/ftsmc-mcu-exit-probe.elf --expect 3)
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
   --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf
   --image ${_tc}/ftsmc-mcu-task-image.elf --image ${_tc}/ftsmc-mcu-footprint.elf
+  --image ${_tc}/ftsmc-nucleo-g474re.elf
   --lib ${_lib} --lib ${_fdcanlib}
   --optional-lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
@@ -101,4 +122,5 @@ add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
 set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
   mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols
+  mcu.nucleo_vector_table mcu.nucleo_budgets
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

@@ -7,6 +7,9 @@ Subcommands (each exits 0 = pass, 1 = fail, 77 = skipped with a message):
   exitcode   QEMU's exit status is the image's (semihosting SYS_EXIT_EXTENDED)
   symbols    forbidden symbols in the image and the libraries (nm)
   budgets    flash / RAM / worst-case step stack against toolchain/budgets.txt
+  vectors    a board image's vector table (ELF) against a hand-transcribed
+             list of IRQ numbers: size, initial SP, reset, each named slot,
+             every other slot the default handler, reserved slots zero
   trace      one step per phase under `-d exec,nochain -singlestep`:
              instruction counts, and no __errno / malloc executed
 Standard library only (Debian's /usr/bin/python3).
@@ -772,6 +775,69 @@ def cmd_footprint(args):
     return 1 if fails else 0
 
 
+# ---------- a board image's vector table ----------
+
+# ARMv7-M ARM B1.5.2: slots 7..10 and 13 of the core's 16 are reserved.
+RESERVED_CORE_SLOTS = (7, 8, 9, 10, 13)
+
+
+def cmd_vectors(args):
+    """The .isr_vector words of a board ELF against --irqs (number of external
+    lines) and --expect NAME=IRQn (IRQn -1 = SysTick, slot 15; n >= 0 = slot
+    16 + n): each named handler's address with the Thumb bit in its slot,
+    the default handler in every other used slot, zero in the reserved ones."""
+    need_cross(args, args.image)
+    syms = {}
+    p = subprocess.run([args.nm, args.image], stdout=subprocess.PIPE, check=True)
+    for line in p.stdout.decode().splitlines():
+        f = line.split()
+        if len(f) == 3:
+            syms[f[2]] = int(f[0], 16)
+    fails = []
+    with tempfile.TemporaryDirectory() as tmp:
+        raw = os.path.join(tmp, "vectors.bin")
+        subprocess.run([args.objcopy, "-O", "binary", "--only-section=.isr_vector", args.image, raw], check=True)
+        data = open(raw, "rb").read()
+    words = list(struct.unpack("<%dI" % (len(data) // 4), data[:len(data) // 4 * 4]))
+    want_len = 16 + args.irqs
+    print("%s: .isr_vector %d words, expected 16 + %d = %d" % (os.path.basename(args.image), len(words),
+                                                               args.irqs, want_len))
+    if len(words) != want_len:
+        fails.append("vector table has %d slots, expected %d" % (len(words), want_len))
+    base = syms.get(args.table_symbol)
+    if base != args.base:
+        fails.append("%s at %s, expected 0x%08x (where the core fetches it after reset)"
+                     % (args.table_symbol, "?" if base is None else "0x%08x" % base, args.base))
+
+    def thumb(name):
+        if name not in syms:
+            fails.append("no symbol %s in the image" % name)
+            return None
+        return syms[name] | 1
+
+    expected = {0: ("initial SP = __stack_top__", syms.get("__stack_top__")), 1: ("Reset_Handler", thumb("Reset_Handler"))}
+    for slot in RESERVED_CORE_SLOTS:
+        expected[slot] = ("reserved", 0)
+    for spec in args.expect:
+        name, irq = spec.split("=")
+        slot = 16 + int(irq)  # CMSIS: SysTick_IRQn = -1 is slot 15, IRQ n is slot 16 + n
+        expected[slot] = (name, thumb(name))
+    default = thumb(args.default)
+    for slot in range(want_len):
+        what, val = expected.get(slot, (args.default, default))
+        got = words[slot] if slot < len(words) else None
+        if slot in expected and slot >= 2 and what != "reserved":
+            print("  slot %3d (%s): 0x%08x, expected 0x%08x" % (slot, what, got or 0, val or 0))
+        if got != val:
+            fails.append("slot %d (%s%s): 0x%08x, expected %s" % (
+                slot, what, "" if slot < 16 else ", IRQ %d" % (slot - 16), got or 0,
+                "?" if val is None else "0x%08x" % val))
+    print("other slots: %s (0x%08x)" % (args.default, default or 0))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--mcu-build", required=True)
@@ -822,11 +888,20 @@ def main():
     s.add_argument("--size", default="arm-none-eabi-size")
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
+    s = sub.add_parser("vectors")
+    s.add_argument("--image", required=True)
+    s.add_argument("--nm", default="arm-none-eabi-nm")
+    s.add_argument("--objcopy", default="arm-none-eabi-objcopy")
+    s.add_argument("--irqs", type=int, required=True, help="external interrupt lines (IRQn 0 .. irqs - 1)")
+    s.add_argument("--expect", action="append", default=[], help="HANDLER=IRQn (-1 = SysTick)")
+    s.add_argument("--default", default="Default_Handler")
+    s.add_argument("--table-symbol", default="g_vector_table")
+    s.add_argument("--base", type=lambda v: int(v, 0), default=0x08000000)
     s = sub.add_parser("cycles")
     s.add_argument("--image", required=True)
     args = ap.parse_args()
     return {"cycles": cmd_cycles, "footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
-            "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench}[args.cmd](args)
+            "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench, "vectors": cmd_vectors}[args.cmd](args)
 
 
 if __name__ == "__main__":
