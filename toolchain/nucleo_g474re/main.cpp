@@ -70,9 +70,9 @@ int main() {
 
   static Task task(port(), g_clock, cfg, g_ref, g_obs);
   task.start();
-  while (!task.done()) {
-    task.poll();
-    __asm volatile("wfi" ::: "memory");
-  }
+  // Polled without WFI: at 1 kHz the SysTick edges have an arbitrary phase
+  // against the task's period, so a WFI could sleep through a deadline by
+  // up to a whole period. SysTick only counts time here.
+  while (!task.done()) task.poll();
   return static_cast<int>(task.fault().fault);
 }
