@@ -80,6 +80,10 @@ target_link_options(ftsmc-mcu-footprint PRIVATE -Wl,--undefined=FDCAN1_IT0_IRQHa
 # its own startup, vector table and linker script (STM32G474RE flash and
 # SRAM), no semihosting; .bin and .hex beside the ELF for st-flash/openocd.
 # Untested on silicon; tests/mcu checks its vectors, symbols and budgets.
+# The STM32G474 is a Cortex-M4F: built in that preset only.
+if(NOT FTSMC_MCU_CPU STREQUAL "cortex-m4f")
+  return()
+endif()
 set(_nucleo_dir ${CMAKE_CURRENT_SOURCE_DIR}/nucleo_g474re)
 set(_nucleo_ld ${_nucleo_dir}/stm32g474re.ld)
 add_executable(ftsmc-nucleo-g474re ${_nucleo_dir}/main.cpp ${_nucleo_dir}/startup.cpp)

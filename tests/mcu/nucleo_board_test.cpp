@@ -27,7 +27,7 @@ constexpr double kBoostWsUpperMHz[] = {34, 68, 102, 136, 170};
 constexpr uintptr_t RCC = 0x40021000u, PWR = 0x40007000u, FLASH_R = 0x40022000u, GPIOA = 0x48000000u;
 constexpr uintptr_t RCC_CR = RCC + 0x00, RCC_CFGR = RCC + 0x08, RCC_PLLCFGR = RCC + 0x0C, RCC_AHB2ENR = RCC + 0x4C,
                     RCC_APB1ENR1 = RCC + 0x58, RCC_CCIPR = RCC + 0x88, PWR_SR2 = PWR + 0x14, PWR_CR5 = PWR + 0x80,
-                    FLASH_ACR = FLASH_R + 0x00, GPIOA_MODER = GPIOA + 0x00, GPIOA_AFRH = GPIOA + 0x24,
+                    FLASH_ACR = FLASH_R + 0x00, GPIOA_MODER = GPIOA + 0x00, GPIOA_OSPEEDR = GPIOA + 0x08, GPIOA_AFRH = GPIOA + 0x24,
                     NVIC_ISER0 = 0xE000E100u;
 constexpr int kFdcan1It0Irqn = 21;  // stm32g474xx.h IRQn_Type
 
@@ -42,11 +42,12 @@ constexpr int kFdcan1It0Irqn = 21;  // stm32g474xx.h IRQn_Type
 //  - PWR_SR2.VOSF reads 1 for kLatency reads after R1MODE changes;
 //  - reset values: RCC_CR 0x63 (HSI16 on and ready), CFGR 0x5 (HSI16),
 //    PLLCFGR 0x1000, PWR_CR5 0x100 (R1MODE = 1), FLASH_ACR 0x600,
-//    GPIOA_MODER 0xABFFFFFF (9.4.1, port A).
+//    GPIOA_MODER 0xABFFFFFF and GPIOA_OSPEEDR 0x0C000000 (9.4.1, 9.4.3: port A).
 struct Regs {
   static constexpr int kLatency = 3;
   std::map<uintptr_t, uint32_t> r = {{RCC_CR, 0x63u}, {RCC_CFGR, 0x5u}, {RCC_PLLCFGR, 0x1000u},
-                                     {PWR_CR5, 0x100u}, {FLASH_ACR, 0x600u}, {GPIOA_MODER, 0xABFFFFFFu}};
+                                     {PWR_CR5, 0x100u}, {FLASH_ACR, 0x600u}, {GPIOA_MODER, 0xABFFFFFFu},
+                                     {GPIOA_OSPEEDR, 0x0C000000u}};
   bool hse_works = true;
   int hse_count = -1, pll_count = -1, sws_count = -1, vosf_count = 0;
   uint32_t pllcfgr_writes_while_on = 0, writes_ignored = 0;
@@ -185,6 +186,10 @@ TEST(NucleoG474reStartup, Fdcan1TakesItsKernelClockFromHseAndItsPinsPa11Pa12InAf
   EXPECT_EQ((moder >> 22) & 3u, 2u) << "PA11 alternate function";
   EXPECT_EQ((moder >> 24) & 3u, 2u) << "PA12 alternate function";
   EXPECT_EQ(moder & ~(0xFu << 22), 0xABFFFFFFu & ~(0xFu << 22)) << "other pins left at reset (PA13/PA14: SWD)";
+  const uint32_t ospeedr = r.at(GPIOA_OSPEEDR);
+  EXPECT_EQ((ospeedr >> 22) & 3u, 2u) << "PA11 high speed";
+  EXPECT_EQ((ospeedr >> 24) & 3u, 2u) << "PA12 high speed";
+  EXPECT_EQ(ospeedr & ~(0xFu << 22), 0x0C000000u) << "other pins' speed left at reset";
   EXPECT_EQ((afrh >> 12) & 0xFu, 9u) << "PA11 AF9 = FDCAN1_RX";
   EXPECT_EQ((afrh >> 16) & 0xFu, 9u) << "PA12 AF9 = FDCAN1_TX";
   EXPECT_EQ(afrh & ~(0xFFu << 12), 0u);

@@ -43,6 +43,7 @@ constexpr uintptr_t kPwrCr5 = kPwrBase + 0x80u;       // 6.4 PWR_CR5
 constexpr uintptr_t kPwrSr2 = kPwrBase + 0x14u;       // 6.4 PWR_SR2
 constexpr uintptr_t kFlashAcr = kFlashRBase + 0x00u;  // 3.7.1 FLASH_ACR
 constexpr uintptr_t kGpioaModer = kGpioaBase + 0x00u; // 9.4.1 GPIOx_MODER
+constexpr uintptr_t kGpioaOspeedr = kGpioaBase + 0x08u; // 9.4.3 GPIOx_OSPEEDR
 constexpr uintptr_t kGpioaAfrh = kGpioaBase + 0x24u;  // 9.4.10 GPIOx_AFRH
 }  // namespace reg
 
@@ -192,6 +193,9 @@ void init_fdcan_clock_and_pins(Io& io) {
   // AFRH: 4 bits per pin from pin 8 (9.4.10); MODER: 2 bits per pin, 10 = AF (9.4.1).
   set_bits(io, reg::kGpioaAfrh, (0xFu << ((kCanRxPin - 8u) * 4u)) | (0xFu << ((kCanTxPin - 8u) * 4u)),
            (kCanAf << ((kCanRxPin - 8u) * 4u)) | (kCanAf << ((kCanTxPin - 8u) * 4u)));
+  // OSPEEDR: 2 bits per pin, 10 = high speed (9.4.3), as ST's examples set CAN pins.
+  set_bits(io, reg::kGpioaOspeedr, (0x3u << (kCanRxPin * 2u)) | (0x3u << (kCanTxPin * 2u)),
+           (0x2u << (kCanRxPin * 2u)) | (0x2u << (kCanTxPin * 2u)));
   set_bits(io, reg::kGpioaModer, (0x3u << (kCanRxPin * 2u)) | (0x3u << (kCanTxPin * 2u)),
            (0x2u << (kCanRxPin * 2u)) | (0x2u << (kCanTxPin * 2u)));
 }
