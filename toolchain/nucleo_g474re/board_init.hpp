@@ -13,7 +13,8 @@
 #include <cstddef>
 #include <cstdint>
 
-#include "ftsmc/hal/stm32g4/canopen_filters.hpp"
+#include "ftsmc/hal/stm32g4/accept_list.hpp"
+#include "ftsmc/task/rx_ids.hpp"
 #include "ftsmc/hal/stm32g4/fdcan.hpp"
 
 namespace ftsmc::nucleo_g474re {
@@ -206,7 +207,7 @@ ftsmc::hal::stm32g4::FdcanConfig fdcan_config(const uint8_t (&node_id)[N]) {
   ftsmc::hal::stm32g4::FdcanConfig c;
   c.kernel_clock_hz = kFdcanKernelHz;
   c.bitrate = kCanBitrate;
-  c.accept = ftsmc::hal::stm32g4::controller_rx_ids(node_id);
+  c.accept = ftsmc::hal::stm32g4::accept_list(ftsmc::task::rx_ids(node_id));
   return c;
 }
 
