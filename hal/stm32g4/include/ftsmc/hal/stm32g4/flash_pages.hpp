@@ -49,7 +49,7 @@ constexpr uint32_t kSrEop = 1u << 0, kSrOperr = 1u << 1, kSrProgerr = 1u << 3, k
 constexpr uint32_t kSrErrors =
     kSrOperr | kSrProgerr | kSrWrperr | kSrPgaerr | kSrSizerr | kSrPgserr | kSrMiserr | kSrFasterr;
 // FLASH_CR
-constexpr uint32_t kCrPg = 1u << 0, kCrPer = 1u << 1, kCrPnbPos = 3, kCrPnbMask = 0xFFu, kCrBker = 1u << 11,
+constexpr uint32_t kCrPg = 1u << 0, kCrPer = 1u << 1, kCrPnbPos = 3, kCrPnbMask = 0x7Fu, kCrBker = 1u << 11,
                    kCrStrt = 1u << 16, kCrLock = 1u << 31;
 constexpr uint32_t kPageBytes = 2048;  // dual-bank mode
 constexpr uint32_t kPagesPerBank = 128;
