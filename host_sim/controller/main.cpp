@@ -70,6 +70,14 @@ struct Logger {
   ftsmc::sim::TrackingStats* tracking = nullptr;
   uint64_t running_since_us = 0;
   uint64_t boot_ms = 0;
+  // The port's receive losses (SocketCanPort::rx_lost()) when the task
+  // started and when a fault latched (read in on_fault, inside the poll
+  // that latched): the summary's rx_lost_at_fault, which a frames_lost
+  // detail must equal. The port keeps counting after the latch (the quick
+  // stop's polls and the drain), so the final counts can be higher.
+  const ftsmc::hal::SocketCanPort* port = nullptr;
+  uint32_t rx_lost_at_start = 0;
+  uint32_t rx_lost_at_fault = 0;
 
   void log(const char* fmt, ...) __attribute__((format(printf, 2, 3))) {
     std::fprintf(stderr, "[controller %10.6f] ", now_s(t0_us, clock->now_us()));
@@ -116,6 +124,7 @@ struct Logger {
     }
   }
   void on_fault(const ftsmc::FaultReport& f) {
+    if (port != nullptr) rx_lost_at_fault = port->rx_lost() - rx_lost_at_start;
     log("FAULT %u (%s) node %u detail 0x%X at cycle %u in state %s: zero torque, quick stop",
         static_cast<unsigned>(f.fault), ftsmc::to_string(f.fault), f.node, f.detail, f.cycle,
         ftsmc::to_string(f.state));
@@ -306,6 +315,8 @@ int main(int argc, char** argv) {
   obs.log("worst-case bus load: %u bit/cycle = %.1f %% of 1 Mbit/s at %u Hz%s",
           canopen::cycle_bits(ftsmc::kDrives), static_cast<double>(load), cfg.rate_hz,
           load > 70.0f ? " -- ABOVE the 70 % budget" : "");
+  obs.port = &port;
+  obs.rx_lost_at_start = port.rx_lost();  // what task.start() reads as its origin
   task.start();
   bool by_signal = false;
   // Waits for a frame, those that had to sleep (the spin, if any, saw
@@ -374,7 +385,7 @@ int main(int argc, char** argv) {
         "  \"deadline_us\": %u, \"deadline_misses\": %llu, \"late_cycles\": %u, \"incomplete_cycles\": %u, \"missed_ticks\": %llu,\n"
         "  \"replaced_feedback\": %u, \"syncs_sent\": %u,\n"
         "  \"error_frames\": %u, \"bus_state\": \"%s\", \"rx_socket_drops\": %u, "
-        "\"rx_controller_overflows\": %u, \"tx_would_block\": %llu, \"torque_limit_Nm\": %.9g,\n"
+        "\"rx_controller_overflows\": %u, \"rx_lost_at_fault\": %u, \"tx_would_block\": %llu, \"torque_limit_Nm\": %.9g,\n"
         "  \"sched_fifo_prio\": %d, \"mlockall\": %s, \"batched_io\": %s,\n"
         "  \"spin_us\": %u, \"waits\": %llu, \"sleeps\": %llu, \"wakeups_by_frame\": %llu\n}\n",
         iface.c_str(), cfg.rate_hz, cfg.lockstep ? "true" : "false", cfg.cycles, task.cycles_done(),
@@ -385,7 +396,7 @@ int main(int argc, char** argv) {
         p50, p90, p99, p999, pmax, 1000000u / cfg.rate_hz,
         static_cast<unsigned long long>(deadline_misses), task.late_cycles(), task.incomplete_cycles(),
         static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback(), task.syncs_sent(), task.error_frames(),
-        hal::to_string(port.bus_state()), port.socket_drops(), port.controller_overflows(),
+        hal::to_string(port.bus_state()), port.socket_drops(), port.controller_overflows(), obs.rx_lost_at_fault,
         static_cast<unsigned long long>(port.would_block_tx()), static_cast<double>(cfg.torque_limit_Nm), fifo_ok ? fifo_prio : 0,
         mlock_ok ? "true" : "false", batching ? "true" : "false",
         spin_us, static_cast<unsigned long long>(waits), static_cast<unsigned long long>(sleeps),

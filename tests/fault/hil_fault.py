@@ -187,7 +187,10 @@ class Run:
         self.drive_args = drive_args if drive_args is not None else kDriveTcgArgs
         self.drive_extra, self.ctrl_extra, self.duration = drive_extra, ctrl_extra, duration
         self.sdo_timeout_ms = kSdoTimeoutMs
-        self.margin = h.frames_lost_margin()  # the flood rows clear it
+        # The shipped frames_lost limit on vcan, the mechanism's bound on the
+        # SJA1000 pair (hil_common.frames_lost_flags); the flood rows set
+        # their own.
+        self.lost_flags = h.frames_lost_flags
         bin_dir = os.path.dirname(os.path.dirname(self.ctrl_bin))
         self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, kLawFlags)
 
@@ -202,7 +205,8 @@ class Run:
                 "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
                 "--sdo-timeout-ms", str(self.sdo_timeout_ms),
                 "--torque-limit", f"{self.torque_limit_Nm:.2f}",
-                *kLawFlags, "--summary-json", js, *self.margin, *self.ctrl_extra, *extra]
+                *kLawFlags, "--summary-json", js, *self.lost_flags(duration or self.duration),
+                *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
     def run(self, rearm=False, drive_died=False, rearm_extra=()):
@@ -245,7 +249,47 @@ class Run:
         self.check_capture_complete(runs)
         self.check_injected()
         self.check_torques()
+        self.check_injection_received()
         return self
+
+    # Injections that put a frame on the wire (or alter one): the row judges
+    # the controller's answer to it, so the frame must have reached the
+    # controller. (drop, hbstop, exit, sdo-silent send nothing.)
+    kFrameInjections = {"delay", "dup", "dlc", "garbage", "jump", "cobid", "emcy", "reboot", "preop"}
+    kAfterInjectionCycles = 10  # a tolerated injection is judged this many cycles on (delay: 3)
+
+    def check_injection_received(self):
+        """SJA1000 pair: the controller's receiver overruns under a stalled
+        vCPU, and the row's frames_lost limit lets the run go on. A frame of
+        the drives lost from the injection (node's TPDO1 number kAt - 1 in
+        the drives' capture) to the reaction (the first quick stop, or
+        kAfterInjectionCycles later for a tolerated injection) may be the
+        injected one or the one it is judged against: the row then cannot
+        pass. A WindowFail: a located loss in the window runs the row again
+        (main()); losses no capture locates fail it."""
+        if self.peer_frames is None:
+            return  # vcan: the shipped limit 0 latches frames_lost on any drop
+        nodes = [int(self.drive_extra[n + 1].split(":")[0]) for n in range(len(self.drive_extra) - 1)
+                 if self.drive_extra[n] == "--inject"
+                 and self.drive_extra[n + 1].split(":")[2] in self.kFrameInjections]
+        if not nodes:
+            return
+        for node in nodes:
+            tp = [t for t, _, cid, _ in self.peer_frames if cid == TPDO[node]]
+            h.check(len(tp) >= kAt, f"node {node} sent {len(tp)} TPDO1s, the injection is at {kAt}")
+            t0 = tp[kAt - 1]
+            qs = self.first_quick_stop()
+            after = tp[kAt + self.kAfterInjectionCycles] if len(tp) > kAt + self.kAfterInjectionCycles else None
+            ends = [t for t in (self.frames[qs][0] if qs is not None else None, after) if t is not None]
+            t1 = min(ends) if ends else self.peer_frames[-1][0]
+            located = LOST_AT[0]
+            if located is None:
+                window_check(False, f"{RX_LOSSES[0]} frames lost at the controller's receiver, not located: "
+                             f"the injection may not have reached it", t0, t1)
+            inside = [t for t in located if t0 <= t <= t1]
+            window_check(not inside, f"{len(inside)} of the drives' frames lost at the controller's receiver "
+                         f"around node {node}'s injection (at {', '.join(f'{t:.4f}' for t in inside)} s)",
+                         t0, t1)
 
     def check_capture_complete(self, summaries):
         # Cycle counts come from the capture: it must hold every cyclic SYNC
@@ -575,6 +619,11 @@ def preop(r):
 def sdo_silent(r):
     r = r("sdosilent", inj(1, 0, "sdo-silent"), [])
     r.sdo_timeout_ms = 500  # the default: this row is about it
+    # The shipped frames_lost limit (0) on both buses: the run never leaves
+    # the boot, where the drives send only heartbeats (2 per 100 ms) and one
+    # SDO answer per request, so 5 frames in the SJA1000's FIFO take a stall
+    # of some 200 ms with nothing read.
+    r.lost_flags = lambda d: []
     r = r.run()
     r.expect_fault("sdo_timeout", node=1, detail=0x6060)
     t = [float(l.split("]")[0].split()[-1]) for l in r.clog.splitlines()
@@ -792,14 +841,14 @@ class Flood:
 
 
 def flood_run(r, tag, variants, ctrl_extra, duration, drive_extra=(), gap=None, after_start=False,
-              dump=False, keep_margin=False):
+              dump=False, lost_flags=None):
     """The controller runs while cangen floods (from before its boot, or from
     the start of the cyclic exchange); its CSV (every torque it commanded)
     and summary are returned with the flood's frame rate. dump: a candump
     capture of the controller's interface (not for floods without a gap)."""
     rr = r(tag, list(drive_extra), ctrl_extra, duration=duration)
-    if not keep_margin:
-        rr.margin = []  # the flood is about lost frames too
+    # The shipped limit (0) by default: the flood is about lost frames too.
+    rr.lost_flags = lost_flags or (lambda d: [])
     csv_path = f"{rr.out}/{tag}.csv"
     cap = capture(f"{tag}-candump", rr.out, rr.ifname) if dump else None
     flood = None
@@ -863,9 +912,15 @@ def receiver_overran(rr):
     queue) and the flood must be ridden through."""
     lost = rr.s.get("rx_controller_overflows", 0) + rr.s.get("rx_socket_drops", 0)
     if h.bus() == "sja1000" and rr.rc == 3 and rr.s["fault"]["name"] == "frames_lost":
-        # detail: the count when it latched; the summary's counts are final.
-        h.check(1 <= rr.s["fault"]["detail"] <= lost,
-                f"frames_lost without counted losses: {rr.s['fault']}, {lost}")
+        # Exact where it is exact: the detail is the port's count at the
+        # poll that latched (the shipped limit 0: the first poll that saw a
+        # loss), which the controller reads in on_fault (rx_lost_at_fault).
+        # The summary's counts are final and go on after the latch (the
+        # quick stop's polls, the drain): the latched count is at most them.
+        at = rr.s["rx_lost_at_fault"]
+        h.check(rr.s["fault"]["detail"] == at and 1 <= at <= lost,
+                f"frames_lost detail {rr.s['fault']['detail']}: the port had counted {at} losses when it "
+                f"latched, {lost} by the end")
         return True
     return False
 
@@ -951,10 +1006,12 @@ def flood_spoofed_tpdo(r):
     # implausible_feedback for node 1 within a cycle of the first such frame
     # in the capture. (Plausible ones the drive's own frame replaces in the
     # cycle, as in the COB-ID row.) The volume of a flood on the rig's own
-    # ids is the random-id row's; so this row keeps the SJA1000 pair's
-    # frames_lost margin (hil_common.frames_lost_margin).
+    # ids is the random-id row's; so this row runs with the mechanism's
+    # frames_lost bound (hil_common.frames_lost_flags) with the spoofed
+    # frames counted in, as the fault rows.
     rr, rows, _, rate = flood_run(r, "floodspoof", [["-I", "181", "-L", "8", "-D", "r"]], [], duration=3.0,
-                                  gap="1", after_start=True, dump=True, keep_margin=True)
+                                  gap="1", after_start=True, dump=True,
+                                  lost_flags=lambda d: h.frames_lost_flags(d, other_frames_per_s=1000.0))
     rr.expect_fault("implausible_feedback", node=1)
     n = find_jump(rr)
     c = rr.reaction_after_frame(n)

@@ -56,14 +56,42 @@ def bus():
     return b
 
 
-def frames_lost_margin():
-    """Controller flags for tests that are not about lost frames: on the
-    SJA1000 pair a vCPU that the host stalls overruns the chip's 5-frame
-    receive FIFO (QEMU delivers frames without bit timing), which the
-    controller's default latches as frames_lost (ControlConfig::
-    frames_lost_limit = 0). As the miss limit, a TCG margin; the frames_lost
-    row itself is tested by hil_sja1000.py and the flood rows. vcan: none."""
-    return ["--frames-lost-limit", "100000"] if bus() == "sja1000" else []
+# The SJA1000's receive FIFO (64 bytes, QEMU's model as the chip) holds 5
+# frames of 8 data bytes (3 bytes of header each) and more of shorter ones:
+# at least 5 frames fill it.
+kSja1000FifoFrames = 5
+# Frames the drives send per cycle: TPDO1 + TPDO2 of each of the two.
+kDriveFramesPerCycle = 4
+
+
+def frames_lost_flags(duration_s, rate_hz=1000, other_frames_per_s=0.0):
+    """The controller's --frames-lost-limit for a run of duration_s that is
+    not about lost frames.
+
+    vcan: none, the shipped ControlConfig::frames_lost_limit (0): nothing
+    in these rows fills a vcan socket's queue, and any drop is a fault.
+
+    SJA1000 pair: a vCPU that the host stalls overruns the chip's 5-frame
+    receive FIFO (QEMU delivers frames without bit timing; measured 30-119
+    overruns per row on a loaded host), which the shipped 0 latches as
+    frames_lost. The limit is the most overruns the mechanism can produce in
+    the run: the driver drains the FIFO before it clears the overrun, so
+    each overrun it counts takes a full FIFO plus the frame that found it
+    full, kSja1000FifoFrames + 1 frames received since the previous one. The
+    frames the chip can receive: kDriveFramesPerCycle per cycle, the two
+    heartbeats per 100 ms and other_frames_per_s (a flood) over the run's
+    wall time (at most 10x duration_s in the guest, plus 10 s of boot), and
+    64 frames of boot (boot-ups, SDO answers). Above it the port counts
+    losses that did not happen (one per frame received, say: 6x the limit),
+    and the row fails on frames_lost. Below it a loss does not stop the run;
+    the fault rows then judge their injection only when no frame the drives
+    sent was lost in its window (hil_fault.Run.check_injection_received)."""
+    if bus() != "sja1000":
+        return []
+    wall_s = 10.0 * duration_s + 10.0
+    frames = (kDriveFramesPerCycle * rate_hz * duration_s + (20.0 + other_frames_per_s) * wall_s + 64)
+    limit = int(frames) // (kSja1000FifoFrames + 1) + 1
+    return ["--frames-lost-limit", str(limit)]
 
 
 def peer_iface():

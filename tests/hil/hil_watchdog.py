@@ -29,7 +29,7 @@ def main():
                   "--hb-timeout-ms", str(kDriveHbTimeoutMs), "--position-limit", "1000",
                   "--velocity-limit", "1000", "--max-runtime", "120"]
     ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit),
-                 *h.frames_lost_margin()]
+                 *h.frames_lost_flags(60)]
 
     # 1. Controller dies.
     dump_path = f"{out}/wd-ctrl-candump.log"

@@ -414,3 +414,35 @@ TEST(ControlTaskFramesLost, ALimitToleratesExactlyThatManyLostFramesAndLatchesAt
   EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
   EXPECT_EQ(task.fault().detail, 4u);
 }
+
+// The detail is the count at the poll that latched, with the shipped limit
+// (ControlConfig{}: 0): several frames lost between two polls latch once,
+// with all of them; the port goes on counting afterwards (the quick stop's
+// polls, the controller's drain), and the report keeps the latched count.
+// The HIL flood row compares the detail with the port's count read in
+// on_fault (the controller summary's rx_lost_at_fault); this pins the rule.
+TEST(ControlTaskFramesLost, TheDetailIsTheCountAtTheLatchingPollAndLaterLossesDoNotChangeIt) {
+  LossyPort port;
+  port.lost = 1;  // before start(): not this run's
+  hal::ManualClock clock;
+  const PaperReference ref;
+  NullObserver obs;
+  ControlTask<LossyPort, hal::ManualClock> task(port, clock, ControlConfig{}, ref, obs);
+  task.start();
+  task.poll();
+  EXPECT_EQ(task.fault().fault, TaskFault::kNone);
+  port.lost = 4;  // three lost between two polls
+  clock.advance_us(100);
+  task.poll();
+  ASSERT_EQ(task.fault().fault, TaskFault::kFramesLost);
+  EXPECT_EQ(task.fault().detail, 3u);
+  const uint32_t cycle = task.fault().cycle;
+  for (int n = 0; n < 10; ++n) {
+    port.lost += 2;
+    clock.advance_us(100);
+    task.poll();
+  }
+  EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
+  EXPECT_EQ(task.fault().detail, 3u);
+  EXPECT_EQ(task.fault().cycle, cycle);
+}
