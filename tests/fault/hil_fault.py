@@ -85,8 +85,8 @@ def le16(hexs, off):
 
 
 # Frames the controllers of this attempt reported lost on receive (FIFO
-# overruns, socket drops), summed over every summary read, and the capture
-# times of the drives' frames that never reached the controller's interface
+# overruns, socket drops), summed over every summary read, and (capture
+# time, COB-ID) of the drives' frames that never reached the controller's interface
 # (located by locate_losses; None once a loss could not be located): on the
 # SJA1000 pair a row whose failed check judged a window with a located loss
 # in it is run again (main()).
@@ -126,7 +126,7 @@ kEchoLessTail = 2
 
 
 def locate_losses(peer_frames, frames):
-    """Capture times (can1) of the drives' frames that can0 never received:
+    """(capture time on can1, COB-ID) of the drives' frames that can0 never received:
     the chip's receive FIFO overran (a frame it drops no socket on can0
     sees, candump included). Both captures keep bus order, so the frames
     can0 got are matched in order against those can1 sent. None when the
@@ -148,7 +148,7 @@ def locate_losses(peer_frames, frames):
         if j < len(got) and got[j][1:] == (cid, d):
             j += 1
         else:
-            lost.append(t)
+            lost.append((t, cid))
     return lost if len(got) - j <= kEchoLessTail else None
 
 
@@ -159,7 +159,7 @@ def losses_in_window(err, located):
     all fall outside the window."""
     if not isinstance(err, WindowFail):
         return None
-    return [t for t in located or [] if err.t0 <= t <= err.t1]
+    return [t for t, _ in located or [] if err.t0 <= t <= err.t1]
 
 
 def note_located(peer_frames, frames, summaries):
@@ -252,44 +252,62 @@ class Run:
         self.check_injection_received()
         return self
 
-    # Injections that put a frame on the wire (or alter one): the row judges
-    # the controller's answer to it, so the frame must have reached the
-    # controller. (drop, hbstop, exit, sdo-silent send nothing.)
-    kFrameInjections = {"delay", "dup", "dlc", "garbage", "jump", "cobid", "emcy", "reboot", "preop"}
+    # Injections that put a frame on the wire (or alter one), and the
+    # COB-IDs the row judges the controller's answer on (node -> ids): that
+    # frame must have reached the controller. (drop, hbstop, exit and
+    # sdo-silent send nothing.) TPDO1 kinds: the altered or extra TPDO1 and
+    # the on-time one it is judged against; cobid: node's frame on the other
+    # node's id; emcy, preop: the EMCY; reboot: the boot-up.
+    kFrameInjections = {
+        "delay": lambda n, a: {TPDO[n]}, "dup": lambda n, a: {TPDO[n]},
+        "dlc": lambda n, a: {TPDO[n]}, "garbage": lambda n, a: {TPDO[n]},
+        "jump": lambda n, a: {TPDO[n]}, "cobid": lambda n, a: {TPDO[n], TPDO[int(a)]},
+        "emcy": lambda n, a: {EMCY[n]}, "preop": lambda n, a: {EMCY[n], 0x700 + n},
+        "reboot": lambda n, a: {0x700 + n}}
     kAfterInjectionCycles = 10  # a tolerated injection is judged this many cycles on (delay: 3)
 
     def check_injection_received(self):
         """SJA1000 pair: the controller's receiver overruns under a stalled
-        vCPU, and the row's frames_lost limit lets the run go on. A frame of
-        the drives lost from the injection (node's TPDO1 number kAt - 1 in
-        the drives' capture) to the reaction (the first quick stop, or
-        kAfterInjectionCycles later for a tolerated injection) may be the
-        injected one or the one it is judged against: the row then cannot
-        pass. A WindowFail: a located loss in the window runs the row again
-        (main()); losses no capture locates fail it."""
+        vCPU, and the row's frames_lost limit lets the run go on. A frame on
+        the injection's COB-IDs lost from the injection (node's TPDO1 number
+        kAt - 1 in the drives' capture) to the reaction (the first quick
+        stop, or kAfterInjectionCycles later for a tolerated injection, and
+        at least to the first frame on those ids) may
+        be the injected one or the one it is judged against: the row then
+        cannot pass. A WindowFail: a located loss in the window runs the row
+        again (main()); losses no capture locates fail it."""
         if self.peer_frames is None:
             return  # vcan: the shipped limit 0 latches frames_lost on any drop
-        nodes = [int(self.drive_extra[n + 1].split(":")[0]) for n in range(len(self.drive_extra) - 1)
-                 if self.drive_extra[n] == "--inject"
-                 and self.drive_extra[n + 1].split(":")[2] in self.kFrameInjections]
-        if not nodes:
-            return
-        for node in nodes:
+        for n in range(len(self.drive_extra) - 1):
+            if self.drive_extra[n] != "--inject":
+                continue
+            spec = self.drive_extra[n + 1].split(":")
+            if spec[2] not in self.kFrameInjections:
+                continue
+            node = int(spec[0])
+            ids = self.kFrameInjections[spec[2]](node, spec[3] if len(spec) > 3 else None)
             tp = [t for t, _, cid, _ in self.peer_frames if cid == TPDO[node]]
             h.check(len(tp) >= kAt, f"node {node} sent {len(tp)} TPDO1s, the injection is at {kAt}")
             t0 = tp[kAt - 1]
-            qs = self.first_quick_stop()
-            after = tp[kAt + self.kAfterInjectionCycles] if len(tp) > kAt + self.kAfterInjectionCycles else None
-            ends = [t for t in (self.frames[qs][0] if qs is not None else None, after) if t is not None]
-            t1 = min(ends) if ends else self.peer_frames[-1][0]
+            qs = [t for t, _, cid, d in self.frames if cid in RPDO.values() and d.endswith("0200") and t >= t0]
+            k = kAt + self.kAfterInjectionCycles
+            # A faulted run is judged up to its quick stop, a tolerated one
+            # kAfterInjectionCycles on, and either at least up to the first
+            # frame on the injection's ids (the drive's TX can hold it back).
+            ends = qs[:1] or tp[k:k + 1] or [self.peer_frames[-1][0]]
+            first = [t for t, _, cid, _ in self.peer_frames if cid in ids and t >= t0]
+            t1 = max(ends[:1] + first[:1])
             located = LOST_AT[0]
             if located is None:
-                window_check(False, f"{RX_LOSSES[0]} frames lost at the controller's receiver, not located: "
-                             f"the injection may not have reached it", t0, t1)
-            inside = [t for t in located if t0 <= t <= t1]
-            window_check(not inside, f"{len(inside)} of the drives' frames lost at the controller's receiver "
-                         f"around node {node}'s injection (at {', '.join(f'{t:.4f}' for t in inside)} s)",
-                         t0, t1)
+                # The captures did not match up; the port's counts (every
+                # overrun, every socket drop) then say whether anything was lost.
+                window_check(RX_LOSSES[0] == 0, f"{RX_LOSSES[0]} frames lost at the controller's receiver, "
+                             f"not located: node {node}'s injection may not have reached it", t0, t1)
+                continue
+            inside = [t for t, cid in located if t0 <= t <= t1 and cid in ids]
+            window_check(not inside, f"{len(inside)} frames on node {node}'s injection COB-IDs "
+                         f"({', '.join(f'0x{c:03X}' for c in sorted(ids))}) lost at the controller's receiver "
+                         f"(at {', '.join(f'{t:.4f}' for t in inside)} s)", t0, t1)
 
     def check_capture_complete(self, summaries):
         # Cycle counts come from the capture: it must hold every cyclic SYNC
@@ -1079,7 +1097,7 @@ def main():
                 if located is None:
                     print(f"note: {RX_LOSSES[0]} frames lost at the controller's receiver, not located")
                 elif located:
-                    print(f"note: frames lost at {', '.join(f'{t:.4f}' for t in located)} s, none in the "
+                    print(f"note: frames lost at {', '.join(f'{t:.4f}' for t, _ in located)} s, none in the "
                           f"window")
                 raise
             line = (f"HIL-RETRY {name}: attempt {k + 1} failed ({e}) with {len(inside)} of the drives' "
