@@ -294,7 +294,9 @@ class Run:
             # A faulted run is judged up to its quick stop, a tolerated one
             # kAfterInjectionCycles on, and either at least up to the first
             # frame on the injection's ids (the drive's TX can hold it back).
-            ends = qs[:1] or tp[k:k + 1] or [self.peer_frames[-1][0]]
+            # (A tolerated run quick-stops too, at its end: not its reaction.)
+            faulted = self.s["fault"]["name"] != "none"
+            ends = (qs[:1] if faulted else []) or tp[k:k + 1] or [self.peer_frames[-1][0]]
             first = [t for t, _, cid, _ in self.peer_frames if cid in ids and t >= t0]
             t1 = max(ends[:1] + first[:1])
             located = LOST_AT[0]
