@@ -136,7 +136,7 @@ def main():
     # --sdo-timeout-ms: a TCG margin for the boot, which this test is not
     # about (the SJA1000 guest answered an SDO after more than 500 ms).
     ctrl_args = [ctrl_bin, "--iface", ifname, "--duration", "60", "--miss-limit", str(kMissLimit),
-                 "--hb-timeout-ms", str(kFarMs), "--sdo-timeout-ms", str(kFarMs), *h.frames_lost_margin()]
+                 "--hb-timeout-ms", str(kFarMs), "--sdo-timeout-ms", str(kFarMs), *h.frames_lost_flags(60)]
 
     # 1. Controller dies: the RPDO time watchdog (heartbeat consumer far).
     dlog, frames = kill_controller(out, "wd-ctrl", ifname, ctrl_bin, drive_bin, ctrl_args,
