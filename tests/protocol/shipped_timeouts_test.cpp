@@ -480,3 +480,52 @@ TEST(ShippedTimeouts, InLockstepADeadDriveIsHeartbeatLostAfter1000MsBeforeTheMis
   EXPECT_GT(r.obs.fault_us - since_us[first], 1'000'000u);
   EXPECT_LE(r.obs.fault_us - since_us[first], 1'000'000u + kStepUs);
 }
+
+TEST(ShippedTimeouts, EnableTimeoutIs3000MsAfterTheWalkStartsWithADriveThatStaysFaulted) {
+  // Defaults: enable_timeout_ms = 3000, counted from the drive's first setup
+  // request (0x6060 written to it). The tap plays both drives: boot-ups on
+  // NMT reset, every SDO write confirmed, 0x6061 read as cyclic synchronous
+  // torque, the statusword always "fault" (0x0008), so the CiA 402 walk
+  // never reaches operation enabled. The task judges the timeout when a
+  // statusword answer arrives; the walk alternates a statusword read and a
+  // controlword write, each answered in the round it is sent and taken by
+  // the task in the next (Rig::step), so a statusword answer arrives every
+  // 2 rounds: enable_timeout (6) with the statusword as detail in
+  // (3000 ms, 3000 ms + 2 kStepUs] after the first request.
+  Rig r(shipped_controller(false), {}, /*with_drives=*/false);
+  uint64_t first_request_us = 0;
+  r.on_tap = [&](const hal::CanFrame& f) {
+    NmtCommand cmd{};
+    uint8_t nmt_node = 0;
+    if (decode_nmt(f, cmd, nmt_node) == DecodeStatus::kOk && cmd == NmtCommand::kResetCommunication) {
+      r.bus.port(2).send(encode_heartbeat(1, NmtState::kBootUp));
+      r.bus.port(2).send(encode_heartbeat(2, NmtState::kBootUp));
+      return;
+    }
+    for (uint8_t node = 1; node <= 2; ++node) {
+      SdoMessage m;
+      if (decode_sdo_request(f, node, m) != DecodeStatus::kOk) continue;
+      if (node == 1 && m.kind == SdoKind::kDownload && m.index == kObjModesOfOperation &&
+          first_request_us == 0) {
+        first_request_us = r.clock.now_us();
+      }
+      if (m.kind == SdoKind::kDownload) {
+        r.bus.port(2).send(encode_sdo_download_response(node, m.index, m.subindex));
+      } else if (m.index == kObjModesDisplay) {
+        r.bus.port(2).send(encode_sdo_upload_response(node, m.index, m.subindex,
+                                                      static_cast<uint8_t>(kModeCyclicSyncTorque), 1));
+      } else if (m.index == kObjStatusword) {
+        r.bus.port(2).send(encode_sdo_upload_response(node, m.index, m.subindex, 0x0008u, 2));
+      } else {
+        r.bus.port(2).send(encode_sdo_abort(node, kCobSdoTx, m.index, m.subindex, kSdoAbortNoObject));
+      }
+    }
+  };
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 10'000'000));
+  ASSERT_NE(first_request_us, 0u) << "no setup request to node 1";
+  EXPECT_EQ(r.obs.fault.fault, TaskFault::kEnableTimeout);
+  EXPECT_EQ(r.obs.fault.node, 1);
+  EXPECT_EQ(r.obs.fault.detail, 0x0008u);
+  EXPECT_GT(r.obs.fault_us - first_request_us, 3'000'000u);
+  EXPECT_LE(r.obs.fault_us - first_request_us, 3'000'000u + 2 * kStepUs);
+}
