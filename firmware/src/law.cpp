@@ -27,6 +27,9 @@ const char* to_string(ParamStatus s) {
     case ParamStatus::kLayerDtInvalid: return "layer_dt must satisfy 0 <= layer_dt <= 1 s";
     case ParamStatus::kNtsmcLayerInvalid: return "ntsmc_layer must be 'paper' or 'bumpless'";
     case ParamStatus::kTfTooLarge: return "tf must be <= 1000 s (float time resolution)";
+    case ParamStatus::kDelayPeriodsInvalid: return "delay compensation must be 0, 1 or 2 periods";
+    case ParamStatus::kPeriodInvalid: return "period must be finite in [0, 0.1] s, and > 0 with delay compensation";
+    case ParamStatus::kNtsmcEpsInvalid: return "ntsmc_eps must be finite and >= 0 (0: from eps and ntsmc_layer)";
   }
   return "unknown";
 }
@@ -54,6 +57,7 @@ const char* to_string(Fault f) {
     case Fault::kVelocityOutOfRange: return "velocity_out_of_range";
     case Fault::kNonFiniteTorque: return "non_finite_torque";
     case Fault::kParamsChangedSinceArming: return "params_changed_since_arming";
+    case Fault::kPredictedStateOutOfRange: return "predicted_state_out_of_range";
   }
   return "unknown";
 }
@@ -105,7 +109,8 @@ Command fault_command(const Params& p, float t_s, Fault f) {
   Command c;
   c.fault = f;
   if (f == Fault::kNonFiniteMeasurement || f == Fault::kNonFiniteReference ||
-      f == Fault::kErrorOutOfRange || f == Fault::kVelocityOutOfRange) {
+      f == Fault::kErrorOutOfRange || f == Fault::kVelocityOutOfRange ||
+      f == Fault::kPredictedStateOutOfRange) {
     c.phase = phase_at(p, t_s);
   }
   return c;
@@ -155,10 +160,9 @@ namespace {
 // with sin_cos(theta) and sin_cos(phi) computed once each (model.cpp takes
 // four sin_cos calls, 81 instructions each on the M4F) and
 // cos(theta + phi) = cos theta cos phi - sin theta sin phi.
-__attribute__((always_inline)) inline DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q,
-                                                          const Vec2& dq) {
-  const SinCos t1 = sin_cos(q[0]);
-  const SinCos t2 = sin_cos(q[1]);
+__attribute__((always_inline)) inline DynamicsTerms dynamics_trig(const NominalConstants& k,
+                                                               const SinCos& t1, const SinCos& t2,
+                                                               const Vec2& dq) {
   const float m12 = k.m22 + k.m2l1l2 * t2.cos;
   const float h = k.m2l1l2 * t2.sin;
   const float c12 = t1.cos * t2.cos - t1.sin * t2.sin;
@@ -166,6 +170,53 @@ __attribute__((always_inline)) inline DynamicsTerms dynamics(const NominalConsta
   return {Mat2{k.m11_0 + k.m11_c2 * t2.cos, m12, m12, k.m22},
           Vec2{-h * dq[1] * dq[0] + -h * (dq[0] + dq[1]) * dq[1], h * dq[0] * dq[0]},
           Vec2{k.g1 * t1.cos * k.g + g2, g2}};
+}
+
+__attribute__((always_inline)) inline DynamicsTerms dynamics(const NominalConstants& k, const Vec2& q,
+                                                          const Vec2& dq) {
+  return dynamics_trig(k, sin_cos(q[0]), sin_cos(q[1]), dq);
+}
+
+// nominal_torque() from the sines and cosines of theta and phi.
+__attribute__((noinline)) Vec2 nominal_torque_trig(const NominalConstants& k, const SinCos& t1,
+                                                   const SinCos& t2, const Vec2& dq, const Vec2& b) {
+  const DynamicsTerms d = dynamics_trig(k, t1, t2, dq);
+  return d.M * b + d.Cdq + d.G;
+}
+
+// (sin, cos) of x + d from those of x: sin d and cos d by their series to
+// the fifth and fourth order (truncation d^7/5040 and d^6/720: below float
+// rounding for |d| < 0.1 rad).
+inline SinCos rotate(const SinCos& a, float d) {
+  const float d2 = d * d;
+  const float sd = d * (1.0f - d2 * (1.0f / 6.0f) * (1.0f - d2 * (1.0f / 20.0f)));
+  const float cd = 1.0f - d2 * 0.5f * (1.0f - d2 * (1.0f / 12.0f));
+  return {a.sin * cd + a.cos * sd, a.cos * cd - a.sin * sd};
+}
+
+// predict()'s integration, in place on (q, dq) and their angles' sines and
+// cosines (t1, t2). Out of line: its DynamicsTerms live in this frame, not
+// in step()'s.
+__attribute__((noinline)) void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
+                                                float h, Vec2& q, Vec2& dq, SinCos& t1, SinCos& t2) {
+  const float half_h2 = 0.5f * h * h;
+  for (int32_t j = 0; j < periods; ++j) {
+    const DynamicsTerms d = dynamics_trig(k, t1, t2, dq);
+    const float r0 = u_Nm[j][0] - d.Cdq[0] - d.G[0];
+    const float r1 = u_Nm[j][1] - d.Cdq[1] - d.G[1];
+    // M0 is symmetric positive definite: det > 0 for valid masses and lengths.
+    const float inv_det = 1.0f / (d.M.a00 * d.M.a11 - d.M.a01 * d.M.a10);
+    const float qdd0 = (d.M.a11 * r0 - d.M.a01 * r1) * inv_det;
+    const float qdd1 = (d.M.a00 * r1 - d.M.a10 * r0) * inv_det;
+    const float dl0 = h * dq[0] + half_h2 * qdd0;
+    const float dl1 = h * dq[1] + half_h2 * qdd1;
+    q[0] += dl0;
+    q[1] += dl1;
+    dq[0] += h * qdd0;
+    dq[1] += h * qdd1;
+    t1 = rotate(t1, dl0);
+    t2 = rotate(t2, dl1);
+  }
 }
 
 // M0(q) b + C0(q, dq) dq + G0(q): the torque for the bracket b, with the
@@ -180,6 +231,16 @@ __attribute__((noinline)) Vec2 nominal_torque(const NominalConstants& k, const V
   return d.M * b + d.Cdq + d.G;
 }
 
+Measurement predict(const Params& p, const State& s, const Measurement& m) {
+  Measurement x = m;
+  if (p.delay_periods <= 0) return x;
+  SinCos t1 = sin_cos(m.q_rad[0]);
+  SinCos t2 = sin_cos(m.q_rad[1]);
+  const int32_t d = p.delay_periods < kMaxDelayPeriods ? p.delay_periods : kMaxDelayPeriods;
+  predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x.q_rad, x.dq_radps, t1, t2);
+  return x;
+}
+
 bool same_params(const Params& a, const Params& b) {
   const uint32_t d =
       diff(a.n, b.n) | diff(a.T_s, b.T_s) | diff(a.tf_s, b.tf_s) | diff(a.beta_p1, b.beta_p1) |
@@ -189,7 +250,8 @@ bool same_params(const Params& a, const Params& b) {
       diff(a.nominal.m2_kg, b.nominal.m2_kg) | diff(a.nominal.l1_m, b.nominal.l1_m) |
       diff(a.nominal.l2_m, b.nominal.l2_m) | diff(a.nominal.g_mps2, b.nominal.g_mps2) |
       diff(a.tau_min_s, b.tau_min_s) | diff(a.max_abs_error_rad, b.max_abs_error_rad) |
-      diff(a.max_abs_velocity_radps, b.max_abs_velocity_radps);
+      diff(a.max_abs_velocity_radps, b.max_abs_velocity_radps) | diff(a.ntsmc_eps, b.ntsmc_eps) |
+      diff(a.delay_periods, b.delay_periods) | diff(a.period_s, b.period_s);
   return d == 0u;
 }
 
@@ -230,6 +292,12 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   s.beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
   s.inv_k_beta = 1.0f / (p.K * s.beta);
   s.ntsmc_eps = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.eps / p.n : p.eps;
+  if (p.ntsmc_eps > 0.0f) {
+    s.ntsmc_eps = p.ntsmc_eps;
+    s.tvsmc_eps_moves = true;
+    s.tvsmc_eps_tf = p.ntsmc_layer == NtsmcLayer::kScaledByOneOverN ? p.n * p.ntsmc_eps : p.ntsmc_eps;
+    s.tvsmc_eps_slope = (p.eps - s.tvsmc_eps_tf) / (p.tf_s - p.T_s);
+  }
   // 2 - beta = (2 p2 - p1) / p2 exactly; p2 - (p1 - p2) does not overflow
   // (p2 < p1 < 2 p2, validated) and is a positive odd integer below p2.
   s.two_minus_beta = make_ratio_exponent(p.beta_p2 - (p.beta_p1 - p.beta_p2), p.beta_p2);
@@ -237,24 +305,61 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   return Fault::kNone;
 }
 
-Command step(const Params& p, const State& s, float t_s, const Measurement& m,
-             const RefSample& ref) {
-  const Vec2 e = m.q_rad - ref.q_rad;
-  const Vec2 de = m.dq_radps - ref.dq_radps;
+namespace {
+
+// The reference extrapolated by h (the law's time step of the prediction).
+RefSample ahead(const RefSample& r, float h) {
+  RefSample a = r;
+  for (int i = 0; i < 2; ++i) {
+    a.q_rad[i] = r.q_rad[i] + h * r.dq_radps[i] + 0.5f * h * h * r.ddq_radps2[i];
+    a.dq_radps[i] = r.dq_radps[i] + h * r.ddq_radps2[i];
+  }
+  return a;
+}
+
+}  // namespace
+
+Command step(const Params& p, const State& s, float t_s_measured, const Measurement& m,
+             const RefSample& ref_measured) {
+  Vec2 e = m.q_rad - ref_measured.q_rad;
+  Vec2 de = m.dq_radps - ref_measured.dq_radps;
   // Every fault condition of classify() in one pass, on the external inputs
   // only (the parameters were validated by arm(); same_params() ties p to
   // them). |dq| <= v_max implies dq finite; |q - q_d| <= e_max implies q
   // and q_d finite; dq finite and dq - dq_d finite imply dq_d finite. When
   // it fails, classify() names the first failed check, as before.
-  const bool ok = s.armed && same_params(p, s.params) && t_s >= 0.0f && t_s <= kFloatMax &&
+  const bool ok = s.armed && same_params(p, s.params) && t_s_measured >= 0.0f && t_s_measured <= kFloatMax &&
                   abs_f(m.dq_radps[0]) <= p.max_abs_velocity_radps &&
                   abs_f(m.dq_radps[1]) <= p.max_abs_velocity_radps &&
                   abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
-                  finite_abs(de[0]) && finite_abs(de[1]) && finite_abs(ref.ddq_radps2[0]) &&
-                  finite_abs(ref.ddq_radps2[1]);
+                  finite_abs(de[0]) && finite_abs(de[1]) && finite_abs(ref_measured.ddq_radps2[0]) &&
+                  finite_abs(ref_measured.ddq_radps2[1]);
   if (!ok) {
-    const Fault f = classify(p, s, t_s, m, ref);
-    if (f != Fault::kNone) return fault_command(p, t_s, f);
+    const Fault f = classify(p, s, t_s_measured, m, ref_measured);
+    if (f != Fault::kNone) return fault_command(p, t_s_measured, f);
+  }
+  // The state, reference and time the torque is computed for: the measured
+  // ones, or with delay compensation those at t + delay (predict()).
+  SinCos t1 = sin_cos(m.q_rad[0]);
+  SinCos t2 = sin_cos(m.q_rad[1]);
+  Vec2 q = m.q_rad;
+  Vec2 dq = m.dq_radps;
+  float t_s = t_s_measured;
+  RefSample ref = ref_measured;
+  if (p.delay_periods > 0) {
+    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
+                     p.period_s, q, dq, t1, t2);
+    const float h = static_cast<float>(p.delay_periods) * p.period_s;
+    t_s = t_s_measured + h;
+    ref = ahead(ref_measured, h);
+    e = q - ref.q_rad;
+    de = dq - ref.dq_radps;
+    // The comparisons are false for NaN: test the good case.
+    if (!(abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
+          abs_f(dq[0]) <= p.max_abs_velocity_radps && abs_f(dq[1]) <= p.max_abs_velocity_radps &&
+          finite_abs(de[0]) && finite_abs(de[1]))) {
+      return fault_command(p, t_s_measured, Fault::kPredictedStateOutOfRange);
+    }
   }
   const Phase phase = phase_at(p, t_s);
   Vec2 sv;     // the active sliding variable
@@ -279,8 +384,13 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
       sv[i] = de[i] * tf_minus_t + p.n * (1.0f - exp_neg) + a[i];
       accel[i] = ref.ddq_radps2[i] + (de[i] * (1.0f - p.n * exp_neg) - ad[i]) * inv_tau;
     }
+    // The TVSMC layer: eps, or with its own NTSMC layer moving from eps at
+    // T to the matching layer at tf; never below the sampling-aware floor.
+    const float base = s.tvsmc_eps_moves && phase == Phase::kTvsmc
+                           ? s.tvsmc_eps_tf + s.tvsmc_eps_slope * tf_minus_t
+                           : p.eps;
     const float sampled = p.layer_dt_s * tf_minus_t * p.v;
-    eps = sampled > p.eps ? sampled : p.eps;
+    eps = sampled > base ? sampled : base;
   } else {
     // (22) S2 = q~ + K |dq~|^beta sgn(dq~); (24) F = qdd_d - dq~/(K beta |dq~|^(beta-1)),
     // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
@@ -301,13 +411,20 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m,
   }
   const Vec2 sat_s = sat(sv, eps);
   // M0 (accel - v sat(S)) + C0 dq + G0.
-  const Vec2 torque = nominal_torque(s.nominal, m.q_rad, m.dq_radps, accel - sat_s * p.v);
+  const Vec2 torque = nominal_torque_trig(s.nominal, t1, t2, dq, accel - sat_s * p.v);
   // Built in the caller's slot (a prvalue: no copy, no memset of a
   // default-constructed Command).
   if (!is_finite(torque) || !is_finite(sv)) {
     return Command{Vec2{}, Vec2{}, Vec2{}, e, de, tau_s, eps, phase, Fault::kNonFiniteTorque};
   }
   return Command{torque, sv, sat_s, e, de, tau_s, eps, phase, Fault::kNone};
+}
+
+Command step(const Params& p, State& s, float t_s, const Measurement& m, const RefSample& ref) {
+  const Command c = step(p, static_cast<const State&>(s), t_s, m, ref);
+  s.u_hist_Nm[0] = s.u_hist_Nm[1];
+  s.u_hist_Nm[1] = c.torque_Nm;
+  return c;
 }
 
 }  // namespace law

@@ -242,6 +242,9 @@ int main(int argc, char** argv) {
       return fail("unknown flag '" + flag + "' (see --help)");
     }
   }
+  // The law's prediction period is the control period, computed as the
+  // control task computes dt_s (ftsmc-sim does the same: sim::loop_law).
+  if (cfg.law.delay_periods > 0) cfg.law.period_s = 1.0f / static_cast<float>(cfg.rate_hz);
   const law::ParamStatus ps = law::validate(cfg.law);
   if (ps != law::ParamStatus::kOk) return fail(std::string(cli::flag_for(ps)) + ": " + law::to_string(ps));
   cfg.cycles = static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;

@@ -52,6 +52,7 @@ int parse_law_flag(const std::string& flag, const char* value, law::Params& p, s
       {"--tau-min", &law::Params::tau_min_s},
       {"--max-error", &law::Params::max_abs_error_rad},
       {"--layer-dt", &law::Params::layer_dt_s},
+      {"--ntsmc-eps", &law::Params::ntsmc_eps},
   };
   for (const auto& f : kFloats) {
     if (flag == f.name) {
@@ -80,6 +81,15 @@ int parse_law_flag(const std::string& flag, const char* value, law::Params& p, s
       err = flag + ": '" + v + "' is not 'paper' or 'bumpless'";
       return -1;
     }
+    return 1;
+  }
+  if (flag == "--delay-comp") {
+    int64_t v = 0;
+    if (!parse_int(value, v) || v < 0 || v > law::kMaxDelayPeriods) {
+      err = flag + ": '" + (value ? value : "") + "' is not 0, 1 or 2 (periods)";
+      return -1;
+    }
+    p.delay_periods = static_cast<int32_t>(v);
     return 1;
   }
   if (flag == "--beta-p1" || flag == "--beta-p2") {
@@ -140,6 +150,9 @@ const char* flag_for(law::ParamStatus s) {
     case S::kVelocityLimitInvalid: return "(velocity limit)";
     case S::kLayerDtInvalid: return "--layer-dt";
     case S::kNtsmcLayerInvalid: return "--ntsmc-layer";
+    case S::kDelayPeriodsInvalid: return "--delay-comp";
+    case S::kPeriodInvalid: return "--rate-hz";
+    case S::kNtsmcEpsInvalid: return "--ntsmc-eps";
   }
   return "(parameters)";
 }
@@ -183,6 +196,10 @@ const char* law_flags_help() {
          "  --v X          switching gain v (> 0)                       [5]\n"
          "  --ntsmc-layer paper|bumpless  NTSMC boundary layer eps or eps/n [paper]\n"
          "  --layer-dt X   sampling-aware TVSMC layer: eps(t) = max(eps, X (tf-t) v); 0 off [0]\n"
+         "  --ntsmc-eps X  the NTSMC phase's own layer; the TVSMC layer moves from eps at T\n"
+         "                 to the matching one at tf; 0: from eps and --ntsmc-layer  [0]\n"
+         "  --delay-comp N predict the state N periods ahead (0, 1, 2) from the torques\n"
+         "                 already commanded and the nominal model; 0 off      [0]\n"
          "  --tau-min X    floor on tf - t in the TVSMC division [s]    [0.01]\n"
          "  --max-error X  largest accepted |q - q_d| [rad], <= 20      [10]\n"
          "  --nominal-m1 X controller's nominal m1 [kg]                 [0.3]\n"

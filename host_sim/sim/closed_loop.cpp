@@ -85,6 +85,12 @@ P with_law_model(P p, const Config& c) {
 }
 }  // namespace
 
+law::Params loop_law(const Config& c) {
+  law::Params p = c.law;
+  if (p.delay_periods > 0) p.period_s = 1.0f / static_cast<float>(c.rate_hz);
+  return p;
+}
+
 baselines::CtcPdParams ctc_params(const Config& c) { return with_law_model(c.ctc, c); }
 
 baselines::BlSmcParams bl_params(const Config& c) { return with_law_model(c.bl, c); }
@@ -113,7 +119,7 @@ std::string validate_controller(const Config& c, std::string& flag) {
   flag.clear();
   // The law's parameters carry the shared nominal model and limits (and
   // NTSMC's gains): they must be valid whichever controller runs.
-  const law::ParamStatus st = law::validate(c.law);
+  const law::ParamStatus st = law::validate(loop_law(c));
   if (st != law::ParamStatus::kOk) {
     flag = cli::flag_for(st);
     return law::to_string(st);
@@ -153,6 +159,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   // The controller's nominal model in double, only for the M0^-1 d diagnostic.
   plant::TwoLinkPlant nominal(plant::TwoLinkPlant::Params::from(c.law.nominal, false), c.x0);
   const PaperReference ref;
+  const law::Params lp = loop_law(c);
   law::State st;
 
   const double dt = 1.0 / c.rate_hz;
@@ -183,7 +190,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     const law::Measurement y = sense(c, x, noisy ? &noise_rng : nullptr);
     const RefSample r = ref.sample(t_f);
     if (k == 0 && c.controller == baselines::Kind::kFtsmc) {
-      const law::Fault f = law::arm(c.law, st, y, r);
+      const law::Fault f = law::arm(lp, st, y, r);
       if (f != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
         sum.first_fault = f;
         sum.first_fault_sample = 0;
@@ -191,7 +198,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     }
     law::Command cmd;
     switch (c.controller) {
-      case baselines::Kind::kFtsmc: cmd = law::step(c.law, st, t_f, y, r); break;
+      case baselines::Kind::kFtsmc: cmd = law::step(lp, st, t_f, y, r); break;
       case baselines::Kind::kCtcPd: cmd = baselines::step(ctc, y, r); break;
       case baselines::Kind::kBlSmc: cmd = baselines::step(bl, y, r); break;
       case baselines::Kind::kNtsmc: cmd = baselines::step(nt, y, r); break;
@@ -294,12 +301,19 @@ std::string controller_json(const Config& c) {
 std::string summary_json(const Config& c, const Summary& s) {
   char buf[4096];
   const auto& p = c.law;
+  // The NTSMC layer and the delay compensation only when set, so that the
+  // summaries of the law without them keep their bytes.
+  char extra[96] = "";
+  if (p.ntsmc_eps > 0.0f || p.delay_periods > 0) {
+    std::snprintf(extra, sizeof extra, ", \"ntsmc_eps\": %.9g, \"delay_comp\": %d",
+                  static_cast<double>(p.ntsmc_eps), p.delay_periods);
+  }
   std::snprintf(
       buf, sizeof buf,
       "{\n"
       "  \"params\": {\"n\": %.9g, \"T\": %.9g, \"tf\": %.9g, \"beta_p1\": %d, \"beta_p2\": %d, "
       "\"K\": %.9g, \"eps\": %.9g, \"v\": %.9g, \"tau_min\": %.9g, \"layer_dt\": %.9g, "
-      "\"ntsmc_layer\": \"%s\"},\n"
+      "\"ntsmc_layer\": \"%s\"%s},\n"
       "  \"rate_hz\": %.9g, \"delay_samples\": %u, \"duration_s\": %.9g, \"wire\": %s, "
       "\"encoder_cpr\": %u,\n"
       "  \"samples\": %u,\n"
@@ -315,7 +329,7 @@ std::string summary_json(const Config& c, const Summary& s) {
       p.beta_p1, p.beta_p2, static_cast<double>(p.K), static_cast<double>(p.eps),
       static_cast<double>(p.v), static_cast<double>(p.tau_min_s),
       static_cast<double>(p.layer_dt_s),
-      p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", c.rate_hz, c.delay_samples,
+      p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", extra, c.rate_hz, c.delay_samples,
       c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples,
       controller_json(c).c_str(), tracking_json(s).c_str(), s.max_minv_d[0], s.max_minv_d[1], s.max_minv_d_after_T[0],
       s.max_minv_d_after_T[1], s.sliding_bound_ok ? "true" : "false",

@@ -56,6 +56,11 @@ struct Config {
   uint64_t noise_seed = 1;
 };
 
+// The law's Params as run() uses them: c.law with period_s = 1 / rate_hz
+// (in float, as the control task computes its period) when delay
+// compensation is on, so that the rate is the one source of the period.
+law::Params loop_law(const Config& c);
+
 // The baseline parameters a Config runs with (nominal model, error limit
 // and, for NTSMC, K, beta, eps and v taken from c.law).
 baselines::CtcPdParams ctc_params(const Config& c);

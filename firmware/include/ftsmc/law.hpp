@@ -49,6 +49,28 @@ struct Params {
   // and shrinks to eps at tf, so the accuracy at tf is the paper's.
   // 0 = the paper's fixed layer. 0 <= layer_dt_s <= 1 s.
   float layer_dt_s = 0.0f;
+  // The NTSMC phase's own boundary layer, so that the accuracy after tf is
+  // not tied to the TVSMC layer that robustness before tf needs. 0 = derived
+  // from eps by ntsmc_layer (eps or eps / n, as above). > 0: the NTSMC layer
+  // is ntsmc_eps, and the TVSMC layer moves linearly over (T, tf] from eps
+  // (at T) to the value that keeps the transfer at tf what ntsmc_layer says:
+  // n ntsmc_eps for kScaledByOneOverN (bumpless: sat(S1) and sat(S2) agree
+  // to first order at tf), ntsmc_eps for kSameAsTvsmc. The sampling-aware
+  // floor layer_dt_s (tf - t) v applies on top, and vanishes at tf.
+  // 0 <= ntsmc_eps, finite.
+  float ntsmc_eps = 0.0f;
+  // Delay compensation. On a bus the torque computed from the feedback
+  // sampled at period k acts from period k + delay_periods on, and the
+  // torques commanded in between act meanwhile: the law knows them (State
+  // keeps them). With delay_periods = D > 0 the law predicts the state at
+  // t + D period_s from the measured state, those D torques and the
+  // nominal model, extrapolates the reference to the same instant, and
+  // computes its surfaces, its phase and its torque there (predict()).
+  // 0 = no prediction: the law as printed. delay_periods in {0, 1, 2};
+  // period_s finite in [0, 0.1] s, and > 0 when delay_periods > 0 (the
+  // loop's period: ftsmc-sim and the control task set it from the rate).
+  int32_t delay_periods = 0;
+  float period_s = 0.0f;
   TwoLinkParams nominal = kPaperNominalModel;
 
   // Guard for the 1/(tf - t) term (paper-notes 8): the singular part of the
@@ -75,6 +97,12 @@ constexpr float kMaxTf_s = 1000.0f;
 // e^{20} = 4.9e8: products with it stay far from float overflow (3.4e38).
 constexpr float kMaxErrorLimit_rad = 20.0f;
 
+// Delay compensation: at most two periods of delay, periods of at most
+// 0.1 s (10 Hz; predict() explains why its integration is only meant for
+// short periods).
+constexpr int32_t kMaxDelayPeriods = 2;
+constexpr float kMaxPeriod_s = 0.1f;
+
 // Why a parameter set is rejected, one code per condition of the paper (and
 // of the guards above). validate() reports the first failed check in this
 // order. The numbers are part of the interface (logged, sent over the bus):
@@ -99,9 +127,15 @@ enum class ParamStatus : uint8_t {
   kLayerDtInvalid = 16,        // 0 <= layer_dt_s <= 1
   kNtsmcLayerInvalid = 17,     // ntsmc_layer is not a known NtsmcLayer
   kTfTooLarge = 18,            // tf <= kMaxTf_s (float time resolution)
+  kDelayPeriodsInvalid = 19,   // delay_periods not in {0, 1, 2}
+  kPeriodInvalid = 20,         // period_s not finite, outside [0, kMaxPeriod_s], or 0 with a delay
+  kNtsmcEpsInvalid = 21,       // ntsmc_eps not finite or negative
 };
 
 const char* to_string(ParamStatus s);
+
+// The largest finite float (validate() is constexpr: no <limits> call needed).
+constexpr float kFloatMaxForValidate = 3.40282347e38f;
 
 constexpr bool is_positive_odd(int32_t x) { return x > 0 && (x % 2) == 1; }
 
@@ -140,6 +174,14 @@ constexpr ParamStatus validate(const Params& p) {
   if (p.ntsmc_layer != NtsmcLayer::kSameAsTvsmc && p.ntsmc_layer != NtsmcLayer::kScaledByOneOverN) {
     return ParamStatus::kNtsmcLayerInvalid;
   }
+  // The three parameters of the delay compensation and the NTSMC layer
+  // have their own status also when they are not finite (kNonFinite above
+  // covers the law as printed).
+  if (p.delay_periods < 0 || p.delay_periods > kMaxDelayPeriods) return ParamStatus::kDelayPeriodsInvalid;
+  if (!(p.period_s >= 0.0f && p.period_s <= kMaxPeriod_s) || (p.delay_periods > 0 && !(p.period_s > 0.0f))) {
+    return ParamStatus::kPeriodInvalid;
+  }
+  if (!(p.ntsmc_eps >= 0.0f && p.ntsmc_eps <= kFloatMaxForValidate)) return ParamStatus::kNtsmcEpsInvalid;
   return ParamStatus::kOk;
 }
 
@@ -170,6 +212,7 @@ enum class Fault : uint8_t {
   kVelocityOutOfRange = 8,     // |dq| > max_abs_velocity_radps
   kNonFiniteTorque = 9,        // the computed torque was not finite
   kParamsChangedSinceArming = 10,  // valid params, but not the ones arm() latched: re-arm
+  kPredictedStateOutOfRange = 11,  // delay compensation: the predicted |q~| or |dq| beyond the limits above
 };
 
 const char* to_string(Fault f);
@@ -203,7 +246,7 @@ Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, co
 //
 // arm() also latches the validated parameters and what step() derives from
 // them. step() does not re-validate: it runs only if its Params equal the
-// latched copy field by field (bit patterns of 18 fields: 75 instructions on
+// latched copy field by field (bit patterns of 21 fields; 18 took 75 instructions on
 // the M4F, less than what it replaces, validate() inline plus
 // model_is_valid with 55 alone), so what it computes with has passed
 // validate(). A different valid Params faults kParamsChangedSinceArming, an
@@ -219,8 +262,18 @@ struct State {
   NominalConstants nominal;      // from params.nominal
   float beta = 0.0f;             // p1 / p2
   float inv_k_beta = 0.0f;       // 1 / (K beta)
-  float ntsmc_eps = 0.0f;        // the NTSMC boundary layer (eps or eps / n)
+  float ntsmc_eps = 0.0f;        // the NTSMC boundary layer (eps, eps / n or Params::ntsmc_eps)
+  // Params::ntsmc_eps > 0: the TVSMC layer over (T, tf] is
+  // tvsmc_eps_tf + tvsmc_eps_slope (tf - t) (eps at T, the matching layer at tf).
+  bool tvsmc_eps_moves = false;
+  float tvsmc_eps_tf = 0.0f;
+  float tvsmc_eps_slope = 0.0f;
   RatioExponent two_minus_beta;  // (2 p2 - p1) / p2, in (0, 1)
+  // The torques the loop commanded in the last two periods, oldest first
+  // (u_hist_Nm[1] is the last one): what acts on the plant until the next
+  // torque does. Zero after arm(); step(const Params&, State&, ...) shifts
+  // in the torque it returns (zero on a fault, as the loop sends).
+  Vec2 u_hist_Nm[kMaxDelayPeriods];
 };
 
 // True if a and b hold the same bits in every field (so -0 != +0; NaN
@@ -235,8 +288,8 @@ struct Command {
   Vec2 torque_Nm;      // zero whenever fault != kNone
   Vec2 s;              // the active sliding variable (S1 or S2)
   Vec2 sat_s;          // sat(s)
-  Vec2 error_rad;      // q~ = q - q_d
-  Vec2 derror_radps;   // dq~
+  Vec2 error_rad;      // q~ = q - q_d (predicted, at t + delay, with delay compensation)
+  Vec2 derror_radps;   // dq~ (the same)
   float tau_s = 0.0f;  // the (tf - t) used in the division, after the guard
   float eps = 0.0f;    // the boundary layer used in sat()
   Phase phase = Phase::kDisarmed;
@@ -254,10 +307,43 @@ Phase phase_at(const Params& p, float t_s);
 // On any fault the state is left disarmed.
 Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0);
 
+// Delay compensation: the state at t + delay_periods period_s, from the
+// measured state m and the torques in s.u_hist_Nm (the last delay_periods
+// of them, oldest first), through the nominal model M0 qdd + C0 dq + G0 = u.
+// m itself when delay_periods = 0.
+//
+// Scheme, per period h with the torque u held (zero-order hold, as the
+// drive applies it): qdd = M0(q)^-1 (u - C0(q, dq) dq - G0(q)) at the start
+// of the period, then q += h dq + h^2/2 qdd, dq += h qdd (exact for a
+// constant acceleration). Its local error is h^3/6 |dqdd/dt| in q and
+// h^2/2 |dqdd/dt| in dq; at 1 kHz and the arm's |dqdd/dt| of a few hundred
+// rad/s^3 that is ~1e-7 rad/s, three orders below what the model mismatch
+// alone contributes in the same period (h |qdd - qdd0|: 0.03 rad/s for a
+// 30 rad/s^2 error of M0 at +-50 % masses), so a higher-order scheme buys
+// nothing. The sines and cosines at the predicted angles come from those at
+// the measured ones by the addition theorem with sin/cos of the increment
+// to the fifth/fourth order (error below float rounding for increments
+// under 0.1 rad, i.e. speeds under 50 rad/s at 1 kHz over two periods): no
+// extra sin_cos call.
+Measurement predict(const Params& p, const State& s, const Measurement& m);
+
 // One control step at time t_s since arming. Never returns a non-finite
-// torque: any fault gives zero torque and the fault code.
+// torque: any fault gives zero torque and the fault code. With delay
+// compensation the surfaces, the phase and the torque are those of the
+// predicted state at t_s + delay_periods period_s (predict()) against the
+// reference extrapolated there (q_d + h dq_d + h^2/2 qdd_d, dq_d + h qdd_d:
+// an error of h^3/6 |q_d'''|, 1e-9 rad for the paper's reference over two
+// periods at 1 kHz). The input checks are on the measurement; a predicted
+// state beyond the same limits is kPredictedStateOutOfRange.
+//
+// Call the State& overload once per period with the loop's State: it also
+// records the torque it returns in s.u_hist_Nm for the next prediction. The
+// const overload computes the same Command and records nothing (analysis,
+// tests); with delay_periods = 0 the history is never read and the two give
+// the same Command.
 Command step(const Params& p, const State& s, float t_s, const Measurement& m,
              const RefSample& ref);
+Command step(const Params& p, State& s, float t_s, const Measurement& m, const RefSample& ref);
 
 }  // namespace law
 }  // namespace ftsmc
