@@ -42,6 +42,8 @@ const char* kUsage =
     "  --delay LO:HI       delay in samples, integers                      [0:2]\n"
     "  --rates A,B,...     control rates [Hz], one drawn per run           [1000]\n"
     "  --band X            error band [rad] for converged / t_converge     [0.02]\n"
+    "  --wire              feedback and torque in the bus's integer units (the drive sim's\n"
+    "                      encoder and velocity resolution, the int16 torque), as ftsmc-sim --wire\n"
     "  --torque-limit X    actuator saturation [N m] (0: none)             [0]\n"
     "  --duration X        simulated time [s]                              [10]\n"
     "  --scenario NAME     first CSV column                                [mc]\n"
@@ -109,6 +111,7 @@ int main(int argc, char** argv) {
     if (flag == "--no-header") { header = false; continue; }
     if (flag == "--no-progress") { progress = false; continue; }
     if (flag == "--paper-ud-phase") { sc.random_ud_phase = false; continue; }
+    if (flag == "--wire") { sc.base.wire = true; continue; }
     if (i + 1 >= argc) return fail(flag + ": missing value");
     const char* value = argv[++i];
     std::string err;

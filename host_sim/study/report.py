@@ -26,8 +26,9 @@ FIG = os.path.join(DOCS, "study")
 os.makedirs(FIG, exist_ok=True)
 os.makedirs(RAW, exist_ok=True)
 T0 = time.time()
-LAWS = ["ftsmc", "ctc-pd", "bl-smc", "ntsmc"]
-COLORS = {"ftsmc": "C0", "ctc-pd": "C1", "bl-smc": "C2", "ntsmc": "C3"}
+LAWS = ["ftsmc", "ftsmc-dc", "ctc-pd", "bl-smc", "ntsmc"]
+BASELINES = ["ctc-pd", "bl-smc", "ntsmc"]
+COLORS = {"ftsmc": "C0", "ftsmc-dc": "C4", "ctc-pd": "C1", "bl-smc": "C2", "ntsmc": "C3"}
 LIMIT = 50.0      # actuator saturation for every controller [N m]
 BAND = 0.02       # convergence band [rad]
 SEED_TUNE, SEED_EVAL = 1001, 2026
@@ -138,6 +139,11 @@ SWEEP_SCEN = ["--m1", M1, "--m2", M2, "--ud-scale", UD, "--q0-spread", "0.2", "-
 cands = {
     "ftsmc": [["--v", str(V), "--ntsmc-layer", "bumpless", "--eps", str(e), "--layer-dt", str(l)]
               for e in (0.003, 0.01, 0.03, 0.1) for l in (0, 0.004, 0.008)],
+    # The paper's law with delay compensation for one period (the bus) and
+    # the NTSMC phase's own layer: eps x NTSMC layer x layer-dt.
+    "ftsmc-dc": [["--v", str(V), "--ntsmc-layer", "bumpless", "--delay-comp", "1", "--eps", str(e),
+                  "--ntsmc-eps", str(ne), "--layer-dt", str(l)]
+                 for e in (0.03, 0.1) for ne in (0, 0.003, 0.01) for l in (0.004, 0.008)],
     "ctc-pd": [["--law", "ctc-pd", "--ctc-wn", str(w), "--ctc-zeta", "1"]
                for w in (2, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128)],
     "bl-smc": [["--law", "bl-smc", "--bl-k", str(V), "--bl-lambda", str(lam), "--bl-phi", str(phi)]
@@ -163,6 +169,11 @@ scen = {
     "robust": ROBUST,
     "no-delay": ["--m1", M1, "--m2", M2, "--ud-scale", UD, "--q0-spread", "0.2", "--dq0-spread", "0.3",
                  "--delay", "0:0", "--rates", "1000"],
+    # The bus: 1 kHz, exactly one period between feedback and torque, the
+    # wire's integer units (the drive sim's encoder and velocity resolution,
+    # the int16 torque), +-50 % masses.
+    "bus": ["--m1", M1, "--m2", M2, "--ud-scale", UD, "--q0-spread", "0.2", "--dq0-spread", "0.3",
+            "--delay", "1:1", "--rates", "1000", "--wire"],
     "paper": ["--m1", "0.5:0.5", "--m2", "0.8:0.8", "--ud-scale", "1:1", "--paper-ud-phase",
               "--q0-spread", "0", "--dq0-spread", "0", "--delay", "1:1", "--rates", "1000"],
 }
@@ -338,19 +349,39 @@ METRICS = [("succ", "converged runs", "%", True), ("e_tf", "median |e(tf)|", "ra
            ("ea", "median max |e| after tf", "rad", False), ("tcspread", "spread of t_conv (p95 - p5)", "s", False),
            ("peak", "median peak torque", "N m", False), ("sat", "time at the torque limit", "%", False),
            ("rms", "median RMS torque", "N m", False), ("chat", "median chattering", "N m/s", False)]
-wins, losses = [], []
-for sname in ("no-delay", "robust"):
-    for key, label, unit, higher in METRICS:
-        vals = {law: S[(sname, law)][key] for law in LAWS}
-        best = max(vals, key=vals.get) if higher else min(vals, key=vals.get)
-        if best == "ftsmc":
-            runner = (max if higher else min)((v for l, v in vals.items() if l != "ftsmc"))
-            other = [l for l in LAWS if l != "ftsmc" and vals[l] == runner][0]
-            wins.append(f"{label} {g(vals['ftsmc'])} {unit} vs {g(runner)} ({other}) [{sname}]")
-        else:
-            losses.append(f"{label} {g(vals['ftsmc'])} {unit} vs {g(vals[best])} ({best}) [{sname}]")
-w("- **Where the paper's law is the best of the four:** " + ("; ".join(wins) if wins else "nowhere") + ".")
-w("- **Where it is not:** " + ("; ".join(losses) if losses else "nowhere") + ".")
+def verdict(subject, scenarios):
+    wins, losses = [], []
+    laws = [subject] + BASELINES
+    for sname in scenarios:
+        for key, label, unit, higher in METRICS:
+            vals = {law: S[(sname, law)][key] for law in laws}
+            best = max(vals, key=vals.get) if higher else min(vals, key=vals.get)
+            if vals[best] == vals[subject]:
+                runner = (max if higher else min)((v for l, v in vals.items() if l != subject))
+                other = [l for l in laws if l != subject and vals[l] == runner][0]
+                wins.append(f"{label} {g(vals[subject])} {unit} vs {g(runner)} ({other}) [{sname}]")
+            else:
+                losses.append(f"{label} {g(vals[subject])} {unit} vs {g(vals[best])} ({best}) [{sname}]")
+    return wins, losses
+
+
+for subject, name in (("ftsmc", "the paper's law"), ("ftsmc-dc", "the compensated law (ftsmc-dc)")):
+    wins, losses = verdict(subject, ("no-delay", "robust", "bus"))
+    w(f"- **Where {name} is the best against the three baselines:** " + ("; ".join(wins) if wins else "nowhere") + ".")
+    w(f"- **Where it is not:** " + ("; ".join(losses) if losses else "nowhere") + ".")
+# The goal of the compensated law, checked per scenario from the same figures.
+for sname in ("robust", "bus"):
+    d = S[(sname, "ftsmc-dc")]
+    best_ea = min(S[(sname, b)]["ea"] for b in BASELINES)
+    best_peak = min(S[(sname, b)]["peak"] for b in BASELINES + ["ftsmc"])
+    checks = [(d["succ"] >= 99.0, f"converged {d['succ']:.1f} % (goal >= 99 %)"),
+              (d["ea"] <= 2 * best_ea, f"median max |e| after tf {g(d['ea'])} rad (goal <= 2 x the best baseline's {g(best_ea)})"),
+              (d["peak"] <= best_peak, f"median peak torque {g(d['peak'])} N m (goal: the lowest; the others' lowest {g(best_peak)})")]
+    w(f"- **Goal of the compensated law, {sname}:** " + "; ".join(("met: " if ok else "missed: ") + t for ok, t in checks) + ".")
+w("- **Compensation against none, same tuning effort:** " + "; ".join(
+    f"{sname}: converged {S[(sname, 'ftsmc-dc')]['succ']:.1f} % vs {S[(sname, 'ftsmc')]['succ']:.1f} %, median max |e| after tf "
+    f"{g(S[(sname, 'ftsmc-dc')]['ea'])} vs {g(S[(sname, 'ftsmc')]['ea'])} rad"
+    for sname in ("no-delay", "robust", "bus")) + " (ftsmc-dc vs ftsmc).")
 w(f"- **Gain design:** over m1 ∈ [{M1.replace(':', ', ')}] kg, m2 ∈ [{M2.replace(':', ', ')}] kg and "
   f"|u_d| ≤ (0.6, 0.4) N m the design needs v > {g(d_eval['v_bound'], 4)} rad/s²; margin 1.2 gives "
   f"v = {g(V, 4)}. For the paper's masses alone it gives v_bound = {g(d_paper['v_bound'], 4)}, "
@@ -358,7 +389,7 @@ w(f"- **Gain design:** over m1 ∈ [{M1.replace(':', ', ')}] kg, m2 ∈ [{M2.rep
   f"(see section 2).\n")
 
 w("## 1. Controllers, tuning, fairness\n")
-w("All four run in the same loop (`sim::run`, the code of `ftsmc-sim`), against the same true plant")
+w("All five run in the same loop (`sim::run`, the code of `ftsmc-sim`), against the same true plant")
 w("(double, RK4), with the same nominal model M0, C0, G0 (0.3 / 0.5 kg), the same actuator saturation")
 w(f"(±{LIMIT:g} N m per joint at the plant; the torque figures are of the torque the plant receives), the same")
 w("sampling, delay, measurement noise and initial states (run i of every law draws the same plant and")
@@ -368,6 +399,7 @@ w("| law | form | tuned parameters |")
 w("|---|---|---|")
 desc = {
     "ftsmc": "TVSMC (31)/(32) to tf = 5 s, then NTSMC; bumpless NTSMC layer",
+    "ftsmc-dc": "the same law on the state predicted one period ahead (nominal model, the torque already commanded); NTSMC layer of its own",
     "ctc-pd": "u = M0 (qdd_d - 2 ζ ωn dq~ - ωn² q~) + C0 dq + G0",
     "bl-smc": "s = dq~ + λ q~, u = M0 (qdd_d - λ dq~ - k sat(s/φ)) + C0 dq + G0",
     "ntsmc": "(22)/(24) from t = 0, sat(S) = S/(|S| + eps)",
@@ -375,7 +407,7 @@ desc = {
 for law in LAWS:
     w(f"| {law} | {desc[law]} | `{' '.join(tuned[law])}` |")
 w("")
-w(f"**Tuning effort, the same for each:** 12 candidates per law (ftsmc: eps × layer-dt; CTC-PD: ωn, ζ = 1;")
+w(f"**Tuning effort, the same for each:** 12 candidates per law (ftsmc: eps × layer-dt; ftsmc-dc: eps × NTSMC layer × layer-dt; CTC-PD: ωn, ζ = 1;")
 w(f"BL-SMC: λ × φ; NTSMC: K × eps), each scored on {RUNS_TUNE} runs of the distribution of the")
 w(f"robust scenario below (delay 0-2, 500-2000 Hz, noise), seed {SEED_TUNE} (the evaluation uses {SEED_EVAL}).")
 w("Score: the largest share of converged runs, then the smallest median error after tf (to two")
@@ -436,12 +468,14 @@ for m, v, b, c, cb, b0, c0 in margin_rows:
     w(f"| {m:g} | {v:.3g} | {100 * b:.0f} % | {100 * c:.0f} % | {g(100 * cb)} % | {100 * b0:.0f} % | {100 * c0:.0f} % |")
 w("\n![design margin](study/design_margin.png)\n")
 
-w("## 3. The four controllers on the same scenarios\n")
+w("## 3. The five controllers on the same scenarios\n")
 w(f"Scenarios (each law sees the same {RUNS} draws, seed {SEED_EVAL}):")
 w("- **robust**: true masses uniform in ±50 % of nominal, u_d amplitude 0-2 × the paper's with a uniform")
 w("  phase, q0 = paper's ± 0.2 rad, dq0 ± 0.3 rad/s, noise σ_q ∈ [0, 2e-4] rad, σ_dq ∈ [0, 2e-3] rad/s,")
 w("  delay 0-2 samples, rate 500 / 1000 / 2000 Hz.")
 w("- **no-delay**: the same plants and initial states, 1 kHz, no delay, no noise.")
+w("- **bus**: the same plants and initial states, 1 kHz, exactly one period of delay, the wire's integer units")
+w("  (the drive sim's 65536-count encoder and velocity resolution, the int16 torque), no noise.")
 w("- **paper**: the paper's case (0.5 / 0.8 kg, its u_d), 1 kHz, one sample of delay (the bus), one run.\n")
 w(f"Converged: no fault and max |q~| ≤ {BAND} rad over t ∈ (tf, 10 s], tf = 5 s for every law (the baselines")
 w(f"have no tf: the same window judges them). t_conv: the time after which |q~| stays ≤ {BAND} rad.")
@@ -490,6 +524,18 @@ for c in commands:
 w("```\n</details>\n")
 with open(os.path.join(DOCS, "study.md"), "w") as f:
     f.write("\n".join(L) + "\n")
+# The study's headline figures, the one place README and docs quote them from.
+summary = {"scenarios": {sname: {law: {
+    "converged_fraction": round(S[(sname, law)]["succ"] / 100.0, 6),
+    "median_max_e_after_tf": float(f"{S[(sname, law)]['ea']:.6g}"),
+    "median_abs_e_tf": float(f"{S[(sname, law)]['e_tf']:.6g}"),
+    "median_peak_u": float(f"{S[(sname, law)]['peak']:.6g}"),
+    "p95_t_conv_spread": float(f"{S[(sname, law)]['tcspread']:.6g}"),
+    "tuning": " ".join(tuned[law])} for law in LAWS} for sname in ("no-delay", "robust", "bus")},
+    "runs_per_law": RUNS, "seed": SEED_EVAL}
+with open(os.path.join(FIG, "summary.json"), "w") as f:
+    json.dump(summary, f, indent=1, sort_keys=True)
+    f.write("\n")
 json.dump({"tuned": tuned, "design_eval": d_eval, "design_paper": d_paper, "wall_s": wall,
            "cpu_children_s": cpu_children,
            "stats": {f"{k[0]}/{k[1]}": v for k, v in S.items()},
