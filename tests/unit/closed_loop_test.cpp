@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include "closed_loop.hpp"
@@ -164,6 +165,52 @@ TEST(ClosedLoopTest, RunIsDeterministic) {
   run(c, [&](const Sample& s) { a.push_back(static_cast<double>(s.u_cmd_Nm[0])); });
   run(c, [&](const Sample& s) { b.push_back(static_cast<double>(s.u_cmd_Nm[0])); });
   EXPECT_EQ(a, b);
+}
+
+
+// Delay compensation with an exact nominal model and no disturbance: the
+// prediction differs from the plant only by its Taylor-2 remainder (law.hpp,
+// predict(); ~1e-6 rad/s per period here) and float rounding, so the loop
+// with one period of delay and compensation is the no-delay loop one period
+// later. Its e(tf) and max |e| after tf are the no-delay run's to within
+// the float resolution of q near 2 rad: 4 ulp = 1e-6 rad (measured: within
+// 2.1e-7 rad). The same delay without compensation chatters (a period-2
+// oscillation of the switching term: 114 N m per sample measured against
+// 0.24) and its error after tf grows 250-fold (2.1e-4 rad against 8.6e-7):
+// the bounds below (10 N m, 10 x the no-delay bound) fail if compensation
+// does nothing.
+TEST(ClosedLoopTest, DelayCompensationRestoresTheNoDelayLoopWithAnExactModel) {
+  Config c = recommended_config();
+  c.law.nominal = kPaperTrueModel;
+  c.plant.disturbance = false;
+  const Summary s0 = run(c, {});
+  ASSERT_EQ(s0.first_fault, law::Fault::kNone);
+  const double ulp4 = 4 * 2.4e-7;
+  for (uint32_t d : {1u, 2u}) {
+    Config k = c;
+    k.delay_samples = d;
+    k.law.delay_periods = static_cast<int32_t>(d);
+    const Summary sc = run(k, {});
+    ASSERT_EQ(sc.first_fault, law::Fault::kNone) << d;
+    EXPECT_LE(max_abs2(sc.e_tf), max_abs2(s0.e_tf) + ulp4) << d;
+    EXPECT_LE(sc.max_abs_e_after_tf, s0.max_abs_e_after_tf + ulp4) << d;
+    EXPECT_LT(sc.max_du_elsewhere, 2 * s0.max_du_elsewhere + 0.1) << d;
+    k.law.delay_periods = 0;
+    const Summary su = run(k, {});
+    EXPECT_GT(su.max_du_elsewhere, 10.0) << d;
+    EXPECT_GT(su.max_abs_e_after_tf, 10 * (s0.max_abs_e_after_tf + ulp4)) << d;
+  }
+}
+
+// The loop sets the law's prediction period from its rate (one source).
+TEST(ClosedLoopTest, LoopLawTakesThePredictionPeriodFromTheRate) {
+  Config c;
+  c.rate_hz = 500.0;
+  EXPECT_EQ(loop_law(c).period_s, 0.0f);  // no compensation: untouched
+  c.law.delay_periods = 1;
+  EXPECT_EQ(loop_law(c).period_s, 1.0f / 500.0f);
+  std::string flag;
+  EXPECT_EQ(validate_controller(c, flag), "");
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "ftsmc/law.hpp"
+#include "two_link_plant.hpp"
 
 namespace ftsmc::law {
 namespace {
@@ -328,6 +329,9 @@ TEST(LawTest, SameParamsSeesEveryField) {
   EXPECT_TRUE(changed([](Params& q) { q.tau_min_s = 0.02f; }));
   EXPECT_TRUE(changed([](Params& q) { q.max_abs_error_rad = 11.0f; }));
   EXPECT_TRUE(changed([](Params& q) { q.max_abs_velocity_radps = 101.0f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.ntsmc_eps = 1e-3f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.delay_periods = 1; }));
+  EXPECT_TRUE(changed([](Params& q) { q.period_s = 1e-3f; }));
   // Bits, not values: -0 is not +0 (layer_dt_s = -0 would validate too,
   // but it is not the latched set).
   EXPECT_TRUE(changed([](Params& q) { q.layer_dt_s = -0.0f; }));
@@ -420,6 +424,241 @@ TEST(LawTest, SampledLayerShrinksToEpsAtTf) {
   EXPECT_FLOAT_EQ(step(p, s, 0.5f, at(r, {}, {}), r).eps, 0.09f);
   const RefSample rf = ref.sample(p.tf_s);
   EXPECT_FLOAT_EQ(step(p, s, p.tf_s, at(rf, {}, {}), rf).eps, p.eps);
+}
+
+
+// FNV-1a over every field of the Commands of a sweep: three tunings, times
+// in every phase, errors and velocities over their ranges.
+uint64_t fnv(uint64_t h, const void* p, size_t n) {
+  const unsigned char* b = static_cast<const unsigned char*>(p);
+  for (size_t i = 0; i < n; ++i) {
+    h ^= b[i];
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+uint64_t hash_command(uint64_t h, const Command& c) {
+  const float f[] = {c.torque_Nm[0], c.torque_Nm[1], c.s[0], c.s[1], c.sat_s[0], c.sat_s[1],
+                     c.error_rad[0], c.error_rad[1], c.derror_radps[0], c.derror_radps[1], c.tau_s, c.eps};
+  h = fnv(h, f, sizeof f);
+  const uint8_t e[] = {static_cast<uint8_t>(c.phase), static_cast<uint8_t>(c.fault)};
+  return fnv(h, e, sizeof e);
+}
+// u_hist: what the State's torque history holds before every step (the law
+// without compensation must not read it).
+uint64_t sweep_hash(float u_hist) {
+  uint64_t h = 14695981039346656037ull;
+  Params ps[3];
+  ps[1].v = 19.5f;
+  ps[1].ntsmc_layer = NtsmcLayer::kScaledByOneOverN;
+  ps[1].eps = 0.01f;
+  ps[1].layer_dt_s = 0.004f;
+  ps[2].v = 38.5f;
+  ps[2].eps = 0.1f;
+  ps[2].layer_dt_s = 0.008f;
+  ps[2].K = 0.03f;
+  ps[2].n = 4.0f;
+  const PaperReference ref;
+  for (const Params& p : ps) {
+    State s;
+    const Measurement m0{{1.2f, 0.8f}, {0.3f, -0.3f}};
+    if (arm(p, s, m0, ref.sample(0.0f)) != Fault::kNone) return 0;
+    for (int it = 0; it < 1200; ++it) {
+      const float t = static_cast<float>(it) * 0.0071f;  // 0 .. 8.5 s: every phase
+      const RefSample r = ref.sample(t);
+      const float a = static_cast<float>((it * 37) % 101 - 50) / 50.0f;  // -1 .. 1
+      const float b = static_cast<float>((it * 53) % 97 - 48) / 48.0f;
+      const Measurement m{{r.q_rad[0] + 0.3f * a * a * a, r.q_rad[1] - 0.2f * b},
+                          {r.dq_radps[0] + 2.0f * b * b * b, r.dq_radps[1] + 0.7f * a}};
+      s.u_hist_Nm[0] = {u_hist, -u_hist};
+      s.u_hist_Nm[1] = {-u_hist, u_hist};
+      h = hash_command(h, step(p, s, t, m, r));
+    }
+  }
+  return h;
+}
+
+// Without delay compensation (delay_periods = 0, ntsmc_eps = 0) every bit
+// of every Command is what the law computed before it had either option:
+// the constant is this sweep's hash under the implementation that had
+// neither (same inputs, same fields), so any change to the uncompensated
+// path, however small (one ulp of one torque), changes it. The torque
+// history is filled with 0 and with 1e3 N m: never read without a delay.
+TEST(LawTest, WithoutDelayCompensationEveryCommandIsBitIdenticalToTheLawAsPrinted) {
+  constexpr uint64_t kHashOfTheLawWithoutCompensation = 0x04501ce9437f7c4aull;
+  EXPECT_EQ(sweep_hash(0.0f), kHashOfTheLawWithoutCompensation);
+  EXPECT_EQ(sweep_hash(1e3f), kHashOfTheLawWithoutCompensation);
+}
+
+TEST(LawTest, LoopStepRecordsTheTorqueItReturnsAndTheConstStepDoesNot) {
+  Params p;
+  p.delay_periods = 2;
+  p.period_s = 1e-3f;
+  State s = armed(p);
+  const PaperReference ref;
+  const RefSample r = ref.sample(0.0f);
+  const Command c1 = step(p, s, 0.0f, paper_initial(), r);
+  ASSERT_EQ(c1.fault, Fault::kNone);
+  EXPECT_EQ(s.u_hist_Nm[1][0], c1.torque_Nm[0]);
+  EXPECT_EQ(s.u_hist_Nm[0][0], 0.0f);
+  const Command c2 = step(p, s, 1e-3f, paper_initial(), ref.sample(1e-3f));
+  EXPECT_EQ(s.u_hist_Nm[0][1], c1.torque_Nm[1]);
+  EXPECT_EQ(s.u_hist_Nm[1][1], c2.torque_Nm[1]);
+  const State before = s;
+  const State& cs = s;
+  (void)step(p, cs, 2e-3f, paper_initial(), ref.sample(2e-3f));
+  EXPECT_EQ(s.u_hist_Nm[1][0], before.u_hist_Nm[1][0]);
+  // A fault records zero torque (what the loop sends then).
+  Measurement bad = paper_initial();
+  bad.q_rad[0] = kNaN;
+  EXPECT_EQ(step(p, s, 3e-3f, bad, ref.sample(3e-3f)).fault, Fault::kNonFiniteMeasurement);
+  EXPECT_EQ(s.u_hist_Nm[1][0], 0.0f);
+  EXPECT_EQ(s.u_hist_Nm[1][1], 0.0f);
+}
+
+// predict() against the true plant (host_sim/plant: double, RK4 with 100
+// sub-steps per period, so its own error is ~1e-15) over one and two
+// periods at 1 kHz, with the torque held as the drive holds it.
+//
+// Bounds, per component, from the scheme (law.hpp, predict()):
+//  - exact model (nominal = true, no u_d): only the Taylor-2 remainder,
+//    h^2/2 J in dq and h^3/6 J in q per period, J = max |dqdd/dt| over the
+//    interval, taken as 1.5 x the largest secant slope of the plant's qdd
+//    over its 10 sub-intervals (the jerk varies by far less than half its
+//    size within 1 ms: the arm's fastest dynamics are ~0.1 s), plus float
+//    rounding: 4 ulp of |q| (<= 2.4e-7 rad at 2 rad) and of |dq|.
+//  - mismatched model (true masses 0.5/0.8 kg, nominal 0.3/0.5): the error
+//    is then dominated by the model, h |qdd - qdd0| in dq and h^2/2 |qdd -
+//    qdd0| in q for one period, with qdd - qdd0 from the two plants at the
+//    start; what is left must be within the remainders of both models.
+// Both sides are checked: the error stays inside the bound, and for the
+// mismatched case it is the model's (so a predictor that ignored the torque
+// or the model would miss it by far more than the bound).
+TEST(LawTest, PredictionMatchesTheTruePlantOverOneAndTwoPeriods) {
+  using plant::TwoLinkPlant;
+  const double h = 1e-3;
+  const double ulp_q = 4 * 2.4e-7, ulp_dq = 4 * 1.2e-6;  // |dq| < 10 rad/s here
+  int cases = 0;
+  for (bool exact : {true, false}) {
+    Params p;
+    p.delay_periods = 1;
+    p.period_s = 1e-3f;
+    p.nominal = exact ? kPaperTrueModel : kPaperNominalModel;
+    TwoLinkPlant::Params tp = TwoLinkPlant::Params::from(kPaperTrueModel, false);
+    tp.substeps = 100;
+    TwoLinkPlant::Params np = TwoLinkPlant::Params::from(p.nominal, false);
+    np.substeps = 100;
+    for (int periods : {1, 2}) {
+      p.delay_periods = periods;
+      for (int k = 0; k < 12; ++k) {
+        const float a = static_cast<float>(k) * 0.55f;
+        const Measurement m{{0.3f + 0.9f * std::sin(a), -0.4f + 1.1f * std::cos(1.3f * a)},
+                            {2.0f * std::cos(0.7f * a), -3.0f * std::sin(a)}};
+        const Vec2 u0{8.0f * std::cos(a), -3.0f + std::sin(2.0f * a)};
+        const Vec2 u1{u0[0] + 1.5f, u0[1] - 0.5f};
+        State s = armed(p, m);
+        s.u_hist_Nm[0] = periods == 2 ? u0 : Vec2{};
+        s.u_hist_Nm[1] = periods == 2 ? u1 : u0;
+        const Measurement x = predict(p, s, m);
+        // The two plants over the same periods, with the jerk estimate.
+        TwoLinkPlant::State x0;
+        x0.q_rad = {m.q_rad[0], m.q_rad[1]};
+        x0.dq_radps = {m.dq_radps[0], m.dq_radps[1]};
+        TwoLinkPlant tru(tp, x0), nom(np, x0);
+        double J = 0;
+        for (int j = 0; j < periods; ++j) {
+          const Vec2 u = periods == 2 && j == 0 ? u0 : (periods == 2 ? u1 : u0);
+          const plant::Vec2d ud{u[0], u[1]};
+          for (TwoLinkPlant* pl : {&tru, &nom}) {
+            for (int sub = 0; sub < 10; ++sub) {
+              const auto st = pl->state();
+              const auto qa = pl->acceleration(st.t_s, st.q_rad, st.dq_radps, ud);
+              pl->step(h / 10, ud);
+              const auto sn = pl->state();
+              const auto qb = pl->acceleration(sn.t_s, sn.q_rad, sn.dq_radps, ud);
+              for (int i = 0; i < 2; ++i) J = std::max(J, 1.5 * std::fabs(qb[i] - qa[i]) / (h / 10));
+            }
+          }
+        }
+        const double P = periods;
+        // Remainders over P periods: each period's adds, and an earlier
+        // period's dq error moves q by h per later period.
+        const double rem_dq = P * h * h / 2 * J;
+        const double rem_q = P * h * h * h / 6 * J + (P - 1) * h * (h * h / 2 * J);
+        double model_dq = 0;
+        for (int i = 0; i < 2; ++i) {
+          const double eq = static_cast<double>(x.q_rad[i]) - tru.state().q_rad[i];
+          const double edq = static_cast<double>(x.dq_radps[i]) - tru.state().dq_radps[i];
+          if (exact) {
+            EXPECT_LE(std::fabs(eq), rem_q + P * ulp_q) << k << " joint " << i;
+            EXPECT_LE(std::fabs(edq), rem_dq + P * ulp_dq) << k << " joint " << i;
+          } else {
+            // The model's part: the nominal plant's state against the true one.
+            const double mq = nom.state().q_rad[i] - tru.state().q_rad[i];
+            const double mdq = nom.state().dq_radps[i] - tru.state().dq_radps[i];
+            EXPECT_LE(std::fabs(eq - mq), rem_q + P * ulp_q) << k << " joint " << i;
+            EXPECT_LE(std::fabs(edq - mdq), rem_dq + P * ulp_dq) << k << " joint " << i;
+            model_dq = std::max(model_dq, std::fabs(mdq));
+          }
+          ++cases;
+        }
+        // ... and that part is what the error is made of: far above the bound.
+        if (!exact) EXPECT_GT(model_dq, 10 * (rem_dq + P * ulp_dq)) << k;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 96);
+}
+
+TEST(LawTest, PredictedStateBeyondTheLimitsIsItsOwnFault) {
+  Params p;
+  p.delay_periods = 2;
+  p.period_s = 0.1f;
+  State s = armed(p);
+  const PaperReference ref;
+  // Inside the limits as measured; 0.2 s at 99 rad/s is far beyond |q~| <= 10.
+  const Measurement m{paper_initial().q_rad, {99.0f, 0.0f}};
+  s.u_hist_Nm[0] = s.u_hist_Nm[1] = Vec2{};
+  const Command c = step(p, s, 0.5f, m, ref.sample(0.5f));
+  EXPECT_EQ(c.fault, Fault::kPredictedStateOutOfRange);
+  EXPECT_EQ(c.phase, Phase::kTvsmcReaching);
+  expect_zero_torque(c);
+  EXPECT_STRNE(to_string(Fault::kPredictedStateOutOfRange), "unknown");
+}
+
+// The NTSMC phase's own layer: eps up to T, then linearly to n ntsmc_eps at
+// tf (bumpless: the saturations agree across tf as with eps / n), ntsmc_eps
+// after; the TVSMC layer is no longer tied to the NTSMC one.
+TEST(LawTest, NtsmcLayerOfItsOwnKeepsTheTransferBumpless) {
+  Params p;
+  p.eps = 0.1f;
+  p.ntsmc_eps = 2e-3f;
+  p.ntsmc_layer = NtsmcLayer::kScaledByOneOverN;
+  const State s = armed(p);
+  const PaperReference ref;
+  const auto eps_at = [&](float t) {
+    const RefSample r = ref.sample(t);
+    return step(p, s, t, at(r, {}, {}), r).eps;
+  };
+  EXPECT_EQ(eps_at(0.5f), 0.1f);
+  EXPECT_NEAR(eps_at(p.T_s + 1e-3f), 0.1f, 1e-4f);
+  EXPECT_NEAR(eps_at(3.0f), 0.5f * (0.1f + 3.0f * 2e-3f), 1e-6f);
+  EXPECT_NEAR(eps_at(p.tf_s), 3.0f * 2e-3f, 1e-6f);
+  EXPECT_EQ(eps_at(p.tf_s + 1e-3f), 2e-3f);
+  // Saturation across tf, as in BumplessLayerMatchesSaturationAcrossTf.
+  const Vec2 e{2e-4f, -1e-4f};
+  const RefSample r0 = ref.sample(p.tf_s);
+  const Command before = step(p, s, p.tf_s, at(r0, e, {}), r0);
+  const float t1 = p.tf_s + 1e-6f;
+  const RefSample r1 = ref.sample(t1);
+  const Command after = step(p, s, t1, at(r1, e, {}), r1);
+  ASSERT_EQ(after.phase, Phase::kNtsmc);
+  // S1 = n (q~ - q~^2/2 + ...) against S2 = q~: a relative 1e-4 apart
+  // at q~ = 2e-4, so the saturations agree to ~1e-5; 1e-3 as in the test
+  // of eps / n. With the TVSMC layer ending at ntsmc_eps instead (the
+  // paper's equal layers) they differ by 0.14.
+  EXPECT_NEAR(before.sat_s[0], after.sat_s[0], 1e-3f);
+  EXPECT_NEAR(before.sat_s[1], after.sat_s[1], 1e-3f);
 }
 
 }  // namespace

@@ -65,6 +65,18 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
       {"layer dt < 0", [](Params& p) { p.layer_dt_s = -1e-3f; }, ParamStatus::kLayerDtInvalid},
       {"ntsmc layer 7", [](Params& p) { p.ntsmc_layer = static_cast<NtsmcLayer>(7); },
        ParamStatus::kNtsmcLayerInvalid},
+      {"delay 3 periods", [](Params& p) { p.delay_periods = 3; p.period_s = 1e-3f; },
+       ParamStatus::kDelayPeriodsInvalid},
+      {"delay -1 periods", [](Params& p) { p.delay_periods = -1; }, ParamStatus::kDelayPeriodsInvalid},
+      {"delay without a period", [](Params& p) { p.delay_periods = 1; }, ParamStatus::kPeriodInvalid},
+      {"period NaN", [](Params& p) { p.delay_periods = 1; p.period_s = kNaN; }, ParamStatus::kPeriodInvalid},
+      {"period NaN, no delay", [](Params& p) { p.period_s = kNaN; }, ParamStatus::kPeriodInvalid},
+      {"period < 0", [](Params& p) { p.delay_periods = 2; p.period_s = -1e-3f; }, ParamStatus::kPeriodInvalid},
+      {"period 0.2 s", [](Params& p) { p.delay_periods = 1; p.period_s = 0.2f; }, ParamStatus::kPeriodInvalid},
+      {"ntsmc eps NaN", [](Params& p) { p.ntsmc_eps = kNaN; }, ParamStatus::kNtsmcEpsInvalid},
+      {"ntsmc eps Inf", [](Params& p) { p.ntsmc_eps = std::numeric_limits<float>::infinity(); },
+       ParamStatus::kNtsmcEpsInvalid},
+      {"ntsmc eps < 0", [](Params& p) { p.ntsmc_eps = -1e-3f; }, ParamStatus::kNtsmcEpsInvalid},
   };
   std::set<ParamStatus> seen;
   for (const Case& c : cases) {
@@ -74,12 +86,24 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
     seen.insert(validate(p));
   }
   // Every non-ok code is reachable from some spoiled parameter.
-  EXPECT_EQ(seen.size(), 18u);
+  EXPECT_EQ(seen.size(), 21u);
+}
+
+TEST(ValidateTest, DelayCompensationAndTheNtsmcLayerAcceptTheirWholeRange) {
+  for (int32_t d = 0; d <= kMaxDelayPeriods; ++d) {
+    for (float period : {1e-4f, 1e-3f, kMaxPeriod_s}) {
+      Params p = kPaperParams;
+      p.delay_periods = d;
+      p.period_s = period;
+      p.ntsmc_eps = 1e-3f;
+      EXPECT_EQ(validate(p), ParamStatus::kOk) << d << " " << period;
+    }
+  }
 }
 
 TEST(ValidateTest, ThePaperParametersAreValidAndEveryStatusHasAText) {
   EXPECT_EQ(validate(kPaperParams), ParamStatus::kOk);
-  for (int i = 0; i <= 18; ++i) {
+  for (int i = 0; i <= 21; ++i) {
     const char* t = to_string(static_cast<ParamStatus>(i));
     ASSERT_NE(t, nullptr);
     EXPECT_STRNE(t, "unknown") << i;
