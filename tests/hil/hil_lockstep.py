@@ -41,7 +41,11 @@ def main():
     for tag, claw, slaw, extra in (("paper", ["--paper-params"], [], []),
                                    ("v20", ["--paper-params", "--v", "20"], ["--v", "20"], []),
                                    ("bus", [], BUS_TUNING, []),
-                                   ("bus-spin", [], BUS_TUNING, spin)):
+                                   ("bus-spin", [], BUS_TUNING, spin),
+                                   # Delay compensation for the bus's one period: the
+                                   # controller's prediction (period from its --rate-hz) is
+                                   # ftsmc-sim's (period from its rate), bit for bit.
+                                   ("bus-dc", ["--delay-comp", "1"], BUS_TUNING + ["--delay-comp", "1"], [])):
         scenario(bin_dir, out, ifname, tag, claw, slaw, extra)
 
 

@@ -448,7 +448,8 @@ def cmd_trace(args):
                     n += 1
                     funcs[cur][sym] += 1
     names = ["empty_bracket", "tvsmc_reaching (t=0.5 s)", "tvsmc (t=3 s)", "ntsmc (t=7 s)",
-             "PaperReference::sample"]
+             "PaperReference::sample"] + [
+                 "%s, delay comp %d" % (ph, d) for d in (1, 2) for ph in ("tvsmc_reaching", "tvsmc", "ntsmc")]
     print(out.strip())
     print("\ninstructions between the markers (QEMU -singlestep exec trace):")
     empty = counts.get(0, 0)
@@ -457,8 +458,8 @@ def cmd_trace(args):
         print("  %-26s %6d  (net of bracket %d: %d)   %s" %
               (names[i] if i < len(names) else str(i), counts[i], empty, counts[i] - empty, top))
     bad = [s for s in ("__errno", "malloc", "_malloc_r", "_sbrk", "__cxa_pure_virtual") if executed[s]]
-    if len(counts) < 5:
-        print("FAIL: expected 5 marker brackets, found %d" % len(counts))
+    if len(counts) < 11:
+        print("FAIL: expected 11 marker brackets, found %d" % len(counts))
         return 1
     # One parseable line per phase: "step <phase> <instructions>", net of the bracket.
     print("\nnet instructions, one synthetic call (key phase instructions):")
@@ -466,6 +467,13 @@ def cmd_trace(args):
     for i, key in ((1, "tvsmc_alpha"), (2, "tvsmc"), (3, "ntsmc")):
         steps[key] = counts[i] - empty
         print("step %s %d" % (key, steps[key]))
+    # With delay compensation for 1 and 2 periods: a figure, printed as
+    # "step_dc <phase>_dc<periods> <instructions>". It exceeds
+    # step_insns_max (docs/mcu.md), so the budget below covers the law
+    # without compensation only.
+    for d in (1, 2):
+        for j, key in enumerate(("tvsmc_alpha", "tvsmc", "ntsmc")):
+            print("step_dc %s_dc%d %d" % (key, d, counts[5 + 3 * (d - 1) + j] - empty))
     print("reference %d" % (counts[4] - empty))
     fails = ["executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad)] if bad else []
     if not bad:

@@ -121,6 +121,32 @@ int main() {
     line("synthetic_reference_ticks", ticks_between(a, b));
   }
 
+  // The same three calls with delay compensation for one and for two
+  // periods (the predictor's cost: one nominal-model evaluation and a 2x2
+  // solve per period, no extra sin_cos), the torque history that of a
+  // running loop: the paper's torque near the initial state.
+  for (int32_t d = 1; d <= law::kMaxDelayPeriods; ++d) {
+    law::Params pd = p;
+    pd.delay_periods = d;
+    pd.period_s = 1e-3f;
+    law::State sd;
+    if (law::arm(pd, sd, {x0.q_rad, x0.dq_radps}, ref.sample(0.0f)) != law::Fault::kNone) return 1;
+    sd.u_hist_Nm[0] = Vec2{-8.4f, -6.8f};
+    sd.u_hist_Nm[1] = Vec2{-8.3f, -6.7f};
+    for (int i = 0; i < 3; ++i) {
+      const RefSample r = ref.sample(times[i]);
+      const law::Measurement m{r.q_rad + Vec2{0.01f, -0.01f}, r.dq_radps + Vec2{0.02f, -0.02f}};
+      const law::State keep = sd;  // the same history for every phase
+      const uint32_t id = static_cast<uint32_t>(5 + 3 * (d - 1) + i);
+      ftsmc_bench_begin(id);
+      const law::Command c = law::step(pd, sd, times[i], m, r);
+      ftsmc_bench_end(id);
+      sd = keep;
+      g_sink = c.torque_Nm[0];
+      if (c.fault != law::Fault::kNone) return 2;
+    }
+  }
+
 #if FTSMC_BENCH_FULL_RUN
   // The closed-loop scenario (as scenario.cpp, bounded-v case: the printed
   // v = 5 faults at 2.5 s and would leave the NTSMC phase unmeasured),
