@@ -305,20 +305,6 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   return Fault::kNone;
 }
 
-namespace {
-
-// The reference extrapolated by h (the law's time step of the prediction).
-RefSample ahead(const RefSample& r, float h) {
-  RefSample a = r;
-  for (int i = 0; i < 2; ++i) {
-    a.q_rad[i] = r.q_rad[i] + h * r.dq_radps[i] + 0.5f * h * h * r.ddq_radps2[i];
-    a.dq_radps[i] = r.dq_radps[i] + h * r.ddq_radps2[i];
-  }
-  return a;
-}
-
-}  // namespace
-
 Command step(const Params& p, const State& s, float t_s_measured, const Measurement& m,
              const RefSample& ref_measured) {
   Vec2 e = m.q_rad - ref_measured.q_rad;
@@ -345,15 +331,18 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
   Vec2 q = m.q_rad;
   Vec2 dq = m.dq_radps;
   float t_s = t_s_measured;
-  RefSample ref = ref_measured;
+  const Vec2& ddq_d = ref_measured.ddq_radps2;  // the same at t + h (ahead())
   if (p.delay_periods > 0) {
     predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
                      p.period_s, q, dq, t1, t2);
     const float h = static_cast<float>(p.delay_periods) * p.period_s;
     t_s = t_s_measured + h;
-    ref = ahead(ref_measured, h);
-    e = q - ref.q_rad;
-    de = dq - ref.dq_radps;
+    for (int i = 0; i < 2; ++i) {
+      // ahead(): q_d + h dq_d + h^2/2 qdd_d, dq_d + h qdd_d (no RefSample
+      // copy in this frame: the control cycle's stack budget includes it).
+      e[i] = q[i] - (ref_measured.q_rad[i] + h * ref_measured.dq_radps[i] + 0.5f * h * h * ddq_d[i]);
+      de[i] = dq[i] - (ref_measured.dq_radps[i] + h * ddq_d[i]);
+    }
     // The comparisons are false for NaN: test the good case.
     if (!(abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
           abs_f(dq[0]) <= p.max_abs_velocity_radps && abs_f(dq[1]) <= p.max_abs_velocity_radps &&
@@ -382,7 +371,7 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
       // |q~| <= max_abs_error_rad <= 20, so e^{-q~} <= 4.9e8: finite.
       const float exp_neg = exp_f(-e[i]);
       sv[i] = de[i] * tf_minus_t + p.n * (1.0f - exp_neg) + a[i];
-      accel[i] = ref.ddq_radps2[i] + (de[i] * (1.0f - p.n * exp_neg) - ad[i]) * inv_tau;
+      accel[i] = ddq_d[i] + (de[i] * (1.0f - p.n * exp_neg) - ad[i]) * inv_tau;
     }
     // The TVSMC layer: eps, or with its own NTSMC layer moving from eps at
     // T to the matching layer at tf; never below the sampling-aware floor.
@@ -405,7 +394,7 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
       const float a_2mb = a > 0.0f ? pow_ratio(a, s.two_minus_beta) : 0.0f;
       const float a_b = a > 0.0f ? (a * a) / a_2mb : 0.0f;
       sv[i] = e[i] + p.K * a_b * sg;
-      accel[i] = ref.ddq_radps2[i] - sg * a_2mb * s.inv_k_beta;
+      accel[i] = ddq_d[i] - sg * a_2mb * s.inv_k_beta;
     }
     eps = s.ntsmc_eps;
   }
