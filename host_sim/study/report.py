@@ -378,6 +378,12 @@ for sname in ("robust", "bus"):
               (d["ea"] <= 2 * best_ea, f"median max |e| after tf {g(d['ea'])} rad (goal <= 2 x the best baseline's {g(best_ea)})"),
               (d["peak"] <= best_peak, f"median peak torque {g(d['peak'])} N m (goal: the lowest; the others' lowest {g(best_peak)})")]
     w(f"- **Goal of the compensated law, {sname}:** " + "; ".join(("met: " if ok else "missed: ") + t for ok, t in checks) + ".")
+w("- **Why the compensation loses:** the prediction uses the nominal model, 40 % lighter than the")
+w("  paper's arm and up to ±50 % off here, so its error is h (M⁻¹ - M0⁻¹) u: proportional to the very")
+w("  torque it compensates, and fed back through the switching term. It restores the no-delay loop only")
+w("  when M0 is the plant (unit test `ClosedLoopTest.DelayCompensationRestoresTheNoDelayLoopWithAnExactModel`;")
+w("  the runs that show the mechanism are in docs/paper-reproduction.md, section 4). The product's defaults")
+w("  therefore stay uncompensated.")
 w("- **Compensation against none, same tuning effort:** " + "; ".join(
     f"{sname}: converged {S[(sname, 'ftsmc-dc')]['succ']:.1f} % vs {S[(sname, 'ftsmc')]['succ']:.1f} %, median max |e| after tf "
     f"{g(S[(sname, 'ftsmc-dc')]['ea'])} vs {g(S[(sname, 'ftsmc')]['ea'])} rad"
