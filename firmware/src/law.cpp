@@ -194,28 +194,38 @@ inline SinCos rotate(const SinCos& a, float d) {
   return {a.sin * cd + a.cos * sd, a.cos * cd - a.sin * sd};
 }
 
-// predict()'s integration, in place on (q, dq) and their angles' sines and
-// cosines (t1, t2). Out of line: its DynamicsTerms live in this frame, not
-// in step()'s.
+// A state predicted in place: angles, velocities and the angles' sines and
+// cosines.
+struct Predicted {
+  Vec2 q;
+  Vec2 dq;
+  SinCos t1;
+  SinCos t2;
+};
+
+// predict()'s integration, in place on x. Out of line, with x by one
+// pointer: its DynamicsTerms live in this frame, not in step()'s, and the
+// call passes no argument on the stack (the control cycle's stack budget,
+// 512 B, includes step()'s frame).
 __attribute__((noinline)) void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
-                                                float h, Vec2& q, Vec2& dq, SinCos& t1, SinCos& t2) {
+                                                float h, Predicted& x) {
   const float half_h2 = 0.5f * h * h;
   for (int32_t j = 0; j < periods; ++j) {
-    const DynamicsTerms d = dynamics_trig(k, t1, t2, dq);
+    const DynamicsTerms d = dynamics_trig(k, x.t1, x.t2, x.dq);
     const float r0 = u_Nm[j][0] - d.Cdq[0] - d.G[0];
     const float r1 = u_Nm[j][1] - d.Cdq[1] - d.G[1];
     // M0 is symmetric positive definite: det > 0 for valid masses and lengths.
     const float inv_det = 1.0f / (d.M.a00 * d.M.a11 - d.M.a01 * d.M.a10);
     const float qdd0 = (d.M.a11 * r0 - d.M.a01 * r1) * inv_det;
     const float qdd1 = (d.M.a00 * r1 - d.M.a10 * r0) * inv_det;
-    const float dl0 = h * dq[0] + half_h2 * qdd0;
-    const float dl1 = h * dq[1] + half_h2 * qdd1;
-    q[0] += dl0;
-    q[1] += dl1;
-    dq[0] += h * qdd0;
-    dq[1] += h * qdd1;
-    t1 = rotate(t1, dl0);
-    t2 = rotate(t2, dl1);
+    const float dl0 = h * x.dq[0] + half_h2 * qdd0;
+    const float dl1 = h * x.dq[1] + half_h2 * qdd1;
+    x.q[0] += dl0;
+    x.q[1] += dl1;
+    x.dq[0] += h * qdd0;
+    x.dq[1] += h * qdd1;
+    x.t1 = rotate(x.t1, dl0);
+    x.t2 = rotate(x.t2, dl1);
   }
 }
 
@@ -232,13 +242,14 @@ __attribute__((noinline)) Vec2 nominal_torque(const NominalConstants& k, const V
 }
 
 Measurement predict(const Params& p, const State& s, const Measurement& m) {
-  Measurement x = m;
-  if (p.delay_periods <= 0) return x;
-  SinCos t1 = sin_cos(m.q_rad[0]);
-  SinCos t2 = sin_cos(m.q_rad[1]);
+  Measurement out = m;
+  if (p.delay_periods <= 0) return out;
+  Predicted x{m.q_rad, m.dq_radps, sin_cos(m.q_rad[0]), sin_cos(m.q_rad[1])};
   const int32_t d = p.delay_periods < kMaxDelayPeriods ? p.delay_periods : kMaxDelayPeriods;
-  predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x.q_rad, x.dq_radps, t1, t2);
-  return x;
+  predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x);
+  out.q_rad = x.q;
+  out.dq_radps = x.dq;
+  return out;
 }
 
 bool same_params(const Params& a, const Params& b) {
@@ -305,8 +316,12 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   return Fault::kNone;
 }
 
-Command step(const Params& p, const State& s, float t_s_measured, const Measurement& m,
-             const RefSample& ref_measured) {
+namespace {
+// Both step() overloads: inlined into each, so the recording one is not a
+// wrapper frame around the other (the control cycle calls it; its stack
+// budget, 512 B, includes step()'s frame and its deepest callee).
+__attribute__((always_inline)) inline Command step_body(const Params& p, const State& s, float t_s_measured,
+                                                        const Measurement& m, const RefSample& ref_measured) {
   Vec2 e = m.q_rad - ref_measured.q_rad;
   Vec2 de = m.dq_radps - ref_measured.dq_radps;
   // Every fault condition of classify() in one pass, on the external inputs
@@ -326,26 +341,23 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
   }
   // The state, reference and time the torque is computed for: the measured
   // ones, or with delay compensation those at t + delay (predict()).
-  SinCos t1 = sin_cos(m.q_rad[0]);
-  SinCos t2 = sin_cos(m.q_rad[1]);
-  Vec2 q = m.q_rad;
-  Vec2 dq = m.dq_radps;
+  Predicted x{m.q_rad, m.dq_radps, sin_cos(m.q_rad[0]), sin_cos(m.q_rad[1])};
   float t_s = t_s_measured;
   const Vec2& ddq_d = ref_measured.ddq_radps2;  // the same at t + h (ahead())
   if (p.delay_periods > 0) {
     predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
-                     p.period_s, q, dq, t1, t2);
+                     p.period_s, x);
     const float h = static_cast<float>(p.delay_periods) * p.period_s;
     t_s = t_s_measured + h;
     for (int i = 0; i < 2; ++i) {
       // ahead(): q_d + h dq_d + h^2/2 qdd_d, dq_d + h qdd_d (no RefSample
       // copy in this frame: the control cycle's stack budget includes it).
-      e[i] = q[i] - (ref_measured.q_rad[i] + h * ref_measured.dq_radps[i] + 0.5f * h * h * ddq_d[i]);
-      de[i] = dq[i] - (ref_measured.dq_radps[i] + h * ddq_d[i]);
+      e[i] = x.q[i] - (ref_measured.q_rad[i] + h * ref_measured.dq_radps[i] + 0.5f * h * h * ddq_d[i]);
+      de[i] = x.dq[i] - (ref_measured.dq_radps[i] + h * ddq_d[i]);
     }
     // The comparisons are false for NaN: test the good case.
     if (!(abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
-          abs_f(dq[0]) <= p.max_abs_velocity_radps && abs_f(dq[1]) <= p.max_abs_velocity_radps &&
+          abs_f(x.dq[0]) <= p.max_abs_velocity_radps && abs_f(x.dq[1]) <= p.max_abs_velocity_radps &&
           finite_abs(de[0]) && finite_abs(de[1]))) {
       return fault_command(p, t_s_measured, Fault::kPredictedStateOutOfRange);
     }
@@ -400,7 +412,7 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
   }
   const Vec2 sat_s = sat(sv, eps);
   // M0 (accel - v sat(S)) + C0 dq + G0.
-  const Vec2 torque = nominal_torque_trig(s.nominal, t1, t2, dq, accel - sat_s * p.v);
+  const Vec2 torque = nominal_torque_trig(s.nominal, x.t1, x.t2, x.dq, accel - sat_s * p.v);
   // Built in the caller's slot (a prvalue: no copy, no memset of a
   // default-constructed Command).
   if (!is_finite(torque) || !is_finite(sv)) {
@@ -409,8 +421,14 @@ Command step(const Params& p, const State& s, float t_s_measured, const Measurem
   return Command{torque, sv, sat_s, e, de, tau_s, eps, phase, Fault::kNone};
 }
 
+}  // namespace
+
+Command step(const Params& p, const State& s, float t_s, const Measurement& m, const RefSample& ref) {
+  return step_body(p, s, t_s, m, ref);
+}
+
 Command step(const Params& p, State& s, float t_s, const Measurement& m, const RefSample& ref) {
-  const Command c = step(p, static_cast<const State&>(s), t_s, m, ref);
+  Command c = step_body(p, s, t_s, m, ref);
   s.u_hist_Nm[0] = s.u_hist_Nm[1];
   s.u_hist_Nm[1] = c.torque_Nm;
   return c;
