@@ -90,7 +90,7 @@ Fault check_inputs(const Params& p, const Measurement& m, const RefSample& ref, 
 
 // step()'s fault checks in their documented order: the first that fails,
 // or kNone. Only reached when the fast test in step() fails.
-Fault classify(const Params& p, const State& s, float t_s, const Measurement& m,
+__attribute__((always_inline)) inline Fault classify(const Params& p, const State& s, float t_s, const Measurement& m,
                const RefSample& ref) {
   if (!s.armed) return validate(p) != ParamStatus::kOk ? Fault::kInvalidParams : Fault::kNotArmed;
   if (!same_params(p, s.params)) {
