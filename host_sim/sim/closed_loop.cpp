@@ -87,6 +87,12 @@ P with_law_model(P p, const Config& c) {
 }
 }  // namespace
 
+law::Params loop_law(const Config& c) {
+  law::Params p = c.law;
+  if (p.delay_periods > 0) p.period_s = 1.0f / static_cast<float>(c.rate_hz);
+  return p;
+}
+
 baselines::CtcPdParams ctc_params(const Config& c) { return with_law_model(c.ctc, c); }
 
 baselines::BlSmcParams bl_params(const Config& c) { return with_law_model(c.bl, c); }
@@ -115,7 +121,7 @@ std::string validate_controller(const Config& c, std::string& flag) {
   flag.clear();
   // The law's parameters carry the shared nominal model and limits (and
   // NTSMC's gains): they must be valid whichever controller runs.
-  const law::ParamStatus st = law::validate(c.law);
+  const law::ParamStatus st = law::validate(loop_law(c));
   if (st != law::ParamStatus::kOk) {
     flag = cli::flag_for(st);
     return law::to_string(st);
@@ -160,7 +166,10 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   // checks a transport, and this loop has none (the law still checks the
   // speed and error limits itself); the torque limit is the drives' clamp
   // below (actuate), after the wire, as on the bus.
-  task::Cycle cycle(c.law);
+  // The law with the loop's period (the delay compensation's); Cycle keeps a
+  // reference to it.
+  const law::Params lp = loop_law(c);
+  task::Cycle cycle(lp);
   {
     task::CycleLimits lim;
     lim.feedback.max_abs_velocity_radps = std::numeric_limits<float>::max();
@@ -322,12 +331,19 @@ std::string controller_json(const Config& c) {
 std::string summary_json(const Config& c, const Summary& s) {
   char buf[4096];
   const auto& p = c.law;
+  // The NTSMC layer and the delay compensation only when set, so that the
+  // summaries of the law without them keep their bytes.
+  char extra[96] = "";
+  if (p.ntsmc_eps > 0.0f || p.delay_periods > 0) {
+    std::snprintf(extra, sizeof extra, ", \"ntsmc_eps\": %.9g, \"delay_comp\": %d",
+                  static_cast<double>(p.ntsmc_eps), p.delay_periods);
+  }
   std::snprintf(
       buf, sizeof buf,
       "{\n"
       "  \"params\": {\"n\": %.9g, \"T\": %.9g, \"tf\": %.9g, \"beta_p1\": %d, \"beta_p2\": %d, "
       "\"K\": %.9g, \"eps\": %.9g, \"v\": %.9g, \"tau_min\": %.9g, \"layer_dt\": %.9g, "
-      "\"ntsmc_layer\": \"%s\"},\n"
+      "\"ntsmc_layer\": \"%s\"%s},\n"
       "  \"rate_hz\": %.9g, \"delay_samples\": %u, \"duration_s\": %.9g, \"wire\": %s, "
       "\"encoder_cpr\": %u,\n"
       "  \"samples\": %u,\n"
@@ -343,7 +359,7 @@ std::string summary_json(const Config& c, const Summary& s) {
       p.beta_p1, p.beta_p2, static_cast<double>(p.K), static_cast<double>(p.eps),
       static_cast<double>(p.v), static_cast<double>(p.tau_min_s),
       static_cast<double>(p.layer_dt_s),
-      p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", c.rate_hz, c.delay_samples,
+      p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper", extra, c.rate_hz, c.delay_samples,
       c.duration_s, c.wire ? "true" : "false", c.encoder_cpr, s.samples,
       controller_json(c).c_str(), tracking_json(s).c_str(), s.max_minv_d[0], s.max_minv_d[1], s.max_minv_d_after_T[0],
       s.max_minv_d_after_T[1], s.sliding_bound_ok ? "true" : "false",

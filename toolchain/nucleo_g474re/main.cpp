@@ -51,6 +51,20 @@ ftsmc::ControlConfig make_config() {
 
 extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
 
+// Sets up FDCAN1 and the task (nullptr if the driver refused its
+// configuration). The configuration is a local: the task keeps its own
+// copy, so once this returns nothing else of it stays in RAM (out of line,
+// so that its frame is gone before the loop runs).
+static __attribute__((noinline)) Task* start_task(board::BoardMmio& io) {
+  const ftsmc::ControlConfig cfg = make_config();
+  const ftsmc::hal::stm32g4::FdcanStatus can = port().init(board::fdcan_config(cfg.node_id));
+  g_ftsmc_fdcan_status = static_cast<uint8_t>(can);
+  if (can != ftsmc::hal::stm32g4::FdcanStatus::kOk) return nullptr;
+  board::enable_fdcan_irq(io);
+  static Task task(port(), g_clock, cfg, g_ref, g_obs);
+  return &task;
+}
+
 int main() {
   board::BoardMmio io;
   const board::BoardStatus clocks = board::init_clocks(io);
@@ -59,20 +73,15 @@ int main() {
   board::init_fdcan_clock_and_pins(io);
   ftsmc::mcu::systick_start();
 
-  static const ftsmc::ControlConfig cfg = make_config();
-  const ftsmc::hal::stm32g4::FdcanStatus can = port().init(board::fdcan_config(cfg.node_id));
-  g_ftsmc_fdcan_status = static_cast<uint8_t>(can);
-  if (can != ftsmc::hal::stm32g4::FdcanStatus::kOk) {
+  Task* const task = start_task(io);
+  if (task == nullptr) {
     g_ftsmc_board_status = static_cast<uint8_t>(board::BoardStatus::kFdcanInit);
     return 100 + static_cast<int>(board::BoardStatus::kFdcanInit);
   }
-  board::enable_fdcan_irq(io);
-
-  static Task task(port(), g_clock, cfg, g_ref, g_obs);
-  task.start();
+  task->start();
   // Polled without WFI: at 1 kHz the SysTick edges have an arbitrary phase
   // against the task's period, so a WFI could sleep through a deadline by
   // up to a whole period. SysTick only counts time here.
-  while (!task.done()) task.poll();
-  return static_cast<int>(task.fault().fault);
+  while (!task->done()) task->poll();
+  return static_cast<int>(task->fault().fault);
 }

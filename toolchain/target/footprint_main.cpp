@@ -50,19 +50,28 @@ ftsmc::ControlConfig make_config() {
 // FDCAN1 interrupt line 0 (kept by the link: -Wl,--undefined).
 extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
 
-int main() {
-  ftsmc::mcu::systick_start();
-  static const ftsmc::ControlConfig cfg = make_config();
+// Sets up the port and the task. The configuration is a local: the task
+// keeps its own copy, so once this returns nothing else of it stays in RAM
+// (out of line, so that its frame is gone before the loop runs).
+static __attribute__((noinline)) Task* start_task() {
+  const ftsmc::ControlConfig cfg = make_config();
   ftsmc::hal::stm32g4::FdcanConfig fc;
   fc.kernel_clock_hz = 80000000u;  // fdcan_ker_ck = 80 MHz (PLLQ)
   fc.bitrate = 1000000u;
   fc.accept = ftsmc::hal::stm32g4::accept_list(ftsmc::task::rx_ids(cfg.node_id));
-  if (port().init(fc) != ftsmc::hal::stm32g4::FdcanStatus::kOk) return 1;
+  if (port().init(fc) != ftsmc::hal::stm32g4::FdcanStatus::kOk) return nullptr;
   static Task task(port(), g_clock, cfg, g_ref, g_obs);
-  task.start();
-  while (!task.done()) {
-    task.poll();
+  return &task;
+}
+
+int main() {
+  ftsmc::mcu::systick_start();
+  Task* const task = start_task();
+  if (task == nullptr) return 1;
+  task->start();
+  while (!task->done()) {
+    task->poll();
     __asm volatile("wfi" ::: "memory");
   }
-  return static_cast<int>(task.fault().fault);
+  return static_cast<int>(task->fault().fault);
 }
