@@ -11,6 +11,7 @@ import json
 import math
 import os
 import statistics as st
+import hashlib
 import subprocess
 import sys
 import time
@@ -523,6 +524,9 @@ w("## 4. Reproduce\n")
 w("```sh\nhost_sim/scripts/run-study            # this file and docs/study/*.png; raw CSVs in out/study/\n```\n")
 w("`ftsmc-study mc` runs on all cores (`--threads`), run i seeded by `derive_seed(seed, i)`: the same seed")
 w("gives the same CSV bytes for any thread count (unit test `StudyTest.SameSeedGivesTheSameCsvBytesOnAnyThreadCount`).")
+w("`docs/study/smoke.json` holds a reduced rerun of the evaluation (8 runs of each law in each scenario, the same")
+w("seed and tunings) with each CSV's SHA-256: `TheCommittedStudyMatchesAReducedSeededRerunOfItsEvaluation` reruns it")
+w("and fails when the code no longer gives these bytes, that is when this page is stale.")
 w("A progress bar with ETA appears on a terminal. The calls this report made:\n")
 w("<details><summary>" + str(len(commands)) + " ftsmc-study calls</summary>\n\n```")
 for c in commands:
@@ -541,6 +545,28 @@ summary = {"scenarios": {sname: {law: {
     "runs_per_law": RUNS, "seed": SEED_EVAL}
 with open(os.path.join(FIG, "summary.json"), "w") as f:
     json.dump(summary, f, indent=1, sort_keys=True)
+    f.write("\n")
+# A reduced, seeded rerun of the evaluation beside it: SMOKE_RUNS runs of
+# each law in each scenario with the evaluation seed and the tuned
+# arguments, and the SHA-256 of each CSV (the same seed gives the same bytes
+# on any thread count). tests/unit/study_stale_test.py reruns these calls
+# and fails where the bytes differ: then the committed study no longer
+# matches the code, and run-study must run again. Not through run(): the
+# report's list of calls stays the study's own.
+SMOKE_RUNS = 8
+smoke = {"runs": SMOKE_RUNS, "seed": SEED_EVAL, "cases": []}
+for sname in ("no-delay", "robust", "bus"):
+    for law in LAWS:
+        args = ["mc"] + tuned[law] + scen[sname] + COMMON + [
+            "--runs", str(SMOKE_RUNS), "--seed", str(SEED_EVAL), "--scenario", sname, "--no-progress"]
+        p = subprocess.run([STUDY] + args, capture_output=True, text=True)
+        if p.returncode != 0:
+            sys.stderr.write(p.stderr)
+            raise SystemExit(f"report.py: smoke {' '.join(args)} exited {p.returncode}")
+        smoke["cases"].append({"scenario": sname, "law": law, "args": args,
+                               "csv_sha256": hashlib.sha256(p.stdout.encode()).hexdigest()})
+with open(os.path.join(FIG, "smoke.json"), "w") as f:
+    json.dump(smoke, f, indent=1)
     f.write("\n")
 json.dump({"tuned": tuned, "design_eval": d_eval, "design_paper": d_paper, "wall_s": wall,
            "cpu_children_s": cpu_children,

@@ -93,3 +93,11 @@ set_tests_properties(RunAllFailsAStageThatRunsFewerTestsThanItsFloor PROPERTIES 
 add_test(NAME DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_figures_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns PROPERTIES LABELS unit TIMEOUT 120)
+
+# The committed study still matches the code: a reduced, seeded rerun of its
+# evaluation (docs/study/smoke.json, written by run-study beside
+# summary.json) gives the same CSV bytes, with the committed tunings.
+add_test(NAME TheCommittedStudyMatchesAReducedSeededRerunOfItsEvaluation
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_stale_test.py
+    $<TARGET_FILE:ftsmc-study> ${PROJECT_SOURCE_DIR})
+set_tests_properties(TheCommittedStudyMatchesAReducedSeededRerunOfItsEvaluation PROPERTIES LABELS unit TIMEOUT 300)
