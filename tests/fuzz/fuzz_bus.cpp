@@ -10,6 +10,7 @@
 // with a quick-stop controlword, and (with ASan/UBSan) no memory error or
 // undefined behaviour anywhere.
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 
@@ -35,7 +36,7 @@ struct Adapter final : hal::CanPortInterface {
 };
 
 [[noreturn]] void fail(const char* what) {
-  __builtin_printf("fuzz_bus: %s\n", what);
+  std::fprintf(stderr, "fuzz_bus: %s\n", what);  // stderr: not lost in a buffer by abort()
   std::abort();
 }
 
@@ -51,7 +52,18 @@ struct Checker {
     }
   }
   void on_state(TaskState) {}
-  void on_fault(const FaultReport&) {}
+  // The frames the task sent before the fault latched (in the same poll as
+  // the fault, say the RPDOs of a cycle completed before a malformed frame
+  // was read) are drained here unchecked; every RPDO the tap reads after
+  // this must carry zero torque.
+  void on_fault(const FaultReport&) {
+    hal::CanFrame g;
+    while (tap != nullptr && tap->receive(g) == hal::CanStatus::kOk) {
+    }
+    faulted = true;
+  }
+  Bus::Port* tap = nullptr;
+  bool faulted = false;
   void on_note(const char*, uint8_t, uint32_t) {}
 };
 
@@ -91,6 +103,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   PaperReference ref;
   Checker obs;
   obs.limit_Nm = cfg.torque_limit_Nm;
+  obs.tap = &bus.port(2);
   ControlTask<Bus::Port, hal::ManualClock, Checker> task(bus.port(0), clock, cfg, ref, obs);
   Adapter drive_port(bus.port(1));
   drive::DriveConfig dcfg;
@@ -121,8 +134,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       while (bus.port(2).receive(g) == hal::CanStatus::kOk) {
         CommandPdo p;
         for (uint8_t n : cfg.node_id) {
-          if (decode_rpdo1(g, n, p) == DecodeStatus::kOk && task.state() == TaskState::kFaulted &&
-              p.torque_raw != 0) {
+          if (decode_rpdo1(g, n, p) == DecodeStatus::kOk && obs.faulted && p.torque_raw != 0) {
             fail("faulted task sent a non-zero torque");
           }
         }

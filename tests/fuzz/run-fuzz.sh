@@ -15,6 +15,9 @@ if [ ! -x "$bin" ] || [ -n "$(find "$src/firmware" "$src/hal/include" "$src/host
     "$src/tests/fuzz/fuzz_bus.cpp" "$src"/firmware/src/*.cpp "$src"/firmware/src/canopen/*.cpp \
     "$src/host_sim/drive_sim/drive_core.cpp" "$src/host_sim/plant/two_link_plant.cpp" -o "$bin"
 fi
+# Inputs that once failed run first, each exactly once (deterministic,
+# whatever the campaign below happens to find).
+"$bin" -runs=1 "$src"/tests/fuzz/regressions/* 2>&1 | tail -3
 # A seed: one quiet record per step, so the first input already runs the
 # boot sequence and the cyclic exchange.
 [ -n "$(ls -A "$out/corpus")" ] || printf '\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x3f\x03%.0s' $(seq 1 8) > "$out/corpus/seed"
