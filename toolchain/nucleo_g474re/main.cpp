@@ -9,6 +9,7 @@
 #define FTSMC_SYSTICK_DEFINE_HANDLER
 #include "board_init.hpp"
 #include "ftsmc/control_task.hpp"
+#include "bus_config.hpp"
 #include "systick_clock.hpp"
 
 namespace board = ftsmc::nucleo_g474re;
@@ -38,15 +39,6 @@ const ftsmc::mcu::SysTickClock g_clock;
 const ftsmc::PaperReference g_ref;
 ftsmc::NullObserver g_obs;
 
-ftsmc::ControlConfig make_config() {
-  ftsmc::ControlConfig c;
-  c.law.v = 19.5f;  // the bus tuning (docs/paper-reproduction.md, section 4)
-  c.law.ntsmc_layer = ftsmc::law::NtsmcLayer::kScaledByOneOverN;
-  c.law.eps = 0.01f;
-  c.law.layer_dt_s = 0.004f;
-  return c;
-}
-
 }  // namespace
 
 extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
@@ -56,7 +48,7 @@ extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
 // copy, so once this returns nothing else of it stays in RAM (out of line,
 // so that its frame is gone before the loop runs).
 static __attribute__((noinline)) Task* start_task(board::BoardMmio& io) {
-  const ftsmc::ControlConfig cfg = make_config();
+  const ftsmc::ControlConfig cfg = ftsmc::mcu::bus_config();
   const ftsmc::hal::stm32g4::FdcanStatus can = port().init(board::fdcan_config(cfg.node_id));
   g_ftsmc_fdcan_status = static_cast<uint8_t>(can);
   if (can != ftsmc::hal::stm32g4::FdcanStatus::kOk) return nullptr;

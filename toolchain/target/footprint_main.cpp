@@ -16,6 +16,7 @@
 #include "ftsmc/hal/stm32g4/accept_list.hpp"
 #include "ftsmc/task/rx_ids.hpp"
 #include "ftsmc/hal/stm32g4/fdcan.hpp"
+#include "bus_config.hpp"
 #include "systick_clock.hpp"
 
 namespace {
@@ -36,15 +37,6 @@ const ftsmc::mcu::SysTickClock g_clock;
 const ftsmc::PaperReference g_ref;
 ftsmc::NullObserver g_obs;
 
-ftsmc::ControlConfig make_config() {
-  ftsmc::ControlConfig c;
-  c.law.v = 19.5f;  // the bus tuning (docs/paper-reproduction.md, section 4)
-  c.law.ntsmc_layer = ftsmc::law::NtsmcLayer::kScaledByOneOverN;
-  c.law.eps = 0.01f;
-  c.law.layer_dt_s = 0.004f;
-  return c;
-}
-
 }  // namespace
 
 // FDCAN1 interrupt line 0 (kept by the link: -Wl,--undefined).
@@ -54,7 +46,7 @@ extern "C" void FDCAN1_IT0_IRQHandler() { port().on_interrupt(); }
 // keeps its own copy, so once this returns nothing else of it stays in RAM
 // (out of line, so that its frame is gone before the loop runs).
 static __attribute__((noinline)) Task* start_task() {
-  const ftsmc::ControlConfig cfg = make_config();
+  const ftsmc::ControlConfig cfg = ftsmc::mcu::bus_config();
   ftsmc::hal::stm32g4::FdcanConfig fc;
   fc.kernel_clock_hz = 80000000u;  // fdcan_ker_ck = 80 MHz (PLLQ)
   fc.bitrate = 1000000u;
