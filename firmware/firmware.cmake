@@ -5,7 +5,11 @@ add_library(ftsmc_firmware STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/cia301.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/cia402.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/pdo_map.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/src/control_task.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/src/control_task.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/motion/move.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/motion/waypoints.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/motion/supervisor.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/motion/config.cpp)
 add_library(ftsmc::firmware ALIAS ftsmc_firmware)
 target_include_directories(ftsmc_firmware PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)
 # ftsmc::hal is defined after firmware/ (top-level add_subdirectory order);

@@ -101,3 +101,11 @@ add_test(NAME TheCommittedStudyMatchesAReducedSeededRerunOfItsEvaluation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/study_stale_test.py
     $<TARGET_FILE:ftsmc-study> ${PROJECT_SOURCE_DIR})
 set_tests_properties(TheCommittedStudyMatchesAReducedSeededRerunOfItsEvaluation PROPERTIES LABELS unit TIMEOUT 300)
+
+# firmware/motion: move admission, timed waypoints, the motion supervisor
+# and the configuration record (docs/motion.md).
+add_executable(ftsmc_motion_unit_tests motion_move_test.cpp motion_waypoints_test.cpp
+  motion_supervisor_test.cpp motion_config_test.cpp)
+target_link_libraries(ftsmc_motion_unit_tests PRIVATE ftsmc::firmware ftsmc::hal ftsmc::plant GTest::gtest_main)
+target_compile_options(ftsmc_motion_unit_tests PRIVATE -Wall -Wextra -Werror)
+gtest_discover_tests(ftsmc_motion_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
