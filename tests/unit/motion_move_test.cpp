@@ -222,11 +222,12 @@ TEST(MotionMoveTest, IdealMotionMatchesADoublePrecisionIntegrationOfS1EqualsZero
   }
 }
 
-// The segment bound is never below the dense maximum (20000 samples) and at
-// most 1 % above it: the correction |d2| / 8 is h^2 / 8 |u''|, and with
-// 25.6 samples per T its over-estimate is of the order of the h^2 / 8 term
-// itself, a fraction of a percent of the torque. Without the correction the
-// bound falls below the dense maximum for the short moves.
+// With N = kSamples the segment bound is never below the dense maximum
+// (20000 samples, double) and at most 1 % above it: its excess is the
+// correction h^2/8 |u''| at the peak, (D / 256)^2 / 8 |u''|, a fraction of a
+// percent for these moves (the largest |u''| / |u| is at the start, where the
+// ideal motion's acceleration changes on the scale of T = 0.2 D = 51 h).
+// The lower side allows 1e-6 relative for float against double.
 TEST(MotionMoveTest, SampledTorqueBoundCoversTheDenseMaximumWithinOnePercent) {
   const struct {
     MoveRequest r;
@@ -235,6 +236,7 @@ TEST(MotionMoveTest, SampledTorqueBoundCoversTheDenseMaximumWithinOnePercent) {
                {{{-1.5f, 1.5f}, 1.0f}, at_rest(1.5f, -1.5f)},
                {{{0.2f, 0.3f}, 0.5f}, {{-0.2f, 0.1f}, {2.0f, -3.0f}}},
                {{{2.0f, -1.0f}, 5.0f}, at_rest(-1.0f, 1.0f)},
+               {{{-0.6f, 0.9f}, 10.0f}, at_rest(1.2f, -0.8f)},
                {{{0.5f, 0.5f}, 30.0f}, at_rest(0.4f, -0.4f)}};
   for (const auto& mv : moves) {
     AdmissionChecker c;
@@ -247,23 +249,46 @@ TEST(MotionMoveTest, SampledTorqueBoundCoversTheDenseMaximumWithinOnePercent) {
   }
 }
 
-TEST(MotionMoveTest, TorqueLimitJustBelowThePeakRefusesAndJustAboveAccepts) {
-  const MoveRequest r{{1.2f, -0.8f}, 0.5f};
-  const law::Measurement m = at_rest(-0.6f, 0.9f);
+// Where the sampling does miss the peak (few samples, a peak between them:
+// the gravity torque of a slow move through the horizontal), the |d2| / 8
+// correction still covers it: the plain sampled maximum is below the dense
+// one, the bound is not.
+TEST(MotionMoveTest, TheSecondDifferenceCorrectionCoversAPeakBetweenSamples) {
+  const MoveRequest r{{-0.6f, 0.9f}, 10.0f};
+  const law::Measurement m = at_rest(1.2f, -0.8f);
+  for (int32_t n : {10, 16}) {
+    AdmissionChecker c;
+    ASSERT_EQ(c.begin(wide_torque(), law::kPaperParams, r, m, n), MoveRefusal::kNone);
+    run(c, 1000);
+    ASSERT_EQ(c.status(), CheckStatus::kAccepted);
+    const double dense = dense_peak(c.params(), r, m, 20000);
+    const double sampled = dense_peak(c.params(), r, m, n);
+    ASSERT_LT(sampled, dense * (1 - 1e-4)) << n;  // the samples do miss the peak
+    EXPECT_GE(c.peak_bound_Nm(), dense * (1 - 1e-6)) << n;
+  }
+}
+
+// The limit is compared with the segment bound, not only with the samples:
+// between the largest sample and the bound (few samples: the correction is
+// large) the move is refused; just above the bound it is accepted.
+TEST(MotionMoveTest, TorqueLimitJustBelowTheBoundRefusesAndJustAboveAccepts) {
+  const MoveRequest r{{-0.6f, 0.9f}, 10.0f};
+  const law::Measurement m = at_rest(1.2f, -0.8f);
   AdmissionChecker c;
-  c.begin(wide_torque(), law::kPaperParams, r, m);
+  c.begin(wide_torque(), law::kPaperParams, r, m, 10);
   run(c, 1000);
-  const float peak = c.peak_bound_Nm();
-  ASSERT_GT(peak, 5.0f);
+  const float bound = c.peak_bound_Nm();
+  const double sampled = dense_peak(c.params(), r, m, 10);
+  ASSERT_LT(sampled, bound * 0.999);
   Limits l;
-  l.torque_limit_Nm = peak * 0.999f;
-  c.begin(l, law::kPaperParams, r, m);
+  l.torque_limit_Nm = bound * 0.999f;
+  c.begin(l, law::kPaperParams, r, m, 10);
   run(c, 1000);
   EXPECT_EQ(c.status(), CheckStatus::kRefused);
   EXPECT_EQ(c.refusal(), MoveRefusal::kTorqueLimitExceeded);
   EXPECT_LE(c.detail(), 1u);
-  l.torque_limit_Nm = peak * 1.001f;
-  c.begin(l, law::kPaperParams, r, m);
+  l.torque_limit_Nm = bound * 1.001f;
+  c.begin(l, law::kPaperParams, r, m, 10);
   run(c, 1000);
   EXPECT_EQ(c.status(), CheckStatus::kAccepted);
 }

@@ -192,8 +192,9 @@ MoveRefusal AdmissionChecker::screen(const Limits& lim, const law::Params& confi
 }
 
 MoveRefusal AdmissionChecker::begin(const Limits& lim, const law::Params& configured, const MoveRequest& req,
-                                    const law::Measurement& m) {
+                                    const law::Measurement& m, int32_t samples) {
   req_ = req;
+  n_ = samples < kMinSamples ? kMinSamples : (samples > kSamples ? kSamples : samples);
   k_ = 0;
   peak_Nm_ = 0.0f;
   d2_prev_[0] = d2_prev_[1] = 0.0f;
@@ -212,7 +213,7 @@ MoveRefusal AdmissionChecker::begin(const Limits& lim, const law::Params& config
 }
 
 bool AdmissionChecker::torque_at(int32_t k, Vec2& u) {
-  const float t = static_cast<float>(k) * (params_.tf_s / static_cast<float>(kSamples));
+  const float t = static_cast<float>(k) * (params_.tf_s / static_cast<float>(n_));
   JointMotion a, b;
   if (!joint_[0].at(t, a)) return refuse(MoveRefusal::kMotionTooFast, 0), false;
   if (!joint_[1].at(t, b)) return refuse(MoveRefusal::kMotionTooFast, 1), false;
@@ -245,7 +246,7 @@ CheckStatus AdmissionChecker::advance(int32_t max_samples) {
       const float bound0 = hi0 + (d2 > d2_prev_[i] ? d2 : d2_prev_[i]) * 0.125f;
       d2_prev_[i] = d2;
       float bound = bound0;
-      if (k_ == kSamples + 1) {  // the last segment [N-1, N]: d2 at N-1 only
+      if (k_ == n_ + 1) {  // the last segment [N-1, N]: d2 at N-1 only
         const float bound1 = hi1 + d2 * 0.125f;
         bound = bound1 > bound0 ? bound1 : bound0;
       }
@@ -255,7 +256,7 @@ CheckStatus AdmissionChecker::advance(int32_t max_samples) {
         return status_;
       }
     }
-    if (k_ == kSamples + 1) status_ = CheckStatus::kAccepted;
+    if (k_ == n_ + 1) status_ = CheckStatus::kAccepted;
   }
   return status_;
 }

@@ -123,9 +123,13 @@ class AdmissionChecker {
                             const law::Measurement& m, uint32_t& detail);
   // Starts the admission of `req` from the measured start `m` (screen(),
   // then the torque check). Returns kNone when the torque check is pending,
-  // else the refusal (status() kRefused).
+  // else the refusal (status() kRefused). `samples`: N, kSamples in use;
+  // fewer only for tests of the bound (clamped to [kMinSamples, kSamples]).
+  // At least kMinSamples: the step limit kMaxStepFraction T = D / 160 alone then
+  // takes 160 / N <= kMaxSubsteps RK4 steps per sample.
+  static constexpr int32_t kMinSamples = 10;
   MoveRefusal begin(const Limits& lim, const law::Params& configured, const MoveRequest& req,
-                    const law::Measurement& m);
+                    const law::Measurement& m, int32_t samples = kSamples);
   CheckStatus advance(int32_t max_samples);
 
   CheckStatus status() const { return status_; }
@@ -148,6 +152,7 @@ class AdmissionChecker {
   law::NominalConstants k_nom_;
   float limit_Nm_ = 0.0f;
   IdealJoint joint_[2];
+  int32_t n_ = kSamples;  // N
   int32_t k_ = 0;      // samples computed
   Vec2 u_[3];          // u_k-2, u_k-1, u_k (the last three samples)
   float d2_prev_[2] = {0.0f, 0.0f};  // |d2| at the sample before the last
