@@ -153,10 +153,18 @@ TEST(MotionMoveTest, EachRefusalHasItsCodeAndDetail) {
             MoveRefusal::kTargetNotFinite);
   EXPECT_EQ(AdmissionChecker::screen(kDefaultLimits, cfg, {{0.1f, 3.6f}, 1.0f}, rest, d),
             MoveRefusal::kTargetOutsideJointLimits);
-  EXPECT_EQ(d, 1u);
-  for (float D : {0.49f, 60.5f, kNaN}) {
-    EXPECT_EQ(AdmissionChecker::screen(kDefaultLimits, cfg, {{0.1f, 0.1f}, D}, rest, d),
-              MoveRefusal::kDurationOutOfRange) << D;
+  EXPECT_EQ(d, 1u | kDetailAboveMax);
+  EXPECT_EQ(AdmissionChecker::screen(kDefaultLimits, cfg, {{-3.6f, 0.1f}, 1.0f}, rest, d),
+            MoveRefusal::kTargetOutsideJointLimits);
+  EXPECT_EQ(d, 0u);
+  const struct {
+    float D;
+    uint32_t detail;
+  } durations[] = {{0.49f, 0u}, {60.5f, kDetailAboveMax}, {kNaN, 0u}};
+  for (const auto& x : durations) {
+    EXPECT_EQ(AdmissionChecker::screen(kDefaultLimits, cfg, {{0.1f, 0.1f}, x.D}, rest, d),
+              MoveRefusal::kDurationOutOfRange) << x.D;
+    EXPECT_EQ(d, x.detail) << x.D;
   }
   law::Params v0 = cfg;
   v0.v = 0.0f;
@@ -181,7 +189,7 @@ TEST(MotionMoveTest, EachRefusalHasItsCodeAndDetail) {
   AdmissionChecker c;
   EXPECT_EQ(c.begin(kDefaultLimits, cfg, {{0.1f, 3.6f}, 1.0f}, rest), MoveRefusal::kTargetOutsideJointLimits);
   EXPECT_EQ(c.status(), CheckStatus::kRefused);
-  EXPECT_EQ(c.detail(), 1u);
+  EXPECT_EQ(c.detail(), 1u | kDetailAboveMax);
 }
 
 // The float motion against the double one: e within 2e-5 rad, the

@@ -288,7 +288,7 @@ TEST(MotionSupervisorTest, MalformedCommandsAreRefusedWithTheirCodeAndChangeNoth
   State s = before;
   const Output o = step(r.p, s, in);
   EXPECT_EQ(o.move_refusal, MoveRefusal::kTargetOutsideJointLimits);
-  EXPECT_EQ(o.move_detail, 1u);
+  EXPECT_EQ(o.move_detail, 1u | kDetailAboveMax);
 }
 
 TEST(MotionSupervisorTest, ConfigurationWritesAreRefusedWhileMovingAndReArmTheHoldOtherwise) {

@@ -164,11 +164,14 @@ MoveRefusal AdmissionChecker::screen(const Limits& lim, const law::Params& confi
   for (uint32_t i = 0; i < 2; ++i) {
     const float q = req.q_target_rad[static_cast<int>(i)];
     if (q < lim.joint[i].min_rad || q > lim.joint[i].max_rad) {
-      detail = i;
+      detail = i | (q > lim.joint[i].max_rad ? kDetailAboveMax : 0u);
       return MoveRefusal::kTargetOutsideJointLimits;
     }
   }
-  if (!(req.D_s >= lim.duration_min_s && req.D_s <= lim.duration_max_s)) return MoveRefusal::kDurationOutOfRange;
+  if (!(req.D_s >= lim.duration_min_s && req.D_s <= lim.duration_max_s)) {
+    detail = req.D_s > lim.duration_max_s ? kDetailAboveMax : 0u;
+    return MoveRefusal::kDurationOutOfRange;
+  }
   const law::Params mp = move_params(configured, req.D_s);
   const law::ParamStatus ps = law::validate(mp);
   if (ps != law::ParamStatus::kOk) {

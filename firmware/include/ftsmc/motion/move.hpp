@@ -31,12 +31,16 @@ law::Params move_params(const law::Params& configured, float D_s);
 
 // Why a move is refused. Numbered, never renumbered (sent over the bus;
 // docs/motion.md maps each to an SDO abort code). detail: see each code.
+// In the detail of a value out of its range: set when above the maximum
+// (SDO abort 0x06090031), clear when below the minimum (0x06090032).
+constexpr uint32_t kDetailAboveMax = 0x100u;
+
 enum class MoveRefusal : uint8_t {
   kNone = 0,
   kLimitsInvalid = 1,           // the configured Limits fail validate() (detail: LimitsStatus)
   kTargetNotFinite = 2,         // q* has a NaN or Inf
-  kTargetOutsideJointLimits = 3,// q* outside a joint range (detail: joint)
-  kDurationOutOfRange = 4,      // D not finite or outside [D_min, D_max]
+  kTargetOutsideJointLimits = 3,// q* outside a joint range (detail: joint | kDetailAboveMax)
+  kDurationOutOfRange = 4,      // D not finite or outside [D_min, D_max] (detail: kDetailAboveMax or 0)
   kParamsInvalid = 5,           // move_params() fails law::validate (detail: ParamStatus)
   kStartStateInvalid = 6,       // the measured start is no state the law arms on (detail: law::Fault)
   kTorqueLimitExceeded = 7,     // the nominal torque along the ideal motion exceeds the limit (detail: joint)
