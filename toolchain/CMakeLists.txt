@@ -61,6 +61,8 @@ ftsmc_mcu_image(ftsmc-mcu-bench SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_
   DEFINES FTSMC_BENCH_FULL_RUN=1)
 ftsmc_mcu_image(ftsmc-mcu-bench-trace SOURCES ${_target_dir}/bench.cpp LIBS ftsmc_mcu_scenario
   DEFINES FTSMC_BENCH_FULL_RUN=0)
+# The motion core's per-cycle cost and the admission check's (toolchain/bench-motion.sh).
+ftsmc_mcu_image(ftsmc-mcu-motion-bench SOURCES ${_target_dir}/motion_bench.cpp LIBS ftsmc_mcu_scenario)
 
 # The whole firmware on the target: ControlTask + CANopen + law against the
 # on-target drive model (task_scenario.hpp), SysTick as its clock.

@@ -125,6 +125,27 @@ TEST(MotionSupervisorTest, AnAdmittedMoveActivatesAfterItsCheckCountsDownAndArri
 // On the paper's true arm (masses 0.5 / 0.8 kg against the nominal 0.3 /
 // 0.5, with u_d) the law at v = 5 does not keep S1 = 0: the error at tf is
 // well above 1e-4 rad, so that tolerance is missed.
+// With no samples in the cycle (the MCU's setting) the check advances only
+// through advance_admission() (the idle loop), and the next step activates.
+TEST(MotionSupervisorTest, AnAdmissionCheckRunOutsideTheCycleActivatesAtTheNextStep) {
+  Rig r;
+  r.p.check_samples_per_cycle = 0;
+  r.cycle();
+  Output o = r.command(Command::kMove, {0.6f, 0.1f}, 1.0f);
+  ASSERT_TRUE(o.check_pending);
+  o = r.run(50);
+  EXPECT_TRUE(o.check_pending);  // nothing advanced it
+  EXPECT_EQ(r.s.checker.samples_done(), 0);
+  EXPECT_EQ(advance_admission(r.s, 100), CheckStatus::kPending);
+  EXPECT_EQ(r.s.checker.samples_done(), 100);
+  EXPECT_EQ(advance_admission(r.s, 1000), CheckStatus::kAccepted);
+  EXPECT_EQ(r.s.state, MotionState::kHolding);
+  o = r.cycle();
+  EXPECT_EQ(o.state, MotionState::kMoving);
+  EXPECT_TRUE(o.arm);
+  EXPECT_FALSE(o.check_pending);
+}
+
 TEST(MotionSupervisorTest, AMoveThatMissesItsToleranceReportsDeadlineMissedWithTheErrorAtTf) {
   Rig r({0.2f, -0.3f}, plant::TwoLinkPlant::Params::from(kPaperTrueModel, true));
   r.p.limits.arrival_tolerance_rad = 1e-4f;

@@ -112,6 +112,11 @@ CommandRefusal apply(const Params& p, State& s, const Input& in, Output& out) {
 
 }  // namespace
 
+CheckStatus advance_admission(State& s, int32_t max_samples) {
+  if (!s.check_pending) return s.checker.status();
+  return s.checker.advance(max_samples);
+}
+
 CommandRefusal may_configure(const State& s) {
   if (s.state == MotionState::kMoving || s.state == MotionState::kFollowing || s.check_pending) {
     return CommandRefusal::kBusyMoving;
@@ -138,8 +143,9 @@ Output step(const Params& p, State& s, const Input& in) {
                                s.state == MotionState::kDeadlineMissed)) {
     arm_hold(p, s, s.reference.pose_rad, in.k, out);
   }
-  if (s.check_pending && s.checker.status() == CheckStatus::kPending) {
-    const CheckStatus cs = s.checker.advance(p.check_samples_per_cycle);
+  if (s.check_pending) {
+    if (p.check_samples_per_cycle > 0) s.checker.advance(p.check_samples_per_cycle);
+    const CheckStatus cs = s.checker.status();
     if (cs == CheckStatus::kAccepted) {
       s.check_pending = false;
       s.move = s.checker.request();

@@ -78,7 +78,12 @@ struct Params {
   law::Params law = law::kPaperParams;  // the configured law (hold, waypoints; moves derive from it)
   Limits limits = kDefaultLimits;
   float period_s = 1e-3f;               // the cycle's period
-  int32_t check_samples_per_cycle = 8;  // AdmissionChecker::advance's slice
+  // Samples of a pending admission check that step() computes (0: none;
+  // then advance_admission() does it outside the cycle). On the M4F a sample
+  // costs about 1060 instructions on average, 1930 at most
+  // (toolchain/bench-motion.sh): more than the cycle's budget leaves, so the
+  // MCU runs the check from its idle loop; the host simulations may use it.
+  int32_t check_samples_per_cycle = 8;
 };
 
 struct Input {
@@ -139,6 +144,12 @@ struct State {
 };
 
 Output step(const Params& p, State& s, const Input& in);
+
+// Advances a pending admission check by at most max_samples samples,
+// outside the cycle (the idle loop): the next step() activates or reports
+// it. Call it from the context that calls step(), or with step()'s
+// interrupt masked: both touch the checker.
+CheckStatus advance_admission(State& s, int32_t max_samples);
 
 // Configuration writes: allowed unless moving, following or checking a move.
 CommandRefusal may_configure(const State& s);
