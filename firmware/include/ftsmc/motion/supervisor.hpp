@@ -79,10 +79,10 @@ struct Params {
   Limits limits = kDefaultLimits;
   float period_s = 1e-3f;               // the cycle's period
   // Samples of a pending admission check that step() computes (0: none;
-  // then advance_admission() does it outside the cycle). On the M4F a sample
-  // costs about 1060 instructions on average, 1930 at most
-  // (toolchain/bench-motion.sh): more than the cycle's budget leaves, so the
-  // MCU runs the check from its idle loop; the host simulations may use it.
+  // then advance_admission() does it outside the cycle). On the M4F one
+  // sample costs more than the cycle's budget leaves (docs/motion.md,
+  // toolchain/bench-motion.sh), so the MCU runs the check from its idle
+  // loop; the host simulations may use it.
   int32_t check_samples_per_cycle = 8;
 };
 
