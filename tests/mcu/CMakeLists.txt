@@ -124,3 +124,9 @@ set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
   mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols
   mcu.nucleo_vector_table mcu.nucleo_budgets
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)
+
+# docs/motion.md quotes toolchain/bench-motion.sh's instruction counts.
+add_test(NAME mcu.motion_bench_figures_in_docs COMMAND ${FTSMC_PYTHON3}
+  ${CMAKE_CURRENT_SOURCE_DIR}/motion_doc_figures.py ${CMAKE_SOURCE_DIR}/toolchain/bench-motion.sh
+  ${FTSMC_MCU_BUILD_DIR} ${CMAKE_SOURCE_DIR}/docs/motion.md)
+set_tests_properties(mcu.motion_bench_figures_in_docs PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 120)
