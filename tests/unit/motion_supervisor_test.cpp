@@ -18,6 +18,29 @@ using testing::Rig;
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
+TEST(MotionSupervisorTest, ValidateNamesTheLawTheLimitsThePeriodAndTheSlice) {
+  Params p;
+  EXPECT_EQ(validate(p), ParamsStatus::kOk);
+  p.law.v = -1.0f;
+  EXPECT_EQ(validate(p), ParamsStatus::kLawInvalid);
+  p = Params{};
+  p.limits.torque_limit_Nm = kNaN;
+  EXPECT_EQ(validate(p), ParamsStatus::kLimitsInvalid);
+  for (float T : {0.0f, -1e-3f, 0.2f, kNaN}) {
+    p = Params{};
+    p.period_s = T;
+    EXPECT_EQ(validate(p), ParamsStatus::kPeriodInvalid) << T;
+  }
+  for (int32_t n : {-1, AdmissionChecker::kSamples + 2}) {
+    p = Params{};
+    p.check_samples_per_cycle = n;
+    EXPECT_EQ(validate(p), ParamsStatus::kSliceInvalid) << n;
+  }
+  p = Params{};
+  p.check_samples_per_cycle = 0;
+  EXPECT_EQ(validate(p), ParamsStatus::kOk);
+}
+
 TEST(MotionSupervisorTest, TheFirstStepArmsOnTheMeasuredPoseAndHoldsIt) {
   Rig r;
   const Output o = r.cycle();

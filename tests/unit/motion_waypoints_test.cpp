@@ -122,6 +122,46 @@ TEST(MotionWaypointsTest, PositionVelocityAndAccelerationAreContinuousAcrossKnot
   }
 }
 
+// Points streamed at 50 Hz while the reference runs, each queued 60 ms
+// before its time, so a segment is always entered with its successor
+// queued: no underflow until the stream ends, no overflow, every knot
+// passed moving. One point, at 0.70 s, is sent only 35 ms ahead, after its
+// predecessor's segment was entered without it: that predecessor is reached
+// at rest, and the run goes on without an underflow. (Continuity across
+// knots: the test above.)
+TEST(MotionWaypointsTest, AStreamedSequenceNeverUnderflowsWhileItLastsAndALatePointsPredecessorEndsAtRest) {
+  WaypointReference w;
+  w.clear();
+  w.start({0.0f, 0.3f});
+  auto q_of = [](float t) { return Vec2{0.4f * std::sin(3.0f * t), 0.3f * std::cos(2.0f * t)}; };
+  const float dt = 1e-3f;
+  std::vector<float> knots;
+  std::vector<RefSample> r;
+  int next = 3;  // the point at next * 20 ms
+  for (int k = 0; k <= 1500; ++k) {
+    const float t = static_cast<float>(k) * dt;
+    for (;;) {
+      const float tp = 0.02f * static_cast<float>(next);
+      const float ahead = next == 35 ? 0.035f : 0.06f;
+      if (next > 60 || tp - t > ahead) break;
+      ASSERT_EQ(w.push(kDefaultLimits, {tp, q_of(tp)}), WaypointRefusal::kNone) << tp;
+      knots.push_back(tp);
+      ++next;
+    }
+    w.update(t);
+    r.push_back(w.sample(t));
+    if (t < 1.2f) {
+      EXPECT_FALSE(w.underflow()) << t;
+    }
+  }
+  EXPECT_EQ(knots.size(), 58u);
+  EXPECT_TRUE(w.underflow());
+  EXPECT_EQ(w.overflow_count(), 0u);
+  EXPECT_GT(max_abs(r[640].dq_radps), 0.1f);  // a knot passed moving
+  EXPECT_LT(max_abs(r[680].dq_radps), 1e-3f);  // the late point's predecessor, at rest
+  EXPECT_EQ(w.underflow_count(), 1u);  // the end of the stream only
+}
+
 TEST(MotionWaypointsTest, LastPointIsReachedAtRestThenHeldWithAnUnderflow) {
   WaypointReference w;
   w.clear();

@@ -86,6 +86,27 @@ struct Params {
   int32_t check_samples_per_cycle = 8;
 };
 
+// Why a supervisor Params is rejected. Numbered, never renumbered. The
+// caller validates once before the first step(); step() assumes it.
+enum class ParamsStatus : uint8_t {
+  kOk = 0,
+  kLawInvalid = 1,      // law::validate(law) fails
+  kLimitsInvalid = 2,   // validate(limits) fails
+  kPeriodInvalid = 3,   // period_s not finite in (0, law::kMaxPeriod_s]
+  kSliceInvalid = 4,    // check_samples_per_cycle outside [0, AdmissionChecker::kSamples + 1]
+};
+
+constexpr ParamsStatus validate(const Params& p) {
+  if (law::validate(p.law) != law::ParamStatus::kOk) return ParamsStatus::kLawInvalid;
+  if (validate(p.limits) != LimitsStatus::kOk) return ParamsStatus::kLimitsInvalid;
+  if (!(p.period_s > 0.0f && p.period_s <= law::kMaxPeriod_s)) return ParamsStatus::kPeriodInvalid;
+  if (p.check_samples_per_cycle < 0 || p.check_samples_per_cycle > AdmissionChecker::kSamples + 1) {
+    return ParamsStatus::kSliceInvalid;
+  }
+  return ParamsStatus::kOk;
+}
+static_assert(validate(Params{}) == ParamsStatus::kOk, "the default supervisor Params are valid");
+
 struct Input {
   uint32_t k = 0;  // cycle index
   law::Measurement m;
