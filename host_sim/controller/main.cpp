@@ -17,6 +17,7 @@
 #include "cli.hpp"
 #include "trajectory.hpp"
 #include "ftsmc/canopen/bus_load.hpp"
+#include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
 
@@ -47,13 +48,14 @@ const char* kUsage =
     "  --spin-us N             busy-poll the socket up to N us before sleeping (0..100000; a vCPU\n"
     "                          busy while waiting; pays only with the drives on another CPU;\n"
     "                          ignored when this process may run on one CPU only) [0]\n"
-    "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [20]\n"
+    "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [%u]\n"
     "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
     "  --paper-params          start from the paper's printed parameters (v = 5, eps = 0.001, paper\n"
     "                          layers; faults at 2.5 s over the bus) instead of the bus tuning\n"
-    "law (defaults here: the bus tuning --v 19.5 --ntsmc-layer bumpless --eps 0.01 --layer-dt 0.004,\n"
+    "  --print-defaults        print the defaults as JSON (the bus tuning as law flags, ...) and exit\n"
+    "law (defaults here: the bus tuning%s,\n"
     "     docs/paper-reproduction.md section 4; the [values] below are the paper's):\n%s"
     "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
     "             3 fault latched (code on stderr and in the summary)\n";
@@ -134,6 +136,36 @@ struct Logger {
   }
 };
 
+// --print-defaults: what the tests and docs would otherwise restate, from
+// the sources that set it: the bus tuning as the law flags that take the
+// paper's parameters to it (law::kBusTuning), the node ids and the
+// telemetry divider (ControlConfig), and the CiA 301 function codes the
+// COB-IDs are made of (canopen/cia301.hpp).
+void print_defaults() {
+  using namespace ftsmc;
+  const ControlConfig c;
+  std::string j = "{\"bus_tuning_flags\": [";
+  const std::vector<std::string> flags = cli::law_flags_from(law::kPaperParams, law::kBusTuning);
+  for (size_t i = 0; i < flags.size(); ++i) j += (i ? ", \"" : "\"") + flags[i] + "\"";
+  j += "], \"drive_nodes\": [" + std::to_string(c.node_id[0]) + ", " + std::to_string(c.node_id[1]) + "]";
+  j += ", \"controller_node\": " + std::to_string(c.own_node_id);
+  j += ", \"telemetry_divider\": " + std::to_string(c.telemetry_divider);
+  const struct {
+    const char* name;
+    uint32_t code;
+  } kCodes[] = {{"nmt", canopen::kCobNmt},         {"sync", canopen::kCobSync},
+                {"emcy", canopen::kCobEmcy},       {"tpdo1", canopen::kCobTpdo1},
+                {"tpdo2", canopen::kCobTpdo2},     {"rpdo1", canopen::kCobRpdo1},
+                {"sdo_tx", canopen::kCobSdoTx},    {"sdo_rx", canopen::kCobSdoRx},
+                {"heartbeat", canopen::kCobHeartbeat}};
+  j += ", \"function_codes\": {";
+  for (size_t i = 0; i < sizeof kCodes / sizeof kCodes[0]; ++i) {
+    j += std::string(i ? ", \"" : "\"") + kCodes[i].name + "\": " + std::to_string(kCodes[i].code);
+  }
+  j += "}}\n";
+  std::fputs(j.c_str(), stdout);
+}
+
 uint32_t percentile(std::vector<uint32_t> v, double p) {
   if (v.empty()) return 0;
   std::sort(v.begin(), v.end());
@@ -151,10 +183,7 @@ int main(int argc, char** argv) {
   // does not satisfy its own sliding condition for the stated mass error
   // and faults at 2.5 s; it stays one flag away for reproduction. Law flags
   // apply on top of either set, in any order.
-  cfg.law.v = 19.5f;
-  cfg.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
-  cfg.law.eps = 0.01f;
-  cfg.law.layer_dt_s = 0.004f;
+  cfg.law = law::kBusTuning;
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) == "--paper-params") cfg.law = law::kPaperParams;
   }
@@ -173,7 +202,14 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
     if (flag == "-h" || flag == "--help") {
-      std::printf(kUsage, cli::law_flags_help());
+      std::string tuning;
+      for (const std::string& w : cli::law_flags_from(law::kPaperParams, law::kBusTuning)) tuning += " " + w;
+      std::printf(kUsage, static_cast<unsigned>(ControlConfig{}.telemetry_divider), tuning.c_str(),
+                  cli::law_flags_help());
+      return 0;
+    }
+    if (flag == "--print-defaults") {
+      print_defaults();
       return 0;
     }
     if (flag == "--lockstep") {

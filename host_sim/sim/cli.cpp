@@ -40,20 +40,54 @@ bool parse_int(const char* s, int64_t& out) {
   return true;
 }
 
+namespace {
+struct FloatFlag {
+  const char* name;
+  float law::Params::*field;
+};
+// The law's float flags, one table for parsing and for law_flags_from.
+constexpr FloatFlag kFloats[] = {
+    {"--n", &law::Params::n},         {"--T", &law::Params::T_s},
+    {"--tf", &law::Params::tf_s},     {"--K", &law::Params::K},
+    {"--eps", &law::Params::eps},     {"--v", &law::Params::v},
+    {"--tau-min", &law::Params::tau_min_s},
+    {"--max-error", &law::Params::max_abs_error_rad},
+    {"--layer-dt", &law::Params::layer_dt_s},
+    {"--ntsmc-eps", &law::Params::ntsmc_eps},
+};
+}  // namespace
+
+std::string shortest_float(float x) {
+  char buf[32];
+  for (int digits = 1; digits <= 9; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, static_cast<double>(x));
+    float back = 0.0f;
+    if (parse_float(buf, back) && back == x) break;
+  }
+  return buf;
+}
+
+std::vector<std::string> law_flags_from(const law::Params& base, const law::Params& p) {
+  std::vector<std::string> out;
+  auto add = [&out](const char* flag, const std::string& value) {
+    out.emplace_back(flag);
+    out.push_back(value);
+  };
+  for (const auto& f : kFloats) {
+    if (base.*(f.field) != p.*(f.field)) add(f.name, shortest_float(p.*(f.field)));
+  }
+  if (base.ntsmc_layer != p.ntsmc_layer) {
+    add("--ntsmc-layer", p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper");
+  }
+  if (base.delay_periods != p.delay_periods) add("--delay-comp", std::to_string(p.delay_periods));
+  if (base.beta_p1 != p.beta_p1) add("--beta-p1", std::to_string(p.beta_p1));
+  if (base.beta_p2 != p.beta_p2) add("--beta-p2", std::to_string(p.beta_p2));
+  if (base.nominal.m1_kg != p.nominal.m1_kg) add("--nominal-m1", shortest_float(p.nominal.m1_kg));
+  if (base.nominal.m2_kg != p.nominal.m2_kg) add("--nominal-m2", shortest_float(p.nominal.m2_kg));
+  return out;
+}
+
 int parse_law_flag(const std::string& flag, const char* value, law::Params& p, std::string& err) {
-  struct FloatFlag {
-    const char* name;
-    float law::Params::*field;
-  };
-  static const FloatFlag kFloats[] = {
-      {"--n", &law::Params::n},         {"--T", &law::Params::T_s},
-      {"--tf", &law::Params::tf_s},     {"--K", &law::Params::K},
-      {"--eps", &law::Params::eps},     {"--v", &law::Params::v},
-      {"--tau-min", &law::Params::tau_min_s},
-      {"--max-error", &law::Params::max_abs_error_rad},
-      {"--layer-dt", &law::Params::layer_dt_s},
-      {"--ntsmc-eps", &law::Params::ntsmc_eps},
-  };
   for (const auto& f : kFloats) {
     if (flag == f.name) {
       if (!parse_float(value, p.*(f.field))) {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "ftsmc/baselines.hpp"
 #include "ftsmc/law.hpp"
@@ -42,5 +43,14 @@ void install_stop_handler(void (*handler)(int));
 
 // Usage text for the law's flags.
 const char* law_flags_help();
+
+// The law flags (flag, value, flag, value, ...) that parse_law_flag needs to
+// take `base` to `p`, in a fixed order; a float is printed with the fewest
+// digits that parse back to the same float. Fields without a flag (the
+// velocity limit, the period) are not compared.
+std::vector<std::string> law_flags_from(const law::Params& base, const law::Params& p);
+
+// The shortest %g text that parse_float reads back as `x`.
+std::string shortest_float(float x);
 
 }  // namespace ftsmc::cli

@@ -63,7 +63,6 @@ def row_torque_limit_Nm(bin_dir, duration_s, law_flags):
         h.check(math.isfinite(need) and 1.0 < need < 100.0, f"ftsmc-sim max |u| {need} N m")
         _NEEDED_NM[key] = (need, math.ceil((need + kStallRingNm) * 4.0) / 4.0)
     return _NEEDED_NM[key]
-kLawFlags = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 kMissLimit = 200          # TCG margin (default 20)
 kPeriodS = 1e-3           # the controller's default rate, 1 kHz (no row sets --rate-hz)
 kHbTimeoutMs = 3000       # TCG margin (default 1000)
@@ -73,10 +72,11 @@ kDriveTcgArgs = ["--sync-timeout-periods", "3000", "--watchdog-ms", "3000", "--m
 kAt = 200                 # injection cycle (the drive's TPDO1 index): ~0.2 s into the run
 kSlackMs = 1500           # wall-clock slack under TCG
 
-SYNC, NMT = 0x080, 0x000
-TPDO = {1: 0x181, 2: 0x182}
-RPDO = {1: 0x201, 2: 0x202}
-EMCY = {1: 0x081, 2: 0x082}
+SYNC, NMT = h.cob("sync"), h.cob("nmt")
+TPDO = {n: h.cob("tpdo1", n) for n in h.DRIVE_NODES}
+RPDO = {n: h.cob("rpdo1", n) for n in h.DRIVE_NODES}
+EMCY = {n: h.cob("emcy", n) for n in h.DRIVE_NODES}
+HB = {n: h.cob("heartbeat", n) for n in h.DRIVE_NODES}
 
 
 def le16(hexs, off):
@@ -119,7 +119,7 @@ def window_check(cond, msg, t0, t1):
 
 # What the drives send; on the SJA1000 pair each leaves can1 (its echo in
 # the peer capture) and must arrive at can0 (the main capture) in order.
-kDriveIds = {0x181, 0x182, 0x281, 0x282, 0x081, 0x082, 0x701, 0x702, 0x581, 0x582}
+kDriveIds = {h.cob(f, n) for f in ("tpdo1", "tpdo2", "emcy", "heartbeat", "sdo_tx") for n in h.DRIVE_NODES}
 
 
 kEchoLessTail = 2
@@ -192,7 +192,9 @@ class Run:
         # their own.
         self.lost_flags = h.frames_lost_flags
         bin_dir = os.path.dirname(os.path.dirname(self.ctrl_bin))
-        self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, kLawFlags)
+        # The controller's own default tuning, given to it and to ftsmc-sim alike.
+        self.law_flags = h.bus_tuning(bin_dir)
+        self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, self.law_flags)
 
     def start_drive(self):
         self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.drive_ifname,
@@ -205,7 +207,7 @@ class Run:
                 "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
                 "--sdo-timeout-ms", str(self.sdo_timeout_ms),
                 "--torque-limit", f"{self.torque_limit_Nm:.2f}",
-                *kLawFlags, "--summary-json", js, *self.lost_flags(duration or self.duration),
+                *self.law_flags, "--summary-json", js, *self.lost_flags(duration or self.duration),
                 *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
@@ -262,8 +264,8 @@ class Run:
         "delay": lambda n, a: {TPDO[n]}, "dup": lambda n, a: {TPDO[n]},
         "dlc": lambda n, a: {TPDO[n]}, "garbage": lambda n, a: {TPDO[n]},
         "jump": lambda n, a: {TPDO[n]}, "cobid": lambda n, a: {TPDO[n], TPDO[int(a)]},
-        "emcy": lambda n, a: {EMCY[n]}, "preop": lambda n, a: {EMCY[n], 0x700 + n},
-        "reboot": lambda n, a: {0x700 + n}}
+        "emcy": lambda n, a: {EMCY[n]}, "preop": lambda n, a: {EMCY[n], HB[n]},
+        "reboot": lambda n, a: {HB[n]}}
     kAfterInjectionCycles = 10  # a tolerated injection is judged this many cycles on (delay: 3)
 
     def check_injection_received(self):
@@ -427,7 +429,7 @@ class Run:
         for _, _, cid, d in self.frames:
             if cid in RPDO.values():
                 last[cid] = d
-        h.check(last.get(0x201) == "00000200" and last.get(0x202) == "00000200",
+        h.check(last.get(RPDO[1]) == "00000200" and last.get(RPDO[2]) == "00000200",
                 f"last RPDOs are not zero torque + quick stop: {last}")
 
     def expect_rearm(self):
@@ -628,7 +630,7 @@ def hbstop(r):
     r.expect_fault("heartbeat_lost", node=1)
     # The last heartbeat of node 1 before the fault -> the quick stop.
     qs = r.first_quick_stop()
-    last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == 0x701)
+    last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == HB[1])
     dt_ms = (r.frames[qs][0] - last_hb) * 1000
     window_check(kHbTimeoutMs <= dt_ms <= kHbTimeoutMs + kSlackMs,
                  f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat (timeout {kHbTimeoutMs} ms)",
@@ -651,7 +653,7 @@ def emcy(r):
 def reboot(r):
     r = r("reboot", inj(1, kAt, "reboot"), []).run(rearm=True)
     r.expect_fault("drive_not_operational", node=1, detail=0)
-    n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == 0x701 and d == "00"
+    n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == HB[1] and d == "00"
              and i > r.sync_index(0))
     c = r.reaction_after_frame(n)
     h.check(c <= 1, f"quick stop {c} cycles after the boot-up")
@@ -764,7 +766,7 @@ def send_1006(ifname, nodes, value):
     with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
         s.bind((ifname,))
         for node in nodes:
-            s.send(struct.pack("=IB3x8s", 0x600 + node, 8, data))
+            s.send(struct.pack("=IB3x8s", h.cob("sdo_rx", node), 8, data))
 
 
 def controller_killed(r):
@@ -812,7 +814,7 @@ def controller_killed(r):
     # running; a drive that never stops (or never ran) does not exit.
     h.check(drc == 3, f"drive sim exit {drc}: expected 3 (both drives stopped after running)")
     em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
-    h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
+    h.check({cid for _, cid, _ in em[:2]} == set(EMCY.values()), f"EMCYs {em}")
     t_em = max(t for t, _, _ in em[:2])
     # A trip on a controller stall before the kill is a reaction to a SYNC
     # gap, but not to the kill: it does not pass (the capture and the kill
@@ -821,7 +823,7 @@ def controller_killed(r):
             f"the drives quick-stopped {(t_kill - min(t for t, _, _ in em[:2])) * 1000:.1f} ms before the "
             f"kill (a controller stall): the kill was not what stopped them")
     for node in (1, 2):
-        h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
+        h.check(any(cid == h.cob("sdo_tx", node) and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
                 f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs} (the request lost: not armed)")
         h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
     for _, _, d in em[:2]:
@@ -1037,7 +1039,7 @@ def flood_foreign(r):
     sim_csv, sim_json = f"{rr.out}/floodls-sim.csv", f"{rr.out}/floodls-sim.json"
     bin_dir = os.path.dirname(os.path.dirname(rr.ctrl_bin))
     rc = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 5.5 --csv {sim_csv} "
-                   f"--summary-json {sim_json} {' '.join(kLawFlags)} > {rr.out}/floodls-sim.log 2>&1")
+                   f"--summary-json {sim_json} {' '.join(rr.law_flags)} > {rr.out}/floodls-sim.log 2>&1")
     h.check(rc == 0, f"ftsmc-sim exit {rc >> 8}")
     if rows:  # an overrun before the first cycle (seen in wait_boot) leaves nothing to compare
         cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "

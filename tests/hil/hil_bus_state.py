@@ -34,8 +34,8 @@ import hil_common as h
 kErrFlag = 0x20000000
 kErrCrtl, kErrBusOff = 0x004, 0x040
 kCrtlTxPassive, kCrtlActive = 0x20, 0x40
-kTelemetryTpdo1 = 0x1FF  # 0x180 + node 127
-kRpdo = (0x201, 0x202)
+kTelemetryTpdo1 = h.cob("tpdo1", h.CONTROLLER_NODE)
+kRpdo = tuple(h.cob("rpdo1", n) for n in h.DRIVE_NODES)
 
 
 def err_frame(cls, d1=0):
@@ -102,20 +102,20 @@ def main():
     # stop, SYNCs and RPDOs) between the passive and the bus-off frame.
     h.check(not any(cid in kRpdo and d.endswith("0200") for _, _, cid, d in frames[:marks[2]]),
             "a quick stop before the bus-off frame")
-    between = sum(1 for _, _, cid, _ in frames[marks[0]:marks[2]] if cid == 0x080)
+    between = sum(1 for _, _, cid, _ in frames[marks[0]:marks[2]] if cid == h.cob("sync"))
     h.check(between >= 100, f"only {between} SYNCs between the passive and the bus-off frame")
     # Bus-off: silence from the controller (SYNC, RPDOs, heartbeat,
     # telemetry) once it has read the error frame. Frames it handed to the
     # kernel before reading it may follow it on the bus: at most one cycle's
     # (one of each id), and none of them a quick stop (the port refuses
     # every frame once bus-off, and drops what it still held).
-    ctrl_ids = {0x080, *kRpdo, 0x77F, 0x1FF, 0x2FF}
+    ctrl_ids = {h.cob("sync"), *kRpdo, *(h.cob(f, h.CONTROLLER_NODE) for f in ("heartbeat", "tpdo1", "tpdo2"))}
     after = [f for f in frames[marks[2] + 1:] if f[2] in ctrl_ids]
     per_id = {cid: sum(1 for f in after if f[2] == cid) for cid in ctrl_ids}
     h.check(all(n <= 1 for n in per_id.values()) and
             not any(f[2] in kRpdo and f[3].endswith("0200") for f in after),
             f"the controller sent {len(after)} frames after bus-off: {after[:6]}")
-    emcy = [d for _, _, cid, d in frames[marks[2]:] if cid in (0x081, 0x082)]
+    emcy = [d for _, _, cid, d in frames[marks[2]:] if cid in {h.cob("emcy", n) for n in h.DRIVE_NODES}]
     h.check(len(emcy) == 2 and all(d[2:4] + d[0:2] == "8100" and d[8:10] == "07" for d in emcy),
             f"drive EMCYs after bus-off: {emcy} (expected 0x8100 reason 7 from both)")
     print(f"bus state: passive ridden through ({between} SYNCs, telemetry 2), active again (0), "

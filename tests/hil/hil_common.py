@@ -33,12 +33,56 @@ def check(cond, msg):
         raise Fail(msg)
 
 
+# The rig's COB-IDs, made of a CiA 301 function code and a node id: the
+# one place the Python tests take them from. check_ids() holds them against
+# the firmware's (ftsmc-controller --print-defaults), and setup() runs it.
+FUNCTION_CODE = {"nmt": 0x000, "sync": 0x080, "emcy": 0x080, "tpdo1": 0x180, "tpdo2": 0x280,
+                 "rpdo1": 0x200, "sdo_tx": 0x580, "sdo_rx": 0x600, "heartbeat": 0x700}
+DRIVE_NODES = (1, 2)
+CONTROLLER_NODE = 127
+
+
+def cob(function, node=0):
+    """The COB-ID of `function` (a FUNCTION_CODE key) for `node`."""
+    return FUNCTION_CODE[function] + node
+
+
+_DEFAULTS = {}
+
+
+def defaults(bin_dir):
+    """ftsmc-controller --print-defaults (BIN_DIR is the build's host_sim/):
+    the bus tuning as law flags, the node ids, the telemetry divider and the
+    function codes, from the sources that set them."""
+    if bin_dir not in _DEFAULTS:
+        p = subprocess.run([f"{bin_dir}/controller/ftsmc-controller", "--print-defaults"],
+                           capture_output=True, text=True)
+        check(p.returncode == 0, f"ftsmc-controller --print-defaults: exit {p.returncode}: {p.stderr[-300:]}")
+        _DEFAULTS[bin_dir] = json.loads(p.stdout)
+    return _DEFAULTS[bin_dir]
+
+
+def bus_tuning(bin_dir):
+    """The law flags that take ftsmc-sim's defaults (the paper's) to
+    ftsmc-controller's (law::kBusTuning)."""
+    return list(defaults(bin_dir)["bus_tuning_flags"])
+
+
+def check_ids(bin_dir):
+    d = defaults(bin_dir)
+    check(d["function_codes"] == FUNCTION_CODE, f"function codes {d['function_codes']} != {FUNCTION_CODE}")
+    check(tuple(d["drive_nodes"]) == DRIVE_NODES and d["controller_node"] == CONTROLLER_NODE,
+          f"nodes {d['drive_nodes']} / {d['controller_node']} != {DRIVE_NODES} / {CONTROLLER_NODE}")
+
+
 def setup():
     """The command line every HIL script takes (BIN_DIR OUT_DIR): returns
     (bin_dir, out, ifname, controller binary, drive-sim binary), with OUT
-    created and the CAN interface from the runner (exit 77 without one)."""
+    created and the CAN interface from the runner (exit 77 without one).
+    The COB-IDs above are checked against the firmware's first."""
     bin_dir, out = sys.argv[1], sys.argv[2]
     name = iface()
+    check_ids(bin_dir)
     if bus() != "vcan":
         out = os.path.join(out, bus())
     os.makedirs(out, exist_ok=True)

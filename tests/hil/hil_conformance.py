@@ -31,7 +31,7 @@ import hil_common as h
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 EDS = os.path.join(HERE, "..", "..", "host_sim", "drive_sim", "ftsmc-drive.eds")
-NODES = (1, 2)
+NODES = h.DRIVE_NODES
 FMT = "=IB3x8s"
 SIZES = {0x1: 1, 0x2: 1, 0x3: 2, 0x4: 4, 0x5: 1, 0x6: 2, 0x7: 4}
 SIGNED = {0x2, 0x3, 0x4}
@@ -113,8 +113,8 @@ class Bus:
             data = struct.pack("<BHBI", cmd, index, sub, value & 0xFFFFFFFF)
         else:
             data = struct.pack("<BHBI", 0x40, index, sub, 0)
-        self.send(0x600 + node, data)
-        fr = self.wait(lambda f: f[1] == 0x580 + node and len(f[2]) == 8
+        self.send(h.cob("sdo_rx", node), data)
+        fr = self.wait(lambda f: f[1] == h.cob("sdo_tx", node) and len(f[2]) == 8
                        and struct.unpack("<H", f[2][1:3])[0] == index and f[2][3] == sub, timeout)
         h.check(fr is not None, f"no SDO answer from node {node} for 0x{index:04X}:{sub}")
         cmd, _, _, val = struct.unpack("<BHBI", fr[2])
@@ -246,7 +246,7 @@ def heartbeat_period(bus, eds):
     for node in NODES:
         t = []
         while len(t) < 3:
-            fr = bus.wait(lambda f: f[1] == 0x700 + node, 2.0)
+            fr = bus.wait(lambda f: f[1] == h.cob("heartbeat", node), 2.0)
             h.check(fr is not None, f"node {node}: no heartbeat")
             t.append(fr[0])
         period_ms = (t[2] - t[0]) / 2 * 1000
@@ -270,7 +270,7 @@ def state_of(sw):
 
 
 def walk_402(bus, node):
-    bus.send(0x000, bytes([0x01, node]))
+    bus.send(h.cob("nmt"), bytes([0x01, node]))
     r = bus.sdo(node, True, 0x6060, 0, 10, 1)
     h.check(r[0] == "ok", f"node {node}: 0x6060 = 10 aborted 0x{r[1]:08X}")
     h.check(bus.sdo(node, False, 0x6061, 0)[1] == 10, f"node {node}: 0x6061 != 10")
@@ -314,7 +314,7 @@ def check_cyclic(bus, eds):
                 f"node {n}: the EDS maps no statusword into a TPDO")
     cycles = 20
     for k in range(cycles):
-        bus.send(0x080)
+        bus.send(h.cob("sync"))
         want = {cob: f for n in NODES for cob, f in tpdos[n]}
         got = {}
         end = time.monotonic() + 2.0
@@ -342,32 +342,32 @@ def check_cyclic(bus, eds):
 
 def check_nmt_per_node(bus):
     bus.collect(0.1)
-    bus.send(0x000, bytes([0x81, 1]))  # reset node 1 only
+    bus.send(h.cob("nmt"), bytes([0x81, 1]))  # reset node 1 only
     t0 = time.monotonic()
-    fr = bus.wait(lambda f: f[1] == 0x701 and f[2] == b"\x00", 3.0)
+    fr = bus.wait(lambda f: f[1] == h.cob("heartbeat", 1) and f[2] == b"\x00", 3.0)
     h.check(fr is not None, "reset node 1: no boot-up from node 1")
     rest = bus.collect(0.5)
-    h.check(not any(f[1] == 0x702 and f[2] == b"\x00" for f in bus.log if f[0] >= t0),
+    h.check(not any(f[1] == h.cob("heartbeat", 2) and f[2] == b"\x00" for f in bus.log if f[0] >= t0),
             "reset node 1: node 2 sent a boot-up")
     h.check(state_of(statusword(bus, 2)) == "enabled", "reset node 1 changed node 2's 402 state")
     h.check(bus.sdo(2, False, 0x6061, 0)[1] == 10, "reset node 1 changed node 2's mode")
     h.check(state_of(statusword(bus, 1)) == "switch_on_disabled", "node 1 was not reset")
-    hb2 = [f for f in rest if f[1] == 0x702]
+    hb2 = [f for f in rest if f[1] == h.cob("heartbeat", 2)]
     h.check(all(f[2] == b"\x05" for f in hb2), "node 2 left operational")
     print(f"NMT reset node 1: boot-up from node 1 after {(fr[0] - t0) * 1000:.0f} ms, "
           "node 2 still operational + operation enabled + CST")
 
 
 def check_sync_counter(bus):
-    bus.send(0x000, bytes([0x01, 0]))
+    bus.send(h.cob("nmt"), bytes([0x01, 0]))
     bus.collect(0.1)
-    bus.send(0x080, b"\x01")
+    bus.send(h.cob("sync"), b"\x01")
     got = bus.collect(0.5)
     emcy = [f for f in got if f[1] in (0x81, 0x82) and len(f[2]) == 8]
     codes = {(f[1], struct.unpack("<H", f[2][:2])[0]) for f in emcy}
     h.check({(0x81, 0x8240), (0x82, 0x8240)} <= codes, f"SYNC with counter: EMCY {codes}")
-    h.check(not any(f[1] in (0x181, 0x182, 0x281, 0x282) for f in got), "SYNC with counter: a TPDO went out")
-    bus.send(0x080)
+    h.check(not any(f[1] in {h.cob(t, n) for t in ("tpdo1", "tpdo2") for n in NODES} for f in got), "SYNC with counter: a TPDO went out")
+    bus.send(h.cob("sync"))
     got = bus.collect(0.5)
     codes = {(f[1], struct.unpack("<H", f[2][:2])[0]) for f in got if f[1] in (0x81, 0x82)}
     h.check({(0x81, 0x0000), (0x82, 0x0000)} <= codes, f"correct SYNC: no EMCY 0x0000 ({codes})")
@@ -382,7 +382,7 @@ def part_a(bin_dir, out, ifname, drive_bin):
                                   "--watchdog-ms", "0", "--watchdog-syncs", "1000000"], out)
     try:
         for n in NODES:
-            fr = bus.wait(lambda f, n=n: f[1] == 0x700 + n and f[2] == b"\x00", 20)
+            fr = bus.wait(lambda f, n=n: f[1] == h.cob("heartbeat", n) and f[2] == b"\x00", 20)
             h.check(fr is not None, f"no boot-up from node {n}")
         check_sdo_objects(bus, eds)
         check_against_spec(bus, eds)
@@ -410,16 +410,16 @@ def part_b(bin_dir, out, ifname, ctrl_bin, drive_bin):
             js = f"{out}/conf-slow-{delay}.json"
             ctrl = h.Proc(f"conf-slow-controller-{delay}",
                           [ctrl_bin, "--iface", ifname, "--lockstep", "--duration", "0.2",
-                           "--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01",
-                           "--layer-dt", "0.004", "--summary-json", js], out)
+                           *h.bus_tuning(os.path.dirname(os.path.dirname(ctrl_bin))),
+                           "--summary-json", js], out)
             fr = bus.wait(lambda f: f[1] == 0 and f[2][:1] == b"\x82", 30)
             h.check(fr is not None, "the controller sent no NMT reset communication")
             # Heartbeats queued before the drives heard the reset, leaving
             # their CAN controllers after it (the stale frames of defect 1).
             for n in NODES:
-                bus.send(0x700 + n, b"\x7f")
+                bus.send(h.cob("heartbeat", n), b"\x7f")
             t_reset = fr[0]
-            boot = [bus.wait(lambda f, n=n: f[1] == 0x700 + n and f[2] == b"\x00", 5) for n in NODES]
+            boot = [bus.wait(lambda f, n=n: f[1] == h.cob("heartbeat", n) and f[2] == b"\x00", 5) for n in NODES]
             start = bus.wait(lambda f: f[1] == 0 and f[2][:1] == b"\x01", 10)
             rc = ctrl.wait(60)
             log = ctrl.text()

@@ -24,7 +24,6 @@ import sys
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
 
-BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 LAW_FAULT_CODES = {"error_out_of_range": 7, "velocity_out_of_range": 8, "non_finite_torque": 9}
 
 
@@ -39,14 +38,15 @@ def main():
     # scenario gives the controller no law flag at all, so its bit-identity
     # with ftsmc-sim run with the bus tuning proves the controller's defaults.
     spin = ["--spin-us", "1000"]
+    bus_tuning = h.bus_tuning(bin_dir)  # law::kBusTuning, from the controller binary
     for tag, claw, slaw, extra in (("paper", ["--paper-params"], [], []),
                                    ("v20", ["--paper-params", "--v", "20"], ["--v", "20"], []),
-                                   ("bus", [], BUS_TUNING, []),
-                                   ("bus-spin", [], BUS_TUNING, spin),
+                                   ("bus", [], bus_tuning, []),
+                                   ("bus-spin", [], bus_tuning, spin),
                                    # Delay compensation for the bus's one period: the
                                    # controller's prediction (period from its --rate-hz) is
                                    # ftsmc-sim's (period from its rate), bit for bit.
-                                   ("bus-dc", ["--delay-comp", "1"], BUS_TUNING + ["--delay-comp", "1"], [])):
+                                   ("bus-dc", ["--delay-comp", "1"], bus_tuning + ["--delay-comp", "1"], [])):
         scenario(bin_dir, out, ifname, tag, claw, slaw, extra)
 
 

@@ -20,7 +20,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
 
 kRateHz = 1000
-BUS_TUNING = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 # Bounds against ftsmc-sim (delay 1, wire). Measured in the guest: e(tf)
 # within 4e-5 rad of the prediction, max |e| after tf 1.1e-2 vs 1.08e-2 rad,
 # max |u| 22.0 vs 21.9 N m. In real time the guest loses and merges cycles
@@ -192,7 +191,7 @@ def check_misses(s, rows, rate_hz):
 def run_sim(bin_dir, out, name, delay, duration="10"):
     js, cs = f"{out}/{name}.json", f"{out}/{name}.csv"
     subprocess.run([f"{bin_dir}/sim/ftsmc-sim", "--delay-samples", str(delay), "--wire", "--duration",
-                    duration, *BUS_TUNING, "--summary-json", js, "--csv", cs], check=True,
+                    duration, *h.bus_tuning(bin_dir), "--summary-json", js, "--csv", cs], check=True,
                    capture_output=True)
     with open(cs) as f:
         return h.read_json(js), list(csv.DictReader(f))
@@ -215,7 +214,7 @@ def main():
         ctrl = h.Proc("rt-controller", [*pin, ctrl_bin, "--iface", ifname, "--rate-hz", str(kRateHz),
                                         "--duration", "10", "--miss-limit", "200",
                                         "--hb-timeout-ms", "3000", "--sdo-timeout-ms", "3000",
-                                        "--summary-json", js, *BUS_TUNING, "--csv", cs], out)
+                                        "--summary-json", js, *h.bus_tuning(bin_dir), "--csv", cs], out)
         rc = ctrl.wait(120)
     finally:
         drive.stop()

@@ -46,9 +46,10 @@ kPeriodMs = 1.0            # the controller's default rate, 1 kHz
 kPollMs = 1.0              # the drive sim wakes at least this often
 kStallMs = 1000            # TCG: a process not scheduled for this long
 
-CTRL_IDS = (0x080, 0x201, 0x202, 0x77F)   # SYNC, RPDO1 x2, heartbeat
-RPDO = {1: 0x201, 2: 0x202}
-EMCY = {1: 0x081, 2: 0x082}
+RPDO = {n: h.cob("rpdo1", n) for n in h.DRIVE_NODES}
+EMCY = {n: h.cob("emcy", n) for n in h.DRIVE_NODES}
+CTRL_HB = h.cob("heartbeat", h.CONTROLLER_NODE)
+CTRL_IDS = (h.cob("sync"), *RPDO.values(), CTRL_HB)   # SYNC, RPDO1 x2, heartbeat
 
 
 def emcy_fields(d):
@@ -148,7 +149,7 @@ def main():
     # 2. Controller dies: the heartbeat consumer (RPDO time watchdog off).
     dlog, frames = kill_controller(out, "wd-hb", ifname, ctrl_bin, drive_bin, ctrl_args, 0, kDriveHbTimeoutMs)
     check_drive_reaction(dlog, frames, "heartbeat consumer", 0x8130, 3, kDriveHbTimeoutMs,
-                         lambda node: (0x77F,),
+                         lambda node: (CTRL_HB,),
                          r"node (\d): quick stop: controller heartbeat lost \(none for (\d+) us")
 
     # 3. Drive process dies.
@@ -179,15 +180,15 @@ def main():
     h.check(s["fault"]["name"] == "feedback_missing" and s["fault"]["detail"] == kMissLimit,
             f"fault {s['fault']}, expected feedback_missing with detail {kMissLimit} (the miss limit)")
     frames = h.parse_candump(dump_path)
-    last_drive = max(t for t, _, cid, _ in frames if cid in (0x181, 0x182, 0x701, 0x702))
-    after = [(t, cid, d) for t, _, cid, d in frames if cid in (0x201, 0x202) and t > last_drive]
+    last_drive = max(t for t, _, cid, _ in frames if cid in {h.cob(f, n) for f in ("tpdo1", "heartbeat") for n in h.DRIVE_NODES})
+    after = [(t, cid, d) for t, _, cid, d in frames if cid in RPDO.values() and t > last_drive]
     h.check(after, "no RPDO after the drives died")
     last = {cid: d for _, cid, d in after}
-    h.check(last.get(0x201) == "00000200" and last.get(0x202) == "00000200",
+    h.check(last.get(RPDO[1]) == "00000200" and last.get(RPDO[2]) == "00000200",
             f"last RPDOs are not zero torque + quick stop: {last}")
     zero_t = min(t for t, cid, d in after if d == "00000200")
     node = s["fault"]["node"]
-    last_tpdo = max(t for t, _, cid, _ in frames if cid == 0x180 + node and t < zero_t)
+    last_tpdo = max(t for t, _, cid, _ in frames if cid == h.cob("tpdo1", node) and t < zero_t)
     delay_ms = (zero_t - last_tpdo) * 1000
     # The controller latches at the tick that closes the M-th cycle without
     # the node's TPDO1: more than M - 1 periods after its last one (M - 1

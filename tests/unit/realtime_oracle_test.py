@@ -27,7 +27,7 @@ failures = []
 
 def trajectory(d, delay):
     path = os.path.join(d, f"sim{delay}.csv")
-    subprocess.run([sim, "--delay-samples", str(delay), "--wire", "--duration", "10", *rt.BUS_TUNING,
+    subprocess.run([sim, "--delay-samples", str(delay), "--wire", "--duration", "10", *h.bus_tuning(os.path.dirname(os.path.dirname(sim))),
                     "--csv", path], check=True, capture_output=True)
     with open(path) as f:
         return list(csv.DictReader(f))

@@ -19,12 +19,7 @@ ControlConfig task_paper_config() { return base_config(); }
 
 ControlConfig task_bus_config() {
   ControlConfig c = base_config();
-  // docs/paper-reproduction.md, section 4: the tuning for one sample of
-  // delay and the wire units.
-  c.law.v = 19.5f;
-  c.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
-  c.law.eps = 0.01f;
-  c.law.layer_dt_s = 0.004f;
+  c.law = law::kBusTuning;  // keeps base_config()'s other fields
   return c;
 }
 

@@ -190,6 +190,23 @@ constexpr ParamStatus validate(const Params& p) {
 constexpr Params kPaperParams{};
 static_assert(validate(kPaperParams) == ParamStatus::kOk, "the paper's parameters are valid");
 
+// The tuning for a bus with one sample of delay and the wire's integer
+// units (docs/paper-reproduction.md, section 4): the paper's parameters
+// with the v that `ftsmc-sim --pick-v 1.2` picks, the bumpless
+// NTSMC layer, eps = 0.01 and the sampling-aware TVSMC layer
+// (layer_dt_s = 0.004). ftsmc-controller and the MCU images start from it; the flags
+// that reproduce it from kPaperParams come from it too
+// (ftsmc-controller --print-defaults).
+constexpr Params bus_tuning_of(Params p) {
+  p.v = 19.5f;
+  p.ntsmc_layer = NtsmcLayer::kScaledByOneOverN;
+  p.eps = 0.01f;
+  p.layer_dt_s = 0.004f;
+  return p;
+}
+constexpr Params kBusTuning = bus_tuning_of(kPaperParams);
+static_assert(validate(kBusTuning) == ParamStatus::kOk, "the bus tuning is valid");
+
 enum class Phase : uint8_t {
   kDisarmed = 0,       // not armed: zero torque
   kTvsmcReaching = 1,  // 0 <= t <= T: TVSMC with alpha(t) active
