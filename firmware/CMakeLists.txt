@@ -15,7 +15,7 @@ target_compile_features(ftsmc_law PUBLIC cxx_std_17)
 # ftsmc::baselines - the laws the study compares the paper's law against
 # (computed-torque PD, boundary-layer SMC, NTSMC alone; docs/study.md).
 # Same rules and flags as the law; a separate archive so that the law's
-# flash figure (README, toolchain/budgets.txt) does not include them.
+# flash figure (docs/mcu.md, toolchain/budgets.txt) does not include them.
 add_library(ftsmc_baselines STATIC src/baselines.cpp)
 add_library(ftsmc::baselines ALIAS ftsmc_baselines)
 target_link_libraries(ftsmc_baselines PUBLIC ftsmc::law PRIVATE ftsmc::firmware_flags)

@@ -6,6 +6,8 @@ Usage:
       Fig. 1-4: angles, velocities, torques, sliding variables.
   plot.py compare-n OUTDIR N3.csv N4.csv N5.csv [--prefix P]
       Fig. 5-7: angle errors, velocity errors and torques for n = 3, 4, 5.
+  plot.py front RUN.csv OUT.png [--tf TF]
+      The README's figure: |q - q_d| of both joints on a log scale, tf marked.
 
 Runs with Debian's python3-matplotlib (/usr/bin/python3), no other packages.
 """
@@ -112,8 +114,32 @@ def compare_n(argv):
            lambda d, j: d[f"u{j + 1}"], "u{} [N m]")
 
 
+def front(argv):
+    src, path = argv[0], argv[1]
+    tf = float(arg(argv, "--tf", "5"))
+    d = load(src)
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for j in (1, 2):
+        # The floor keeps an exact zero (possible in float) on the log axis.
+        e = [max(abs(a - b), 1e-12) for a, b in zip(d[f"q{j}"], d[f"qd{j}"])]
+        ax.semilogy(d["t"], e, lw=1.1, label=f"joint {j}")
+    ax.axvline(tf, color="grey", lw=0.8, ls=":")
+    ax.text(tf, 1.0, " tf", va="top", fontsize=9, transform=ax.get_xaxis_transform())
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("|q - q_d| [rad]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("Tracking error: finite-time convergence at tf", fontsize=10)
+    fig.tight_layout()
+    # No software version in the file: the same run gives the same bytes.
+    fig.savefig(path, dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    print(path)
+
+
 if __name__ == "__main__":
-    if len(sys.argv) < 2 or sys.argv[1] not in ("single", "compare-n"):
+    commands = {"single": single, "compare-n": compare_n, "front": front}
+    if len(sys.argv) < 2 or sys.argv[1] not in commands:
         print(__doc__, file=sys.stderr)
         sys.exit(2)
-    (single if sys.argv[1] == "single" else compare_n)(sys.argv[2:])
+    commands[sys.argv[1]](sys.argv[2:])

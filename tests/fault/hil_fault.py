@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Fault matrix over real SocketCAN (label fault): one scenario per row of the
-README's fault table. Each scenario runs ftsmc-drive-sim with a seeded
+fault table (docs/faults.md). Each scenario runs ftsmc-drive-sim with a seeded
 injection (host_sim/drive_sim/inject.hpp) against the real-time
 ftsmc-controller and asserts, from a `candump -L` capture:
   - the reaction (zero torque + quick stop, or none for a tolerated fault)
@@ -13,7 +13,7 @@ ftsmc-controller and asserts, from a `candump -L` capture:
   - the fault code (name, node, detail) from the controller's summary,
   - where a reset is defined, that a new controller run re-arms the drives
     and runs (the fault latches in the task; the reset is a restart).
-usage: hil_fault.py BIN_DIR OUT_DIR SCENARIO
+usage: hil_fault.py BIN_DIR OUT_DIR SCENARIO, or hil_fault.py --list (scenario:test, one a line)
 
 Margins: the tests run in a QEMU TCG guest on a shared 2-core host, where a
 process can stall for 100 ms and more. Scenarios that are not about a
@@ -1118,35 +1118,43 @@ def flood_spoofed_tpdo(r):
            f"implausible frame")
 
 
+# The fault matrix, one entry per row: scenario -> (test name, row). CMake
+# registers one test of label fault per entry from `hil_fault.py --list` at
+# configure time; FaultTableRowsAreTheFaultMatrixScenarios checks the table
+# in docs/faults.md against it.
 SCENARIOS = {
-    "flood_foreign": flood_foreign,
-    "flood_random": flood_random,
-    "flood_spoofed_tpdo": flood_spoofed_tpdo,
-    "sigterm": sigterm,
-    "lost_tpdo": lost_tpdo,
-    "lost_burst": lost_burst,
-    "delayed": delayed,
-    "duplicated": duplicated,
-    "wrong_dlc": corrupt("dlc", 1, "dlc", 4, "malformed_feedback", 2, "TPDO1 with wrong DLC", find_dlc),
-    "garbage": corrupt("garbage", 2, "garbage", None, "implausible_feedback", None,
-                       "TPDO1 garbage bytes", find_garbage),
-    "position_jump": corrupt("jump", 1, "jump", 100000, "implausible_feedback", 1,
-                             "TPDO1 position jump", find_jump),
-    "foreign_cobid": foreign,
-    "heartbeat_stop": hbstop,
-    "emcy": emcy,
-    "reboot": reboot,
-    "preop": preop,
-    "sdo_silent": sdo_silent,
-    "drive_exit": drive_exit,
-    "nmt_reset_comm": nmt_reset_comm,
-    "controller_killed": controller_killed,
+    "lost_tpdo": ("FaultOneLostTpdoIsHeldThroughByTheNextSync", lost_tpdo),
+    "lost_burst": ("FaultLostTpdosUpToTheMissLimitLatchFeedbackMissing", lost_burst),
+    "delayed": ("FaultDelayedTpdoIsReplacedByTheOnTimeOne", delayed),
+    "duplicated": ("FaultDuplicatedTpdoIsTolerated", duplicated),
+    "wrong_dlc": ("FaultTpdoWithWrongDlcIsMalformedFeedbackInItsCycle",
+                  corrupt("dlc", 1, "dlc", 4, "malformed_feedback", 2, "TPDO1 with wrong DLC", find_dlc)),
+    "garbage": ("FaultTpdoWithGarbageBytesIsImplausibleFeedbackInItsCycle",
+                corrupt("garbage", 2, "garbage", None, "implausible_feedback", None,
+                        "TPDO1 garbage bytes", find_garbage)),
+    "position_jump": ("FaultPositionJumpIsImplausibleFeedbackInItsCycle",
+                      corrupt("jump", 1, "jump", 100000, "implausible_feedback", 1,
+                              "TPDO1 position jump", find_jump)),
+    "foreign_cobid": ("FaultTpdoOnAnotherNodesCobIdIsReplacedByTheOwnFrame", foreign),
+    "heartbeat_stop": ("FaultDriveHeartbeatStopIsHeartbeatLostAfterTheTimeout", hbstop),
+    "emcy": ("FaultDriveEmcyQuickStopsWithinOneCycle", emcy),
+    "reboot": ("FaultDriveRebootIsDriveNotOperationalWithinOneCycle", reboot),
+    "preop": ("FaultDriveEnteringPreOperationalQuickStopsItself", preop),
+    "sdo_silent": ("FaultSilentSdoServerDuringBootIsAnSdoTimeout", sdo_silent),
+    "drive_exit": ("FaultDriveProcessDeathIsFeedbackMissingAfterTheMissLimit", drive_exit),
+    "nmt_reset_comm": ("FaultNmtResetCommunicationMidRunQuickStopsTheDrives", nmt_reset_comm),
+    "controller_killed": ("FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults", controller_killed),
+    "sigterm": ("SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary", sigterm),
+    "flood_foreign": ("FaultForeignFloodIsRiddenThroughBitIdenticallyUnlessTheReceiverOverruns", flood_foreign),
+    "flood_random": ("FaultFloodOfRandomFramesLatchesAFaultWithTorqueInLimits", flood_random),
+    "flood_spoofed_tpdo": ("FaultFloodOfSpoofedTpdo1IsImplausibleFeedbackAtOnce", flood_spoofed_tpdo),
 }
 
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     name = sys.argv[3]
+    h.check(name in SCENARIOS, f"no scenario {name!r} (hil_fault.py --list)")
     out = os.path.join(out, "fault")
     os.makedirs(out, exist_ok=True)
 
@@ -1167,7 +1175,7 @@ def main():
         RX_LOSSES[0] = 0
         LOST_AT[0] = []
         try:
-            SCENARIOS[name](make)
+            SCENARIOS[name][1](make)
             return
         except WindowFail as e:
             located = LOST_AT[0]
@@ -1187,4 +1195,8 @@ def main():
 
 
 if __name__ == "__main__":
+    if sys.argv[1:] == ["--list"]:
+        for scenario, (test, _) in SCENARIOS.items():
+            print(f"{scenario}:{test}")
+        sys.exit(0)
     h.run_main(main)

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Docs examples run as printed (issue 8, defect 9).
 
-Extracts the rig examples from README.md and docs/hil.md and runs them
+Extracts the rig examples from README.md and docs/*.md and runs them
 here (inside the VM: the vcan exists): every ```sh block that starts
 ftsmc-drive-sim, minus the set-up lines (sudo/cmake) and the interactive
 `candump`, and the command inside `host_sim/scripts/vcan-run -- bash -c '...'`.
@@ -11,6 +11,7 @@ controller fault, unless the block says what it demonstrates with a line
 end exactly so. Before the fix the documented 2 s example ended in EMCY
 0x8611 (position limit) with the default parameters.
 usage: hil_docs_examples.py BIN_DIR OUT_DIR"""
+import glob
 import os
 import re
 import subprocess
@@ -60,10 +61,11 @@ def main():
     bin_dir, out, ifname, _, _ = h.setup()
     build = os.path.dirname(os.path.abspath(bin_dir))  # .../build/default
     found = []
-    for doc in ("README.md", "docs/hil.md"):
+    docs = ["README.md"] + sorted(os.path.relpath(p, ROOT) for p in glob.glob(os.path.join(ROOT, "docs", "*.md")))
+    for doc in docs:
         for kind, script, expect in examples(os.path.join(ROOT, doc)):
             found.append((doc, kind, script, expect))
-    h.check(len(found) >= 3, f"expected the README and docs/hil.md rig examples, found {len(found)}")
+    h.check(len(found) >= 3, f"expected the rig examples of the README and docs/ (docs/hil.md: 3 and more), found {len(found)}")
     h.check(any(e[1] for _, _, _, e in found),
             "expected the docs/hil.md fault-injection example (`# expect: exit N, fault NAME`)")
     for n, (doc, kind, script, (want_rc, want_fault)) in enumerate(found):

@@ -16,7 +16,7 @@
 // periods on the tick grid (kStepUs divides the period) it is exact.
 //
 // The expected values are literals on purpose: they are the documented
-// defaults (README fault table, the mains' --help), so a changed default
+// defaults (docs/faults.md, the mains' --help), so a changed default
 // fails here instead of moving the expectation with it.
 #include <gtest/gtest.h>
 

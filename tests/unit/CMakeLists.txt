@@ -95,6 +95,20 @@ add_test(NAME DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_figures_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns PROPERTIES LABELS unit TIMEOUT 120)
 
+# The fault table in docs/faults.md names every test of the fault matrix
+# (hil_fault.py SCENARIOS, which tests/fault/CMakeLists.txt registers).
+add_test(NAME FaultTableRowsAreTheFaultMatrixScenarios
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_table_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(FaultTableRowsAreTheFaultMatrixScenarios PROPERTIES LABELS unit)
+
+# The docs' quotes of the bus tuning are the one ftsmc-controller runs.
+if(TARGET ftsmc-controller)
+  add_test(NAME DocsQuoteTheBusTuningTheControllerRuns
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bus_tuning_docs_test.py ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:ftsmc-controller>)
+  set_tests_properties(DocsQuoteTheBusTuningTheControllerRuns PROPERTIES LABELS unit)
+endif()
+
 # The committed study still matches the code: a reduced, seeded rerun of its
 # evaluation (docs/study/smoke.json, written by run-study beside
 # summary.json) gives the same CSV bytes, with the committed tunings.
