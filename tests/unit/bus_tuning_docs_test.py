@@ -1,9 +1,13 @@
 #!/usr/bin/python3
-"""The docs quote the bus tuning the controller runs: every backticked
-`--v X --ntsmc-layer L --eps E --layer-dt D` in README.md and docs/*.md (a
-quote may wrap across lines) equals the law flags ftsmc-controller
---print-defaults derives from law::kBusTuning, and the docs quote it at
-least once (docs/paper-reproduction.md, section 4, defines it).
+"""The docs quote the bus tuning the controller runs. A quote is the first
+backticked span that starts with a flag within 60 characters after the words
+"bus tuning" in README.md or docs/*.md and sets the gain `--v` (a span
+without it, such as `--delay-comp 1`, is a change on top of the tuning); it
+may wrap across lines and carry other flags (`--wire`); its law flags must be
+exactly the ones
+ftsmc-controller --print-defaults derives from law::kBusTuning, in any order.
+The docs must quote it at least twice (docs/paper-reproduction.md, section 4,
+and docs/hil.md).
 usage: bus_tuning_docs_test.py SOURCE_DIR FTSMC_CONTROLLER"""
 import glob
 import json
@@ -15,18 +19,25 @@ import sys
 src, ctrl = sys.argv[1], sys.argv[2]
 flags = json.loads(subprocess.run([ctrl, "--print-defaults"], capture_output=True, text=True,
                                   check=True).stdout)["bus_tuning_flags"]
-want = " ".join(flags)
-quote = re.compile(r"`(--v\s+\S+\s+--ntsmc-layer\s+\S+\s+--eps\s+\S+\s+--layer-dt\s+[^\s`]+)")
+want = dict(zip(flags[::2], flags[1::2]))
+# The law flags a quote could state: every flag the tuning sets, and those
+# that would change it (the other law flags of ftsmc-sim / ftsmc-controller).
+law_flags = set(want) | {"--n", "--T", "--tf", "--K", "--beta-p1", "--beta-p2", "--tau-min", "--max-error",
+                         "--ntsmc-eps", "--delay-comp", "--nominal-m1", "--nominal-m2"}
+quote = re.compile(r"[Bb]us tuning[^`]{0,60}?`(--[^`]+)`", re.S)
 bad, seen = [], 0
 for path in [os.path.join(src, "README.md")] + sorted(glob.glob(os.path.join(src, "docs", "*.md"))):
     for m in quote.finditer(open(path).read()):
+        words = m.group(1).split()
+        got = {w: words[i + 1] for i, w in enumerate(words[:-1]) if w in law_flags}
+        if "--v" not in got:
+            continue
         seen += 1
-        got = " ".join(m.group(1).split())
         if got != want:
-            bad.append(f"{os.path.relpath(path, src)}: `{got}`, the controller runs `{want}`")
-if seen == 0:
-    bad.append("no doc quotes the bus tuning")
+            bad.append(f"{os.path.relpath(path, src)}: `{' '.join(words)}`, the controller runs {want}")
+if seen < 2:
+    bad.append(f"{seen} quotes of the bus tuning, expected docs/paper-reproduction.md and docs/hil.md")
 for b in bad:
     print("FAIL:", b)
-print(f"bus tuning `{want}`: {seen} quotes")
+print(f"bus tuning {want}: {seen} quotes")
 sys.exit(1 if bad else 0)
