@@ -20,10 +20,11 @@ src, ctrl = sys.argv[1], sys.argv[2]
 flags = json.loads(subprocess.run([ctrl, "--print-defaults"], capture_output=True, text=True,
                                   check=True).stdout)["bus_tuning_flags"]
 want = dict(zip(flags[::2], flags[1::2]))
-# The law flags a quote could state: every flag the tuning sets, and those
-# that would change it (the other law flags of ftsmc-sim / ftsmc-controller).
-law_flags = set(want) | {"--n", "--T", "--tf", "--K", "--beta-p1", "--beta-p2", "--tau-min", "--max-error",
-                         "--ntsmc-eps", "--delay-comp", "--nominal-m1", "--nominal-m2"}
+# Every law flag of ftsmc-sim / ftsmc-controller (cli::parse_law_flag), so
+# that a quote stating one the tuning does not set fails too.
+law_flags = {"--n", "--T", "--tf", "--K", "--eps", "--v", "--ntsmc-layer", "--layer-dt", "--beta-p1",
+             "--beta-p2", "--tau-min", "--max-error", "--ntsmc-eps", "--delay-comp", "--nominal-m1",
+             "--nominal-m2"}
 quote = re.compile(r"[Bb]us tuning[^`]{0,60}?`(--[^`]+)`", re.S)
 bad, seen = [], 0
 for path in [os.path.join(src, "README.md")] + sorted(glob.glob(os.path.join(src, "docs", "*.md"))):
