@@ -101,7 +101,7 @@ struct Summary : Tracking {
 // Runs the loop; `on_sample` (may be empty) sees every sample.
 Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample);
 
-// Picks v from the uncertainty seen along the trajectory (paper-notes 7):
+// Picks v from the uncertainty seen along the trajectory (docs/paper-reproduction.md, section 2, "Picking v"):
 // Theorem 2 needs v > ||M0^-1 d||max, and d itself depends on v through the
 // accelerations the law commands. Iterates v <- margin * max|M0^-1 d| from
 // the configured v until the run meets v >= margin * max|M0^-1 d|

@@ -10,7 +10,7 @@
 // the u_d part is |a_i| + sum_j |(M0^-1)_ij| U_j in closed form.
 //
 // The state is the ideal sliding motion the law enforces, not only the
-// reference: with S1 = 0 from t = 0 (alpha(0) = -sigma(0), paper-notes 10)
+// reference: with S1 = 0 from t = 0 (alpha(0) = -sigma(0), docs/paper-reproduction.md, section 1)
 // each joint's error obeys (tf - t) e' + n (1 - e^{-e}) + alpha(t) = 0,
 // independent of the masses and of v; after T it is
 // e = ln(1 + b (tf - t)^n) (9); after tf, e = 0 (the reference). So d does

@@ -31,7 +31,7 @@ if(Eigen3_FOUND)
   target_link_libraries(ftsmc_eigen_crosscheck PRIVATE ftsmc::law Eigen3::Eigen GTest::gtest_main)
   gtest_discover_tests(ftsmc_eigen_crosscheck PROPERTIES LABELS unit)
 
-  add_executable(ftsmc_baselines_test baselines_test.cpp)
+  add_executable(ftsmc_baselines_test comparators_test.cpp)
   target_link_libraries(ftsmc_baselines_test PRIVATE ftsmc::law Eigen3::Eigen GTest::gtest_main)
   if(orocos_kdl_FOUND)
     target_compile_definitions(ftsmc_baselines_test PRIVATE FTSMC_HAVE_KDL)

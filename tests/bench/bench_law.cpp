@@ -10,7 +10,7 @@
 #ifdef FTSMC_HAVE_EIGEN
 #include <Eigen/Dense>
 
-#include "baselines.hpp"
+#include "comparators.hpp"
 #endif
 #include <cstdio>
 
@@ -234,8 +234,8 @@ BENCHMARK(BM_ClosedLoopOneSecond)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-// Before timing anything: the baselines must do the same work as ours
-// (tests/bench/baselines.hpp; the same checks are unit tests). A failed
+// Before timing anything: the comparators must do the same work as ours
+// (tests/bench/comparators.hpp; the same checks are unit tests). A failed
 // check prints why and exits 3 without timing. The figures go into the
 // JSON context (benchmark --benchmark_out) for tests/bench/run-bench.
 int main(int argc, char** argv) {

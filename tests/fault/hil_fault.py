@@ -457,8 +457,8 @@ def report(row, text):
 def lost_tpdo(r):
     r = r("lost1", inj(1, kAt, "drop", 1), [], duration=3.0).run()
     r.expect_no_fault()
-    # The drive answered every SYNC but one: the loop went on (before the fix
-    # no SYNC followed an open cycle and this ended in feedback_missing).
+    # The drive answered every SYNC but one: the loop went on (the mutant
+    # where an open cycle sends no SYNC ends this in feedback_missing).
     n1, n2 = r.tpdo1_sent(1), r.tpdo1_sent(2)
     h.check(n1 == n2 - 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected exactly one lost")
     h.check(r.s["incomplete_cycles"] >= 1, "no incomplete cycle counted")

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""CANopen conformance over real SocketCAN (issue 8, "What to build" 4).
+"""CANopen conformance over real SocketCAN.
 
 Part A: a generic CiA 301 master that knows the drives only through their
 EDS (host_sim/drive_sim/ftsmc-drive.eds) checks ftsmc-drive-sim: every

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Docs examples run as printed (issue 8, defect 9).
+"""Docs examples run as printed.
 
 Extracts the rig examples from README.md and docs/*.md and runs them
 here (inside the VM: the vcan exists): every ```sh block that starts
@@ -8,8 +8,8 @@ ftsmc-drive-sim, minus the set-up lines (sudo/cmake) and the interactive
 Each must exit 0 with no drive EMCY (other than 0x0000 error reset) and no
 controller fault, unless the block says what it demonstrates with a line
 `# expect: exit N, fault NAME` (the fault-injection example): then it must
-end exactly so. Before the fix the documented 2 s example ended in EMCY
-0x8611 (position limit) with the default parameters.
+end exactly so (a documented example whose law leaves the drives' position
+limit ends in EMCY 0x8611 and fails here).
 usage: hil_docs_examples.py BIN_DIR OUT_DIR"""
 import glob
 import os

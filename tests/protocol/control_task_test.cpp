@@ -301,8 +301,8 @@ std::vector<size_t> sync_positions(const std::vector<hal::CanFrame>& tapped) {
 }  // namespace
 
 TEST(ControlTask, RealTimeOneLostTpdoIsMadeUpByTheNextSyncWithTheTorqueHeld) {
-  // Before the fix a tick that found the cycle open sent no SYNC, and the
-  // drive answers only a SYNC: one lost TPDO1 led to feedback_missing.
+  // A tick that finds the cycle open still sends SYNC: the drive answers
+  // only a SYNC, so without it one lost TPDO1 would lead to feedback_missing.
   ControlConfig c = realtime_config(300);
   Rig r(c, {}, true, {drive::FaultSpec{1, 100, drive::FaultKind::kDrop, 1}});
   ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 2'000'000));
@@ -717,8 +717,8 @@ std::vector<std::pair<uint8_t, Emcy>> drain_emcys(Rig& r) {
 }  // namespace
 
 TEST(DriveSim, NmtResetCommunicationQuickStopsLikeStopAndPreOperational) {
-  // Before the fix the drives went back to pre-operational with their 402
-  // machine still in operation enabled (brakes released, zero torque).
+  // The drives' 402 machine must not stay in operation enabled (brakes
+  // released, zero torque) when they go back to pre-operational.
   Rig r(realtime_config(0));
   ASSERT_TRUE(r.run_until([&] { return r.obs.cycles.size() >= 20; }, 2'000'000));
   r.task.reset();
@@ -848,12 +848,12 @@ TEST(DriveSim, SyncWatchdogIsOffInLockstep) {
   EXPECT_EQ(r.drives->state(0), DriveState::kOperationEnabled);
 }
 
-// Defect 1 of issue 8: drives that finish an NMT reset 50..300 ms after the
-// command (as real drives do), with their boot-up and heartbeats from before
-// the reset still queued at the controller and a heartbeat in flight while
-// the reset goes out. Before the fix the stale frames counted as "drive
-// present": NMT start and the SDO configuration went out while the drives
-// were still resetting, and the boot ended in sdo_timeout.
+// Drives that finish an NMT reset 50..300 ms after the command (as real
+// drives do), with their boot-up and heartbeats from before the reset still
+// queued at the controller and a heartbeat in flight while the reset goes
+// out. Were the stale frames counted as "drive present", NMT start and the
+// SDO configuration would go out while the drives are still resetting, and
+// the boot would end in sdo_timeout.
 TEST(ControlTask, BootWaitsForTheBootUpOfSlowResettingDrivesDespiteStaleHeartbeats) {
   for (uint32_t delay_ms : {50u, 120u, 200u, 300u}) {
     drive::DriveConfig d;
@@ -889,11 +889,10 @@ TEST(ControlTask, BootWaitsForTheBootUpOfSlowResettingDrivesDespiteStaleHeartbea
   }
 }
 
-// Defect 8 of issue 8: a third party takes drive 1 out of operation enabled
-// mid-run by SDO (controlword 0x0006, shutdown). The statusword arrives in
-// TPDO2 with the next SYNC; the controller latches the fault before its next
-// RPDO1 could re-enable the drive with 0x000F (before the fix it did exactly
-// that, and logged nothing).
+// A third party takes drive 1 out of operation enabled mid-run by SDO
+// (controlword 0x0006, shutdown). The statusword arrives in TPDO2 with the
+// next SYNC; the controller latches the fault before its next RPDO1 could
+// re-enable the drive with 0x000F (silently, with nothing logged).
 TEST(ControlTask, ADriveThatLeavesOperationEnabledMidRunIsALatchedFault) {
   // v = 20 (above max |M0^-1 d|): the run would go on without a fault;
   // the paper's v = 5 hits the drives' position limit at 1.9 s.

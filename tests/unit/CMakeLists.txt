@@ -17,7 +17,7 @@ add_test(NAME CliRejectsEachInvalidParameter
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_rejects.sh $<TARGET_FILE:ftsmc-sim>)
 set_tests_properties(CliRejectsEachInvalidParameter PROPERTIES LABELS unit)
 
-# ftsmc-controller --telemetry-divider and ftsmc-drive-sim --boot-delay-ms (issue 8).
+# ftsmc-controller --telemetry-divider, ftsmc-drive-sim --boot-delay-ms, --spin-us of both.
 if(TARGET ftsmc-controller AND TARGET ftsmc-drive-sim)
   add_test(NAME RigFlagsRejectTelemetryDividerBelowBudgetAndBadBootDelay
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rig_flags_reject.sh $<TARGET_FILE:ftsmc-controller>

@@ -199,7 +199,7 @@ TEST(LawTest, NtsmcPowersMatchDoublePrecisionOverTwelveDecades) {
   }
 }
 
-// paper-notes 8: with dq~ off the surface, the plain 1/(tf - t) gain would
+// The tau_min guard (docs/paper-reproduction.md, section 1): with dq~ off the surface, the plain 1/(tf - t) gain would
 // give |u| ~ M0 |dq~| (n - 1)/(tf - t) -> 2e4 N m one microsecond before tf.
 // The guard caps the divisor at tau_min.
 TEST(LawTest, TauGuardBoundsTheTorqueJustBeforeTf) {

@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The rig's issue-8 flags reject invalid values before touching CAN: exit 2
+# The rig's flags reject invalid values before touching CAN: exit 2
 # and a message naming the flag. ftsmc-controller --telemetry-divider below 8
 # (the bus budget) or negative; ftsmc-drive-sim --boot-delay-ms not a number
-# or above 10 s. --spin-us (both tools, issue 9) not a number, negative or
+# or above 10 s. --spin-us (both tools) not a number, negative or
 # above 100000. Valid values are not rejected as usage errors (exit != 2).
 set -u
 ctrl=$1 drive=$2

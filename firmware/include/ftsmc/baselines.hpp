@@ -1,4 +1,4 @@
-// Baseline tracking laws to compare the paper's law against (issue 10),
+// Baseline tracking laws to compare the paper's law against (docs/study.md),
 // under the firmware's rules: float only, no heap, validated parameters with
 // a numbered status, the same law::Measurement / RefSample in and
 // law::Command out, and the same fault behaviour as law::step (any fault:
@@ -25,7 +25,7 @@
 //           Same formulas as law::step for t > tf (a unit test checks that
 //           the two agree value for value).
 //
-// Element-wise throughout, as the paper's law (paper-notes 4). Default gains
+// Element-wise throughout, as the paper's law (as the paper's proofs use it: docs/paper-reproduction.md, section 1). Default gains
 // and how they were chosen: docs/study.md, section "Baselines and tuning".
 #pragma once
 

@@ -73,7 +73,7 @@ struct Params {
   float period_s = 0.0f;
   TwoLinkParams nominal = kPaperNominalModel;
 
-  // Guard for the 1/(tf - t) term (paper-notes 8): the singular part of the
+  // Guard for the 1/(tf - t) term (docs/paper-reproduction.md, section 1): the singular part of the
   // TVSMC law divides by max(tf - t, tau_min_s). In exact arithmetic on the
   // surface that part vanishes like (tf - t)^(n-2); a sampled controller
   // inside a boundary layer is never exactly on the surface and the plain
@@ -82,7 +82,7 @@ struct Params {
   // limit (about 2/dt). Must satisfy 0 < tau_min_s < tf - T.
   float tau_min_s = 0.01f;
 
-  // Input plausibility (paper-notes 9): e^{-q~} overflows float for
+  // Input plausibility (docs/paper-reproduction.md, section 1): e^{-q~} overflows float for
   // q~ < -88 rad and the torque is useless long before. Larger errors are a
   // fault, not a command. 0 < max_abs_error_rad <= kMaxErrorLimit_rad.
   float max_abs_error_rad = 10.0f;
@@ -258,7 +258,7 @@ NominalConstants nominal_constants(const TwoLinkParams& p);
 // so every controller computes its torque through the same model.
 Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, const Vec2& b);
 
-// Latched by arm() at t = 0 (paper-notes 10): alpha(t) = A t^2 + B t + D with
+// Latched by arm() at t = 0 (docs/paper-reproduction.md, section 1): alpha(t) = A t^2 + B t + D with
 // D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
 //
 // arm() also latches the validated parameters and what step() derives from

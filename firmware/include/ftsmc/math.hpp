@@ -68,7 +68,7 @@ struct Vec2 {
 constexpr Vec2 operator*(float s, const Vec2& a) { return a * s; }
 
 // Element-wise product, as the paper's vector operations are element-wise
-// (paper-notes 4).
+// (docs/paper-reproduction.md, section 1).
 constexpr Vec2 hadamard(const Vec2& a, const Vec2& b) { return {a[0] * b[0], a[1] * b[1]}; }
 constexpr float dot(const Vec2& a, const Vec2& b) { return a[0] * b[0] + a[1] * b[1]; }
 constexpr float max_abs(const Vec2& a) {

@@ -2,9 +2,9 @@
 //
 // Joint angles q = [theta, phi]: theta is the first link's angle from the
 // horizontal, phi the second link's angle relative to the first. Masses are
-// point masses at the link ends (r1 = l1, r2 = l2: paper-notes 2).
+// point masses at the link ends (r1 = l1, r2 = l2: docs/paper-reproduction.md, section 1).
 //
-// Gravity deviates from the paper on purpose (paper-notes 1): the paper
+// Gravity deviates from the paper on purpose (docs/paper-reproduction.md, section 1): the paper
 // prints g1 = (m1 + m2) r1 cos(phi) + m2 r2 cos(theta + phi); the gradient of
 // the potential energy
 //   P(q) = (m1 + m2) g l1 sin(theta) + m2 g l2 sin(theta + phi)

@@ -22,7 +22,7 @@ class Reference {
   ~Reference() = default;
 };
 
-// The paper's reference for both joints, taken as printed (paper-notes 5):
+// The paper's reference for both joints, taken as printed (docs/paper-reproduction.md, section 1):
 //   q_d = -pi/2 + 0.92 (1 - cos(1.26 - t))
 //   dq_d = -0.92 sin(1.26 - t)
 //   ddq_d = 0.92 cos(1.26 - t)

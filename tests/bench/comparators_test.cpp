@@ -1,10 +1,10 @@
-// The benchmark's baselines do the same work as ours (tests/bench/baselines.hpp):
+// The benchmark's comparators do the same work as ours (tests/bench/comparators.hpp):
 // KDL's model terms agree with our float model to 1e-5 relative over a grid
 // of states, and the plain Eigen law gives our law's torque to float
 // tolerance. ftsmc-bench runs the same checks before it times anything.
 #include <gtest/gtest.h>
 
-#include "baselines.hpp"
+#include "comparators.hpp"
 #include "ftsmc/reference.hpp"
 
 namespace ftsmc::bench {

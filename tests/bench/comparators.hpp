@@ -1,4 +1,5 @@
-// What a user would otherwise link or write, on the same work as ours, for
+// The benchmark's comparators (not the study's baselines, firmware/include/ftsmc/baselines.hpp):
+// what a user would otherwise link or write, on the same work as ours, for
 // the benchmark (bench_law.cpp) and its cross-check tests. Host only: double,
 // heap (Eigen's dynamic matrices, KDL) are fine here, never in firmware/.
 //
