@@ -10,9 +10,9 @@ namespace ftsmc::sim {
 void append_csv_row(std::string& csv, double t_s, const law::Measurement& y, const RefSample& r,
                     const Vec2& u_Nm, const Vec2& s, law::Phase phase) {
   // The text of "%.6f,%.9g x 12,%d\n", through std::to_chars (the standard
-  // defines to_chars with a precision as printf's output): 1.4 us -> 0.35 us
-  // per row natively, and the row is most of the controller's user time in
-  // the emulated rig (docs/benchmarks.md).
+  // defines to_chars with a precision as printf's output), several times
+  // faster than snprintf per row; the row is most of the controller's user
+  // time in the emulated rig (docs/benchmarks.md).
   char row[512];
   char* p = row;
   char* const end = row + sizeof row;

@@ -1,12 +1,12 @@
 // e^x and rational powers a^(num/den) in float, without libm.
 //
-// Why: the control step called newlib's expf (TVSMC, e^{-q~}) and powf
-// (NTSMC, |dq~|^(2-beta)); powf alone was 472 of the 1579 instructions of an
-// NTSMC step on Cortex-M4F (toolchain/bench-insns.sh), and glibc and newlib
-// round differently, so host and MCU disagreed in the last bit. These are
-// the same code on every ISA (plain IEEE single +, -, *, /; build with
-// -ffp-contract=off on both sides for bit-identical results) and cost about
-// 30 (exp_f) and 60 (pow_ratio) instructions on the M4F.
+// Why not newlib's expf (TVSMC, e^{-q~}) and powf (NTSMC, |dq~|^(2-beta)):
+// powf is a large part of an NTSMC step on Cortex-M4F, and glibc and newlib
+// round differently, so host and MCU would disagree in the last bit. These
+// are the same code on every ISA (plain IEEE single +, -, *, /; build with
+// -ffp-contract=off on both sides for bit-identical results) and a few tens
+// of instructions each on the M4F (toolchain/bench-insns.sh and docs/mcu.md,
+// "Instructions per step", give the figures).
 //
 // Accuracy against double-precision std::exp / std::pow ("ulp" = unit in
 // the last place of the exact result rounded to float, 2^-149 for subnormal
@@ -14,14 +14,11 @@
 // sweeps of the whole domain (every binade, a prime stride through the bit
 // patterns):
 //   exp_f:     <= 1.5 ulp for every x in [-103.9, 88.72] (finite result);
-//              measured maximum 1.025 ulp, exhaustively over all 2.24e9
-//              floats of that range (a one-off run, docs/mcu.md; the test
-//              does the same with FTSMC_FASTMATH_EXHAUSTIVE=1);
-//   pow_ratio: <= 3.5 ulp for every finite a >= 0 and 0 < num < den < 2^31;
-//              measured maximum 2.9 ulp over 14 exponents (1/3, 3/5, 5/7,
-//              13/15, 97/99, ..., 2147483645/2147483647) in the sweeps;
-//              1.686 ulp for 1/3 (the printed beta = 5/3) exhaustively over
-//              all 2.14e9 positive finite floats.
+//              the test checks every float of that range with
+//              FTSMC_FASTMATH_EXHAUSTIVE=1 (the measured maximum: docs/mcu.md);
+//   pow_ratio: <= 3.5 ulp for every finite a >= 0 and 0 < num < den < 2^31,
+//              swept over 14 exponents (1/3, 3/5, 5/7, 13/15, 97/99, ...,
+//              2147483645/2147483647).
 // For comparison, newlib's and glibc's expf/powf are within 1 ulp.
 #pragma once
 

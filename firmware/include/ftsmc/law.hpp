@@ -43,8 +43,8 @@ struct Params {
   // Sampling-aware boundary layer for the TVSMC phase. Inside the layer the
   // sliding variable obeys dS1/dt = -(tf - t) (v/eps) S1 + ..., so a loop
   // sampled every dt steps S1 by the factor 1 - dt (tf - t) v / eps: above
-  // 1 it overshoots and the torque chatters (140 N m per sample at 1 kHz,
-  // v = 20, eps = 1e-3). With layer_dt_s = dt > 0 the TVSMC layer is
+  // 1 it overshoots and the torque chatters (docs/paper-reproduction.md,
+  // section 4, measures it). With layer_dt_s = dt > 0 the TVSMC layer is
   // eps(t) = max(eps, layer_dt_s (tf - t) v), which keeps that factor <= 1
   // and shrinks to eps at tf, so the accuracy at tf is the paper's.
   // 0 = the paper's fixed layer. 0 <= layer_dt_s <= 1 s.
@@ -263,10 +263,9 @@ Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, co
 //
 // arm() also latches the validated parameters and what step() derives from
 // them. step() does not re-validate: it runs only if its Params equal the
-// latched copy field by field (bit patterns of 21 fields; 18 took 75 instructions on
-// the M4F, less than what it replaces, validate() inline plus
-// model_is_valid with 55 alone), so what it computes with has passed
-// validate(). A different valid Params faults kParamsChangedSinceArming, an
+// latched copy field by field (the bit patterns of every field: cheaper on
+// the M4F than validate() and model_is_valid() inline), so what it computes
+// with has passed validate(). A different valid Params faults kParamsChangedSinceArming, an
 // invalid one kInvalidParams, as before. If the State itself is corrupted,
 // the final finiteness check still turns any NaN/Inf into a fault with zero
 // torque.
