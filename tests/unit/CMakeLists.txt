@@ -101,6 +101,11 @@ add_test(NAME FaultTableRowsAreTheFaultMatrixScenarios
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_table_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(FaultTableRowsAreTheFaultMatrixScenarios PROPERTIES LABELS unit)
 
+# The README's figure and the files it points at exist.
+add_test(NAME ReadmeFigureAndLinksPointAtFilesThatExist
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_links_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReadmeFigureAndLinksPointAtFilesThatExist PROPERTIES LABELS unit)
+
 # The docs' quotes of the bus tuning are the one ftsmc-controller runs.
 if(TARGET ftsmc-controller)
   add_test(NAME DocsQuoteTheBusTuningTheControllerRuns
