@@ -73,11 +73,13 @@ std::vector<std::string> law_flags_from(const law::Params& base, const law::Para
     out.emplace_back(flag);
     out.push_back(value);
   };
-  for (const auto& f : kFloats) {
-    if (base.*(f.field) != p.*(f.field)) add(f.name, shortest_float(p.*(f.field)));
-  }
+  // The gain and the layer choice first, as the docs write a tuning.
+  if (base.v != p.v) add("--v", shortest_float(p.v));
   if (base.ntsmc_layer != p.ntsmc_layer) {
     add("--ntsmc-layer", p.ntsmc_layer == law::NtsmcLayer::kScaledByOneOverN ? "bumpless" : "paper");
+  }
+  for (const auto& f : kFloats) {
+    if (f.field != &law::Params::v && base.*(f.field) != p.*(f.field)) add(f.name, shortest_float(p.*(f.field)));
   }
   if (base.delay_periods != p.delay_periods) add("--delay-comp", std::to_string(p.delay_periods));
   if (base.beta_p1 != p.beta_p1) add("--beta-p1", std::to_string(p.beta_p1));

@@ -45,7 +45,8 @@ void install_stop_handler(void (*handler)(int));
 const char* law_flags_help();
 
 // The law flags (flag, value, flag, value, ...) that parse_law_flag needs to
-// take `base` to `p`, in a fixed order; a float is printed with the fewest
+// take `base` to `p`, in a fixed order (--v, --ntsmc-layer, then the other
+// floats, --delay-comp, beta, the nominal masses); a float is printed with the fewest
 // digits that parse back to the same float. Fields without a flag (the
 // velocity limit, the period) are not compared.
 std::vector<std::string> law_flags_from(const law::Params& base, const law::Params& p);
