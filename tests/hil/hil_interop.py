@@ -95,13 +95,14 @@ def main():
         "SDO response": "SDO (tx)",
     }
     missing = [k for k, v in expected.items() if v not in info]
-    # The controller's telemetry (node 127): TPDO1 0x1FF and TPDO2 0x2FF
-    # decode as PDOs (tshark prints can.id in decimal).
-    for cid, want in ((0x1FF, "PDO1 (tx)"), (0x2FF, "PDO2 (tx)")):
+    # The controller's telemetry (its TPDO1 and TPDO2) decode as PDOs
+    # (tshark prints can.id in decimal).
+    for cid, want in ((h.cob("tpdo1", h.CONTROLLER_NODE), "PDO1 (tx)"),
+                      (h.cob("tpdo2", h.CONTROLLER_NODE), "PDO2 (tx)")):
         rows = [ln for ln in lines if ln.split("\t")[1:2] == [str(cid)]]
         h.check(rows, f"no telemetry frame 0x{cid:03X} in the capture")
         h.check(all(ln.endswith(want) for ln in rows), f"telemetry 0x{cid:03X} not decoded as {want}: {rows[:2]}")
-    print("tshark decodes the controller telemetry 0x1FF / 0x2FF as PDO1 (tx) / PDO2 (tx)")
+    print("tshark decodes the controller telemetry TPDO1 / TPDO2 as PDO1 (tx) / PDO2 (tx)")
 
     # host_sim/scripts/telemetry-plot is checked on the host (unit label,
     # TelemetryPlotDecodesACandumpLogOfTheRig): matplotlib under TCG takes minutes.
