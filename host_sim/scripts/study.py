@@ -8,6 +8,7 @@ Each row is one ftsmc-sim run; the command line is in the row's last column,
 so any number can be reproduced alone.
 """
 import json
+import os
 import subprocess
 import sys
 
@@ -17,6 +18,14 @@ def run(sim, args):
     if p.returncode not in (0, 1):
         raise SystemExit(f"{sim} {' '.join(args)}: exit {p.returncode}: {p.stderr}")
     return json.loads(p.stdout)
+
+
+def bus_tuning(sim):
+    """ftsmc-controller's default law (law::kBusTuning) as flags, from the
+    controller built beside SIM (build/<preset>/host_sim/{sim,controller}/)."""
+    ctrl = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(sim))), "controller", "ftsmc-controller")
+    p = subprocess.run([ctrl, "--print-defaults"], capture_output=True, text=True, check=True)
+    return json.loads(p.stdout)["bus_tuning_flags"]
 
 
 def fmt(x):
@@ -57,7 +66,7 @@ def main():
         ("1 kHz, recommended, 16-bit encoder", [*rec, "--layer-dt", "0.001", "--encoder-cpr", "65536"]),
         ("1 kHz, recommended, 1 sample delay", [*rec, "--layer-dt", "0.001", "--delay-samples", "1"]),
         ("1 kHz, recommended, 1 sample delay + wire units", [*rec, "--layer-dt", "0.001", "--delay-samples", "1", "--wire"]),
-        ("1 kHz, bus tuning: eps 0.01, layer-dt 4 ms, delay 1, wire", [*rec, "--eps", "0.01", "--layer-dt", "0.004", "--delay-samples", "1", "--wire"]),
+        ("1 kHz, bus tuning: eps 0.01, layer-dt 4 ms, delay 1, wire", [*bus_tuning(sim), "--delay-samples", "1", "--wire"]),
         ("500 Hz, bus tuning, delay 1, wire", [*rec, "--eps", "0.01", "--layer-dt", "0.008", "--rate-hz", "500", "--delay-samples", "1", "--wire"]),
         ("1 kHz, recommended, 2 samples delay", [*rec, "--layer-dt", "0.001", "--delay-samples", "2"]),
     ]

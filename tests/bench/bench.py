@@ -24,7 +24,6 @@ REQUIRED = ["kdl_model_to_our_ntsmc_step_ratio", "eigen_law_fixed_ntsmc_to_our_s
             "eigen_law_dynamic_ntsmc_to_our_step_ratio", "sim_1khz_sim_s_per_wall_s",
             "sim_10khz_sim_s_per_wall_s", "pick_v_cost_ratio"]
 REQUIRED_VM = ["lockstep_cycles_per_s", "lockstep_batched_cycles_per_s", "peak_rss_ctrl_kB", "peak_rss_drive_kB"]
-LAW = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 
 
 def cpu_model():
@@ -71,15 +70,23 @@ def timed(argv):
     return wall, cpu, p.returncode, p.stderr
 
 
+def bus_tuning(build):
+    """The bus tuning (law::kBusTuning) as ftsmc-sim flags, from ftsmc-controller."""
+    p = subprocess.run([os.path.join(build, "host_sim/controller/ftsmc-controller"), "--print-defaults"],
+                       capture_output=True, text=True, check=True)
+    return json.loads(p.stdout)["bus_tuning_flags"]
+
+
 def sim_figures(build, smoke):
     exe = os.path.join(build, "host_sim/sim/ftsmc-sim")
+    law = bus_tuning(build)
     dur = 0.5 if smoke else 10.0
     n = 1 if smoke else 3
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         base = [exe, "--duration", str(dur), "--summary-json", f"{tmp}/s.json", "--csv", f"{tmp}/s.csv"]
         for rate, tag in ((1000, "1khz"), (10000, "10khz")):
-            runs = [timed(base + ["--rate-hz", str(rate), *LAW]) for _ in range(n)]
+            runs = [timed(base + ["--rate-hz", str(rate), *law]) for _ in range(n)]
             out[f"sim_{tag}_sim_s_per_wall_s"] = dur / statistics.median(r[0] for r in runs)
             out[f"sim_{tag}_sim_s_per_cpu_s"] = dur / statistics.median(r[1] for r in runs)
         # --pick-v: iterate v = margin x max |M0^-1 d| (closed-loop runs),
