@@ -101,6 +101,11 @@ add_test(NAME FaultTableRowsAreTheFaultMatrixScenarios
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_table_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(FaultTableRowsAreTheFaultMatrixScenarios PROPERTIES LABELS unit)
 
+# docs/ftsmc-sim.md's default column is what ftsmc-sim does without the flag.
+add_test(NAME SimFlagsTableDefaultsAreWhatTheSimulatorDoesWithoutTheFlags
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim_flags_doc_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(SimFlagsTableDefaultsAreWhatTheSimulatorDoesWithoutTheFlags PROPERTIES LABELS unit TIMEOUT 120)
+
 # The README's figure and the files it points at exist.
 add_test(NAME ReadmeFigureAndLinksPointAtFilesThatExist
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_links_test.py ${PROJECT_SOURCE_DIR})
