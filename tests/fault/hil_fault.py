@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Fault matrix over real SocketCAN (label fault): one scenario per row of the
-README's fault table. Each scenario runs ftsmc-drive-sim with a seeded
+fault table (docs/faults.md). Each scenario runs ftsmc-drive-sim with a seeded
 injection (host_sim/drive_sim/inject.hpp) against the real-time
 ftsmc-controller and asserts, from a `candump -L` capture:
   - the reaction (zero torque + quick stop, or none for a tolerated fault)
@@ -13,7 +13,7 @@ ftsmc-controller and asserts, from a `candump -L` capture:
   - the fault code (name, node, detail) from the controller's summary,
   - where a reset is defined, that a new controller run re-arms the drives
     and runs (the fault latches in the task; the reset is a restart).
-usage: hil_fault.py BIN_DIR OUT_DIR SCENARIO
+usage: hil_fault.py BIN_DIR OUT_DIR SCENARIO, or hil_fault.py --list (scenario:test, one a line)
 
 Margins: the tests run in a QEMU TCG guest on a shared 2-core host, where a
 process can stall for 100 ms and more. Scenarios that are not about a
@@ -63,7 +63,6 @@ def row_torque_limit_Nm(bin_dir, duration_s, law_flags):
         h.check(math.isfinite(need) and 1.0 < need < 100.0, f"ftsmc-sim max |u| {need} N m")
         _NEEDED_NM[key] = (need, math.ceil((need + kStallRingNm) * 4.0) / 4.0)
     return _NEEDED_NM[key]
-kLawFlags = ["--v", "19.5", "--ntsmc-layer", "bumpless", "--eps", "0.01", "--layer-dt", "0.004"]
 kMissLimit = 200          # TCG margin (default 20)
 kPeriodS = 1e-3           # the controller's default rate, 1 kHz (no row sets --rate-hz)
 kHbTimeoutMs = 3000       # TCG margin (default 1000)
@@ -73,10 +72,11 @@ kDriveTcgArgs = ["--sync-timeout-periods", "3000", "--watchdog-ms", "3000", "--m
 kAt = 200                 # injection cycle (the drive's TPDO1 index): ~0.2 s into the run
 kSlackMs = 1500           # wall-clock slack under TCG
 
-SYNC, NMT = 0x080, 0x000
-TPDO = {1: 0x181, 2: 0x182}
-RPDO = {1: 0x201, 2: 0x202}
-EMCY = {1: 0x081, 2: 0x082}
+SYNC, NMT = h.cob("sync"), h.cob("nmt")
+TPDO = {n: h.cob("tpdo1", n) for n in h.DRIVE_NODES}
+RPDO = {n: h.cob("rpdo1", n) for n in h.DRIVE_NODES}
+EMCY = {n: h.cob("emcy", n) for n in h.DRIVE_NODES}
+HB = {n: h.cob("heartbeat", n) for n in h.DRIVE_NODES}
 
 
 def le16(hexs, off):
@@ -119,7 +119,7 @@ def window_check(cond, msg, t0, t1):
 
 # What the drives send; on the SJA1000 pair each leaves can1 (its echo in
 # the peer capture) and must arrive at can0 (the main capture) in order.
-kDriveIds = {0x181, 0x182, 0x281, 0x282, 0x081, 0x082, 0x701, 0x702, 0x581, 0x582}
+kDriveIds = {h.cob(f, n) for f in ("tpdo1", "tpdo2", "emcy", "heartbeat", "sdo_tx") for n in h.DRIVE_NODES}
 
 
 kEchoLessTail = 2
@@ -192,7 +192,9 @@ class Run:
         # their own.
         self.lost_flags = h.frames_lost_flags
         bin_dir = os.path.dirname(os.path.dirname(self.ctrl_bin))
-        self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, kLawFlags)
+        # The controller's own default tuning, given to it and to ftsmc-sim alike.
+        self.law_flags = h.bus_tuning(bin_dir)
+        self.torque_needed_Nm, self.torque_limit_Nm = row_torque_limit_Nm(bin_dir, duration, self.law_flags)
 
     def start_drive(self):
         self.drive = h.Proc(f"{self.tag}-drive", [self.drive_bin, "--iface", self.drive_ifname,
@@ -205,7 +207,7 @@ class Run:
                 "--miss-limit", str(kMissLimit), "--hb-timeout-ms", str(kHbTimeoutMs),
                 "--sdo-timeout-ms", str(self.sdo_timeout_ms),
                 "--torque-limit", f"{self.torque_limit_Nm:.2f}",
-                *kLawFlags, "--summary-json", js, *self.lost_flags(duration or self.duration),
+                *self.law_flags, "--summary-json", js, *self.lost_flags(duration or self.duration),
                 *self.ctrl_extra, *extra]
         return h.Proc(name, args, self.out), js
 
@@ -262,8 +264,8 @@ class Run:
         "delay": lambda n, a: {TPDO[n]}, "dup": lambda n, a: {TPDO[n]},
         "dlc": lambda n, a: {TPDO[n]}, "garbage": lambda n, a: {TPDO[n]},
         "jump": lambda n, a: {TPDO[n]}, "cobid": lambda n, a: {TPDO[n], TPDO[int(a)]},
-        "emcy": lambda n, a: {EMCY[n]}, "preop": lambda n, a: {EMCY[n], 0x700 + n},
-        "reboot": lambda n, a: {0x700 + n}}
+        "emcy": lambda n, a: {EMCY[n]}, "preop": lambda n, a: {EMCY[n], HB[n]},
+        "reboot": lambda n, a: {HB[n]}}
     kAfterInjectionCycles = 10  # a tolerated injection is judged this many cycles on (delay: 3)
 
     def check_injection_received(self):
@@ -427,7 +429,7 @@ class Run:
         for _, _, cid, d in self.frames:
             if cid in RPDO.values():
                 last[cid] = d
-        h.check(last.get(0x201) == "00000200" and last.get(0x202) == "00000200",
+        h.check(last.get(RPDO[1]) == "00000200" and last.get(RPDO[2]) == "00000200",
                 f"last RPDOs are not zero torque + quick stop: {last}")
 
     def expect_rearm(self):
@@ -455,8 +457,8 @@ def report(row, text):
 def lost_tpdo(r):
     r = r("lost1", inj(1, kAt, "drop", 1), [], duration=3.0).run()
     r.expect_no_fault()
-    # The drive answered every SYNC but one: the loop went on (before the fix
-    # no SYNC followed an open cycle and this ended in feedback_missing).
+    # The drive answered every SYNC but one: the loop went on (the mutant
+    # where an open cycle sends no SYNC ends this in feedback_missing).
     n1, n2 = r.tpdo1_sent(1), r.tpdo1_sent(2)
     h.check(n1 == n2 - 1, f"TPDO1s node 1 {n1}, node 2 {n2}: expected exactly one lost")
     h.check(r.s["incomplete_cycles"] >= 1, "no incomplete cycle counted")
@@ -628,7 +630,7 @@ def hbstop(r):
     r.expect_fault("heartbeat_lost", node=1)
     # The last heartbeat of node 1 before the fault -> the quick stop.
     qs = r.first_quick_stop()
-    last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == 0x701)
+    last_hb = max(t for t, _, cid, _ in r.frames[:qs] if cid == HB[1])
     dt_ms = (r.frames[qs][0] - last_hb) * 1000
     window_check(kHbTimeoutMs <= dt_ms <= kHbTimeoutMs + kSlackMs,
                  f"heartbeat_lost {dt_ms:.0f} ms after the last heartbeat (timeout {kHbTimeoutMs} ms)",
@@ -651,7 +653,7 @@ def emcy(r):
 def reboot(r):
     r = r("reboot", inj(1, kAt, "reboot"), []).run(rearm=True)
     r.expect_fault("drive_not_operational", node=1, detail=0)
-    n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == 0x701 and d == "00"
+    n = next(i for i, (_, _, cid, d) in enumerate(r.frames) if cid == HB[1] and d == "00"
              and i > r.sync_index(0))
     c = r.reaction_after_frame(n)
     h.check(c <= 1, f"quick stop {c} cycles after the boot-up")
@@ -764,7 +766,7 @@ def send_1006(ifname, nodes, value):
     with socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW) as s:
         s.bind((ifname,))
         for node in nodes:
-            s.send(struct.pack("=IB3x8s", 0x600 + node, 8, data))
+            s.send(struct.pack("=IB3x8s", h.cob("sdo_rx", node), 8, data))
 
 
 def controller_killed(r):
@@ -812,7 +814,7 @@ def controller_killed(r):
     # running; a drive that never stops (or never ran) does not exit.
     h.check(drc == 3, f"drive sim exit {drc}: expected 3 (both drives stopped after running)")
     em = [(t, cid, d) for t, _, cid, d in rr.frames if cid in EMCY.values()]
-    h.check({cid for _, cid, _ in em[:2]} == {0x081, 0x082}, f"EMCYs {em}")
+    h.check({cid for _, cid, _ in em[:2]} == set(EMCY.values()), f"EMCYs {em}")
     t_em = max(t for t, _, _ in em[:2])
     # A trip on a controller stall before the kill is a reaction to a SYNC
     # gap, but not to the kill: it does not pass (the capture and the kill
@@ -821,7 +823,7 @@ def controller_killed(r):
             f"the drives quick-stopped {(t_kill - min(t for t, _, _ in em[:2])) * 1000:.1f} ms before the "
             f"kill (a controller stall): the kill was not what stopped them")
     for node in (1, 2):
-        h.check(any(cid == 0x580 + node and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
+        h.check(any(cid == h.cob("sdo_tx", node) and d.upper().startswith("60061000") for _, _, cid, d in rr.frames),
                 f"node {node} did not acknowledge 0x1006 = {kSyncPeriodUs} (the request lost: not armed)")
         h.check(f"node {node}: quick stop: SYNC lost" in dlog, f"node {node} did not quick-stop on SYNC loss")
     for _, _, d in em[:2]:
@@ -1037,7 +1039,7 @@ def flood_foreign(r):
     sim_csv, sim_json = f"{rr.out}/floodls-sim.csv", f"{rr.out}/floodls-sim.json"
     bin_dir = os.path.dirname(os.path.dirname(rr.ctrl_bin))
     rc = os.system(f"{bin_dir}/sim/ftsmc-sim --delay-samples 1 --wire --duration 5.5 --csv {sim_csv} "
-                   f"--summary-json {sim_json} {' '.join(kLawFlags)} > {rr.out}/floodls-sim.log 2>&1")
+                   f"--summary-json {sim_json} {' '.join(rr.law_flags)} > {rr.out}/floodls-sim.log 2>&1")
     h.check(rc == 0, f"ftsmc-sim exit {rc >> 8}")
     if rows:  # an overrun before the first cycle (seen in wait_boot) leaves nothing to compare
         cmp = os.system(f"{sys.executable} {os.path.dirname(os.path.abspath(__file__))}/../hil/compare_csv.py "
@@ -1116,35 +1118,43 @@ def flood_spoofed_tpdo(r):
            f"implausible frame")
 
 
+# The fault matrix, one entry per row: scenario -> (test name, row). CMake
+# registers one test of label fault per entry from `hil_fault.py --list` at
+# configure time; FaultTableRowsAreTheFaultMatrixScenarios checks the table
+# in docs/faults.md against it.
 SCENARIOS = {
-    "flood_foreign": flood_foreign,
-    "flood_random": flood_random,
-    "flood_spoofed_tpdo": flood_spoofed_tpdo,
-    "sigterm": sigterm,
-    "lost_tpdo": lost_tpdo,
-    "lost_burst": lost_burst,
-    "delayed": delayed,
-    "duplicated": duplicated,
-    "wrong_dlc": corrupt("dlc", 1, "dlc", 4, "malformed_feedback", 2, "TPDO1 with wrong DLC", find_dlc),
-    "garbage": corrupt("garbage", 2, "garbage", None, "implausible_feedback", None,
-                       "TPDO1 garbage bytes", find_garbage),
-    "position_jump": corrupt("jump", 1, "jump", 100000, "implausible_feedback", 1,
-                             "TPDO1 position jump", find_jump),
-    "foreign_cobid": foreign,
-    "heartbeat_stop": hbstop,
-    "emcy": emcy,
-    "reboot": reboot,
-    "preop": preop,
-    "sdo_silent": sdo_silent,
-    "drive_exit": drive_exit,
-    "nmt_reset_comm": nmt_reset_comm,
-    "controller_killed": controller_killed,
+    "lost_tpdo": ("FaultOneLostTpdoIsHeldThroughByTheNextSync", lost_tpdo),
+    "lost_burst": ("FaultLostTpdosUpToTheMissLimitLatchFeedbackMissing", lost_burst),
+    "delayed": ("FaultDelayedTpdoIsReplacedByTheOnTimeOne", delayed),
+    "duplicated": ("FaultDuplicatedTpdoIsTolerated", duplicated),
+    "wrong_dlc": ("FaultTpdoWithWrongDlcIsMalformedFeedbackInItsCycle",
+                  corrupt("dlc", 1, "dlc", 4, "malformed_feedback", 2, "TPDO1 with wrong DLC", find_dlc)),
+    "garbage": ("FaultTpdoWithGarbageBytesIsImplausibleFeedbackInItsCycle",
+                corrupt("garbage", 2, "garbage", None, "implausible_feedback", None,
+                        "TPDO1 garbage bytes", find_garbage)),
+    "position_jump": ("FaultPositionJumpIsImplausibleFeedbackInItsCycle",
+                      corrupt("jump", 1, "jump", 100000, "implausible_feedback", 1,
+                              "TPDO1 position jump", find_jump)),
+    "foreign_cobid": ("FaultTpdoOnAnotherNodesCobIdIsReplacedByTheOwnFrame", foreign),
+    "heartbeat_stop": ("FaultDriveHeartbeatStopIsHeartbeatLostAfterTheTimeout", hbstop),
+    "emcy": ("FaultDriveEmcyQuickStopsWithinOneCycle", emcy),
+    "reboot": ("FaultDriveRebootIsDriveNotOperationalWithinOneCycle", reboot),
+    "preop": ("FaultDriveEnteringPreOperationalQuickStopsItself", preop),
+    "sdo_silent": ("FaultSilentSdoServerDuringBootIsAnSdoTimeout", sdo_silent),
+    "drive_exit": ("FaultDriveProcessDeathIsFeedbackMissingAfterTheMissLimit", drive_exit),
+    "nmt_reset_comm": ("FaultNmtResetCommunicationMidRunQuickStopsTheDrives", nmt_reset_comm),
+    "controller_killed": ("FaultDeadControllerIsQuickStoppedBySyncWatchdogWithDefaults", controller_killed),
+    "sigterm": ("SignalMidRunQuickStopsAndLeavesWholeCsvAndSummary", sigterm),
+    "flood_foreign": ("FaultForeignFloodIsRiddenThroughBitIdenticallyUnlessTheReceiverOverruns", flood_foreign),
+    "flood_random": ("FaultFloodOfRandomFramesLatchesAFaultWithTorqueInLimits", flood_random),
+    "flood_spoofed_tpdo": ("FaultFloodOfSpoofedTpdo1IsImplausibleFeedbackAtOnce", flood_spoofed_tpdo),
 }
 
 
 def main():
     bin_dir, out, ifname, ctrl_bin, drive_bin = h.setup()
     name = sys.argv[3]
+    h.check(name in SCENARIOS, f"no scenario {name!r} (hil_fault.py --list)")
     out = os.path.join(out, "fault")
     os.makedirs(out, exist_ok=True)
 
@@ -1165,7 +1175,7 @@ def main():
         RX_LOSSES[0] = 0
         LOST_AT[0] = []
         try:
-            SCENARIOS[name](make)
+            SCENARIOS[name][1](make)
             return
         except WindowFail as e:
             located = LOST_AT[0]
@@ -1185,4 +1195,8 @@ def main():
 
 
 if __name__ == "__main__":
+    if sys.argv[1:] == ["--list"]:
+        for scenario, (test, _) in SCENARIOS.items():
+            print(f"{scenario}:{test}")
+        sys.exit(0)
     h.run_main(main)

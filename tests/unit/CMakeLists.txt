@@ -7,7 +7,8 @@ add_executable(ftsmc_unit_tests
   closed_loop_test.cpp
   law_robustness_test.cpp
   baselines_test.cpp
-  study_test.cpp)
+  study_test.cpp
+  cli_test.cpp)
 target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore ftsmc::study GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
@@ -16,7 +17,7 @@ add_test(NAME CliRejectsEachInvalidParameter
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_rejects.sh $<TARGET_FILE:ftsmc-sim>)
 set_tests_properties(CliRejectsEachInvalidParameter PROPERTIES LABELS unit)
 
-# ftsmc-controller --telemetry-divider and ftsmc-drive-sim --boot-delay-ms (issue 8).
+# ftsmc-controller --telemetry-divider, ftsmc-drive-sim --boot-delay-ms, --spin-us of both.
 if(TARGET ftsmc-controller AND TARGET ftsmc-drive-sim)
   add_test(NAME RigFlagsRejectTelemetryDividerBelowBudgetAndBadBootDelay
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/rig_flags_reject.sh $<TARGET_FILE:ftsmc-controller>
@@ -93,6 +94,30 @@ set_tests_properties(RunAllFailsAStageThatRunsFewerTestsThanItsFloor PROPERTIES 
 add_test(NAME DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/doc_figures_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
 set_tests_properties(DocsQuoteThePaperAndStudyFiguresOfTheCommittedRuns PROPERTIES LABELS unit TIMEOUT 120)
+
+# The fault table in docs/faults.md names every test of the fault matrix
+# (hil_fault.py SCENARIOS, which tests/fault/CMakeLists.txt registers).
+add_test(NAME FaultTableRowsAreTheFaultMatrixScenarios
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/fault_table_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(FaultTableRowsAreTheFaultMatrixScenarios PROPERTIES LABELS unit)
+
+# docs/ftsmc-sim.md's default column is what ftsmc-sim does without the flag.
+add_test(NAME SimFlagsTableDefaultsAreWhatTheSimulatorDoesWithoutTheFlags
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sim_flags_doc_test.py $<TARGET_FILE:ftsmc-sim> ${PROJECT_SOURCE_DIR})
+set_tests_properties(SimFlagsTableDefaultsAreWhatTheSimulatorDoesWithoutTheFlags PROPERTIES LABELS unit TIMEOUT 120)
+
+# The README's figure and the files it points at exist.
+add_test(NAME ReadmeFigureAndLinksPointAtFilesThatExist
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/readme_links_test.py ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReadmeFigureAndLinksPointAtFilesThatExist PROPERTIES LABELS unit)
+
+# The docs' quotes of the bus tuning are the one ftsmc-controller runs.
+if(TARGET ftsmc-controller)
+  add_test(NAME DocsQuoteTheBusTuningTheControllerRuns
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bus_tuning_docs_test.py ${PROJECT_SOURCE_DIR}
+            $<TARGET_FILE:ftsmc-controller>)
+  set_tests_properties(DocsQuoteTheBusTuningTheControllerRuns PROPERTIES LABELS unit)
+endif()
 
 # The committed study still matches the code: a reduced, seeded rerun of its
 # evaluation (docs/study/smoke.json, written by run-study beside

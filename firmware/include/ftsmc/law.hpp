@@ -43,8 +43,8 @@ struct Params {
   // Sampling-aware boundary layer for the TVSMC phase. Inside the layer the
   // sliding variable obeys dS1/dt = -(tf - t) (v/eps) S1 + ..., so a loop
   // sampled every dt steps S1 by the factor 1 - dt (tf - t) v / eps: above
-  // 1 it overshoots and the torque chatters (140 N m per sample at 1 kHz,
-  // v = 20, eps = 1e-3). With layer_dt_s = dt > 0 the TVSMC layer is
+  // 1 it overshoots and the torque chatters (docs/paper-reproduction.md,
+  // section 4, measures it). With layer_dt_s = dt > 0 the TVSMC layer is
   // eps(t) = max(eps, layer_dt_s (tf - t) v), which keeps that factor <= 1
   // and shrinks to eps at tf, so the accuracy at tf is the paper's.
   // 0 = the paper's fixed layer. 0 <= layer_dt_s <= 1 s.
@@ -73,7 +73,7 @@ struct Params {
   float period_s = 0.0f;
   TwoLinkParams nominal = kPaperNominalModel;
 
-  // Guard for the 1/(tf - t) term (paper-notes 8): the singular part of the
+  // Guard for the 1/(tf - t) term (docs/paper-reproduction.md, section 1): the singular part of the
   // TVSMC law divides by max(tf - t, tau_min_s). In exact arithmetic on the
   // surface that part vanishes like (tf - t)^(n-2); a sampled controller
   // inside a boundary layer is never exactly on the surface and the plain
@@ -82,7 +82,7 @@ struct Params {
   // limit (about 2/dt). Must satisfy 0 < tau_min_s < tf - T.
   float tau_min_s = 0.01f;
 
-  // Input plausibility (paper-notes 9): e^{-q~} overflows float for
+  // Input plausibility (docs/paper-reproduction.md, section 1): e^{-q~} overflows float for
   // q~ < -88 rad and the torque is useless long before. Larger errors are a
   // fault, not a command. 0 < max_abs_error_rad <= kMaxErrorLimit_rad.
   float max_abs_error_rad = 10.0f;
@@ -190,6 +190,23 @@ constexpr ParamStatus validate(const Params& p) {
 constexpr Params kPaperParams{};
 static_assert(validate(kPaperParams) == ParamStatus::kOk, "the paper's parameters are valid");
 
+// The tuning for a bus with one sample of delay and the wire's integer
+// units (docs/paper-reproduction.md, section 4): the paper's parameters
+// with the v that `ftsmc-sim --pick-v 1.2` picks, the bumpless
+// NTSMC layer, eps = 0.01 and the sampling-aware TVSMC layer
+// (layer_dt_s = 0.004). ftsmc-controller and the MCU images start from it; the flags
+// that reproduce it from kPaperParams come from it too
+// (ftsmc-controller --print-defaults).
+constexpr Params bus_tuning_of(Params p) {
+  p.v = 19.5f;
+  p.ntsmc_layer = NtsmcLayer::kScaledByOneOverN;
+  p.eps = 0.01f;
+  p.layer_dt_s = 0.004f;
+  return p;
+}
+constexpr Params kBusTuning = bus_tuning_of(kPaperParams);
+static_assert(validate(kBusTuning) == ParamStatus::kOk, "the bus tuning is valid");
+
 enum class Phase : uint8_t {
   kDisarmed = 0,       // not armed: zero torque
   kTvsmcReaching = 1,  // 0 <= t <= T: TVSMC with alpha(t) active
@@ -241,15 +258,14 @@ NominalConstants nominal_constants(const TwoLinkParams& p);
 // so every controller computes its torque through the same model.
 Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, const Vec2& b);
 
-// Latched by arm() at t = 0 (paper-notes 10): alpha(t) = A t^2 + B t + D with
+// Latched by arm() at t = 0 (docs/paper-reproduction.md, section 1): alpha(t) = A t^2 + B t + D with
 // D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
 //
 // arm() also latches the validated parameters and what step() derives from
 // them. step() does not re-validate: it runs only if its Params equal the
-// latched copy field by field (bit patterns of 21 fields; 18 took 75 instructions on
-// the M4F, less than what it replaces, validate() inline plus
-// model_is_valid with 55 alone), so what it computes with has passed
-// validate(). A different valid Params faults kParamsChangedSinceArming, an
+// latched copy field by field (the bit patterns of every field: cheaper on
+// the M4F than validate() and model_is_valid() inline), so what it computes
+// with has passed validate(). A different valid Params faults kParamsChangedSinceArming, an
 // invalid one kInvalidParams, as before. If the State itself is corrupted,
 // the final finiteness check still turns any NaN/Inf into a fault with zero
 // torque.
