@@ -1,0 +1,258 @@
+// The control task's running phase (control_task.hpp): the cyclic exchange.
+//
+// Cycle k: SYNC -> both TPDO1 (feedback sampled at SYNC k) and both TPDO2
+// (statusword: still operation enabled?) -> decode -> task::Cycle
+// (statuswords, plausibility, law::step(t_k = k * dt_s), guard) -> RPDO1 to
+// each drive (applied by the drive at SYNC k+1). The law is armed on the
+// feedback of cycle 0. When a SYNC goes out is the pacing's
+// (task/pacing.hpp); a cycle without both drives' frames by the next SYNC
+// holds the previous torque, and feedback_miss_limit such cycles in a row
+// for one drive latch feedback_missing.
+#pragma once
+
+#include <cstdint>
+
+#include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/reference.hpp"
+#include "ftsmc/task/cycle.hpp"
+#include "ftsmc/task/cyclic_exchange.hpp"
+#include "ftsmc/task/pacing.hpp"
+#include "ftsmc/task/task_core.hpp"
+#include "ftsmc/wire_units.hpp"
+
+namespace ftsmc::task {
+
+template <class Port, class Clock, class Observer, class Ref>
+class Running : public TaskCore<Port, Clock, Observer> {
+  using Core = TaskCore<Port, Clock, Observer>;
+
+ protected:
+  using Accept = CyclicExchange::Accept;
+  using Core::cfg_;
+  using Core::clock_;
+  using Core::count_;
+  using Core::latch;
+  using Core::monitor_;
+  using Core::ms;
+  using Core::obs_;
+  using Core::port_;
+  using Core::send;
+  using Core::state_;
+  using Core::stats_;
+  using Core::tx_;
+
+  Running(Port& port, const Clock& clock, const ControlConfig& cfg, const Ref& ref, Observer& obs)
+      : Core(port, clock, cfg, obs), ref_(ref), control_(cfg_.law) {}
+
+  // The cycle's limits, from a configuration that validate() accepted.
+  void set_limits() {
+    const float dt_s = 1.0f / static_cast<float>(cfg_.rate_hz);
+    CycleLimits lim;
+    lim.feedback = FeedbackLimits{cfg_.law.max_abs_velocity_radps, dt_s, counts_lsb_rad(cfg_.wire.encoder_cpr)};
+    lim.torque_limit_Nm = cfg_.torque_limit_Nm;
+    control_.reset(lim);
+  }
+
+  void begin_running(uint64_t now) {
+    this->enter(TaskState::kRunning, now);
+    count_ = CycleCount{};
+    cyc_.reset(/*require_status=*/true);
+    tel_phase_ = 0;
+    control_.reset();
+    for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
+    monitor_.rearm(now);
+    pacing_.start(cfg_.lockstep ? Pacing::Mode::kLockstep : Pacing::Mode::kPeriodic, now,
+                  1000000u / cfg_.rate_hz);
+    if (pacing_.syncs_on_completion()) send_sync(now);
+  }
+
+  void send_sync(uint64_t now) {
+    ++stats_.syncs_sent;
+    cyc_.open(now);
+    send(canopen::encode_sync());
+  }
+
+  // The next SYNC, advancing the law time by `periods` (task/pacing.hpp), or
+  // the end of the run if the cycle it would open is past ControlConfig::cycles.
+  void open_next_cycle(uint64_t now, uint64_t periods) {
+    const uint64_t k = count_.next(control_.armed(), periods);
+    if (CycleCount::ends_before(k, cfg_.cycles)) {
+      this->finish(now);
+      return;
+    }
+    count_.k = static_cast<uint32_t>(k);
+    send_sync(now);
+  }
+
+  // ---- receive: what a drive's frame does to the open cycle (kComplete:
+  // the caller completes it).
+  Accept on_tpdo(const hal::CanFrame& f, int i) {
+    if (state_ != TaskState::kRunning) return Accept::kIgnored;
+    canopen::FeedbackPdo p;
+    const canopen::DecodeStatus ds = canopen::decode_tpdo1(f, cfg_.node_id[i], p);
+    if (ds != canopen::DecodeStatus::kOk) {
+      latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
+      return Accept::kIgnored;
+    }
+    // A frame that starts this drive's feedback of the open cycle is checked
+    // with the pair in complete_cycle(); any other (no cycle open, or a
+    // second frame that replaces the first) is checked here, and so is the
+    // frame it replaces: each frame is checked once, none twice on the
+    // normal path (the cycle's instruction budget).
+    if (control_.armed() && !(cyc_.is_open() && !cyc_.have(i)) && !other_frame_plausible(i, p)) {
+      return Accept::kIgnored;
+    }
+    const Accept a = cyc_.on_feedback(i, p);
+    if (a == Accept::kReplaced) ++stats_.replaced_feedback;
+    return a;
+  }
+
+  Accept on_tpdo2(const hal::CanFrame& f, int i) {
+    if (state_ != TaskState::kRunning) return Accept::kIgnored;
+    uint16_t sw = 0;
+    const canopen::DecodeStatus ds = canopen::decode_tpdo2(f, cfg_.node_id[i], sw);
+    if (ds != canopen::DecodeStatus::kOk) {
+      latch(TaskFault::kMalformedFeedback, cfg_.node_id[i], static_cast<uint32_t>(ds));
+      return Accept::kIgnored;
+    }
+    return cyc_.on_status(i, sw);
+  }
+
+  // Every TPDO1 is checked, also one that no cycle will use (late,
+  // duplicate, replaced, after the cycle completed, in a cycle that ended
+  // incomplete): a drive reporting a jump or an impossible speed is faulty
+  // whether or not this frame would have reached the law. The allowance has
+  // one period more than the cycle check, for a frame that is one SYNC
+  // stale. Out of line: its locals are gone before complete_cycle() runs the
+  // law (the cycle's stack budget).
+  __attribute__((noinline)) bool arrival_plausible(int i, const canopen::FeedbackPdo& p) {
+    const FeedbackCheck fc =
+        control_.check_arrival(i, canopen::position_rad(p.position_counts, cfg_.wire),
+                               canopen::velocity_radps(p.velocity_raw, cfg_.wire), count_.k);
+    if (fc.verdict == FeedbackVerdict::kOk) return true;
+    latch(TaskFault::kImplausibleFeedback, cfg_.node_id[i], static_cast<uint32_t>(fc.verdict));
+    return false;
+  }
+
+  // A frame that will not start the open cycle's feedback of drive i, and
+  // the frame it replaces if any. Out of line: on_tpdo()'s frame stays small
+  // (complete_cycle() and the law run below it).
+  __attribute__((noinline)) bool other_frame_plausible(int i, const canopen::FeedbackPdo& p) {
+    if (cyc_.is_open() && !arrival_plausible(i, cyc_.feedback(i))) return false;
+    return arrival_plausible(i, p);
+  }
+
+  // Both drives' frames -> the cycle's input -> task::Cycle (statuswords,
+  // plausibility, law, guard) -> RPDO1s. A drive that left operation
+  // enabled (a third party's controlword, a drive-side stop) is a fault
+  // before the law runs: the cyclic 0x000F must not silently re-enable it.
+  // The record is a member, not a local: it keeps this frame small (the
+  // law's step runs below it) and costs RAM once.
+  void complete_cycle(uint64_t now) {
+    cyc_.close();
+    CycleRecord& r = rec_;
+    r.k = count_.k;
+    r.t_s = static_cast<float>(count_.k) * control_.limits().feedback.dt_s;
+    r.sync_us = cyc_.sync_us();
+    for (int i = 0; i < kDrives; ++i) {
+      r.m.q_rad[i] = canopen::position_rad(cyc_.feedback(i).position_counts, cfg_.wire);
+      r.m.dq_radps[i] = canopen::velocity_radps(cyc_.feedback(i).velocity_raw, cfg_.wire);
+      r.statusword[i] = cyc_.statusword(i);
+    }
+    control_.step(r, ref_, r);
+    if (r.fault != TaskFault::kNone) {
+      latch(r.fault, r.drive < 0 ? uint8_t{0} : cfg_.node_id[r.drive], r.detail);
+      return;
+    }
+    for (int i = 0; i < kDrives; ++i) {
+      canopen::torque_to_raw(r.torque_Nm[i], cfg_.wire, r.torque_raw[i]);
+      send(canopen::encode_rpdo1(cfg_.node_id[i],
+                                 canopen::CommandPdo{r.torque_raw[i], canopen::kCwEnableOperation}));
+      last_raw_[i] = r.torque_raw[i];
+    }
+    r.command_us = clock_.now_us();
+    if (r.command_us - r.sync_us > pacing_.period_us()) ++stats_.late_cycles;
+    send_telemetry(r, now);
+    ++count_.done;
+    obs_.on_cycle(r);
+    if (state_ != TaskState::kRunning) return;  // the observer may have stopped us
+    // `cycles` cycles of law time: in lockstep `cycles` SYNCs (each advances
+    // the drives' plant by one period, missed or not); in real time
+    // `cycles` periods of wall time (cycles lost on a slow host do not
+    // lengthen the run).
+    if (CycleCount::ends_before(uint64_t{count_.k} + 1u, cfg_.cycles)) {
+      this->finish(now);
+      return;
+    }
+    if (pacing_.syncs_on_completion()) open_next_cycle(clock_.now_us(), 1);
+  }
+
+  // Best effort, like the quick stop: telemetry never latches a fault itself
+  // (a full TX queue shows up as send_failed on the next control frame), so
+  // nothing below it can call latch() and the cycle's stack stays bounded.
+  // A countdown instead of k % divider: no division on the cycle path.
+  // noinline: its frames' locals stay out of complete_cycle's frame, which
+  // the law's step sits below (the cycle's stack budget).
+  __attribute__((noinline)) void send_telemetry(const CycleRecord& r, uint64_t now) {
+    const uint32_t d = cfg_.telemetry_divider;
+    if (d == 0) return;
+    const uint32_t phase = tel_phase_;
+    tel_phase_ = phase + 1u == d ? 0u : phase + 1u;
+    if (phase == 0) {
+      TelemetryCycle t;
+      t.phase = r.cmd.phase;
+      t.s = r.cmd.s;
+      t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
+      t.bus = port_.bus_state();
+      (void)tx_.push(encode_telemetry_cycle(cfg_.own_node_id, t));
+    } else if (phase == d / 2) {
+      (void)tx_.push(encode_telemetry_status(cfg_.own_node_id, this->telemetry_status(now - r.sync_us)));
+    }
+  }
+
+  // ---- timeouts and SYNC while running
+  void service_running(uint64_t now) {
+    uint32_t age_ms = 0;
+    const int lost = monitor_.lost(now, ms(cfg_.heartbeat_timeout_ms), age_ms);
+    if (lost >= 0) {
+      latch(TaskFault::kHeartbeatLost, cfg_.node_id[lost], age_ms);
+      return;
+    }
+    const uint64_t periods =
+        pacing_.due(now, cyc_.is_open(), cyc_.sync_us(), ms(cfg_.lockstep_feedback_timeout_ms));
+    if (periods == 0) return;
+    if (cyc_.is_open() && !end_incomplete_cycle()) return;
+    open_next_cycle(now, periods);
+  }
+
+  // The open cycle ends without both TPDO1s: one more miss for each drive
+  // that did not answer (fault at the limit); otherwise hold: the previous
+  // torque again, before the SYNC that applies it. False if faulted.
+  bool end_incomplete_cycle() {
+    // What the cycle got is discarded, but it is feedback all the same.
+    for (int d = 0; d < kDrives; ++d) {
+      if (control_.armed() && cyc_.have(d) && !arrival_plausible(d, cyc_.feedback(d))) return false;
+    }
+    const int i = cyc_.count_misses(cfg_.feedback_miss_limit);
+    cyc_.close();
+    if (i >= 0) {
+      latch(TaskFault::kFeedbackMissing, cfg_.node_id[i], cyc_.missed(i));
+      return false;
+    }
+    ++stats_.incomplete_cycles;
+    for (int d = 0; d < kDrives; ++d) {
+      send(canopen::encode_rpdo1(cfg_.node_id[d], canopen::CommandPdo{last_raw_[d], canopen::kCwEnableOperation}));
+    }
+    return !this->done();
+  }
+
+  const Ref& ref_;
+  Pacing pacing_;
+  CyclicExchange cyc_;
+  uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider
+  Cycle control_;
+  CycleRecord rec_;
+  int16_t last_raw_[kDrives] = {0, 0};
+};
+
+}  // namespace ftsmc::task
