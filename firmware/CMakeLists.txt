@@ -23,10 +23,4 @@ target_compile_features(ftsmc_baselines PUBLIC cxx_std_17)
 
 # ftsmc::firmware - the law plus the drive protocol and the control task:
 # everything that goes onto the MCU. It reaches hardware only through hal/.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)
-else()
-  add_library(ftsmc_firmware INTERFACE)
-  add_library(ftsmc::firmware ALIAS ftsmc_firmware)
-  target_link_libraries(ftsmc_firmware INTERFACE ftsmc::law)
-endif()
+include(${CMAKE_CURRENT_SOURCE_DIR}/firmware.cmake)

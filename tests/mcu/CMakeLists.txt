@@ -60,7 +60,7 @@ set(_checks ${FTSMC_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py
   --mcu-build ${FTSMC_MCU_BUILD_DIR} --qemu ${FTSMC_QEMU_ARM})
 set(_tc ${FTSMC_MCU_BUILD_DIR}/toolchain)
 set(_lib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_law.a)
-set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)  # when ftsmc::firmware is a static lib
+set(_fwlib ${FTSMC_MCU_BUILD_DIR}/firmware/libftsmc_firmware.a)
 set(_fdcanlib ${FTSMC_MCU_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)  # STM32G4 FDCAN driver (docs/fdcan.md)
 
 # The scenario and the control task call no libm (trig, e^x and the NTSMC
@@ -104,7 +104,7 @@ add_test(NAME mcu.symbols COMMAND ${_checks} symbols
   --image ${_tc}/ftsmc-mcu-task-image.elf --image ${_tc}/ftsmc-mcu-footprint.elf
   --image ${_tc}/ftsmc-nucleo-g474re.elf
   --lib ${_lib} --lib ${_fdcanlib}
-  --optional-lib ${_fwlib})
+  --lib ${_fwlib})
 add_test(NAME mcu.budgets COMMAND ${_checks} budgets
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt --image ${_tc}/ftsmc-mcu-image.elf
   --lib ${_lib} --lib ${_fwlib} --lib ${_fdcanlib} --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
@@ -117,8 +117,8 @@ add_test(NAME mcu.step_insns_closed_loop COMMAND ${_checks} bench
 add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   ${CMAKE_CURRENT_SOURCE_DIR}/mcu_checks.py --mcu-build ${FTSMC_MCU_M7_BUILD_DIR} symbols
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_law.a
-  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
-  --optional-lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
+  --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
+  --lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
 set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
   mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols

@@ -204,7 +204,6 @@ def errno_callers(objdump, image):
 
 def cmd_symbols(args):
     need_cross(args, *(args.image + args.lib))
-    args.lib += [l for l in args.optional_lib if os.path.exists(l)]
     fails = []
     for path in args.image + args.lib:
         syms = nm_symbols(args.nm, path)
@@ -865,7 +864,6 @@ def main():
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--image", action="append", default=[])
     s.add_argument("--lib", action="append", default=[])
-    s.add_argument("--optional-lib", action="append", default=[])
     s = sub.add_parser("budgets")
     s.add_argument("--budgets", required=True)
     s.add_argument("--size", default="arm-none-eabi-size")

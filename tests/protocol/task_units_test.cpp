@@ -257,7 +257,8 @@ TEST(CyclicExchange, CompletesWhenBothDrivesAnsweredTheLatestFrameWinsAndLateOne
   // cycle's, late; the on-time one replaces it.
   EXPECT_EQ(c.on_feedback(1, canopen::FeedbackPdo{999, 9}), CyclicExchange::Accept::kReplaced);
   EXPECT_EQ(c.feedback(1).position_counts, 999);
-  EXPECT_EQ(c.first_missing(), 0);
+  EXPECT_FALSE(c.answered(0));  // drive 0 is the one the cycle still waits for
+  EXPECT_TRUE(c.answered(1));
   EXPECT_EQ(c.on_feedback(0, p), CyclicExchange::Accept::kComplete);
   c.close();
   EXPECT_EQ(c.on_feedback(0, p), CyclicExchange::Accept::kIgnored);

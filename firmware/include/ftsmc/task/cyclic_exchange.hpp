@@ -87,13 +87,6 @@ class CyclicExchange {
   bool have(int i) const { return have_[i]; }
   // Drive i has sent everything the open cycle needs from it.
   bool answered(int i) const { return have_[i] && (have_sw_[i] || !require_status_); }
-  // The first drive that has not answered the open cycle (kDrives if none).
-  int first_missing() const {
-    for (int i = 0; i < kDrives; ++i) {
-      if (!answered(i)) return i;
-    }
-    return kDrives;
-  }
   uint16_t statusword(int i) const { return sw_[i]; }
   uint32_t missed(int i) const { return missed_[i]; }
   const canopen::FeedbackPdo& feedback(int i) const { return fb_[i]; }
