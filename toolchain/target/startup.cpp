@@ -2,15 +2,12 @@
 // (Cortex-M4F). Not part of the board-neutral library.
 #include <cstdint>
 
+#include "crt_init.hpp"
+
 #include "semihost.hpp"
 
 extern "C" {
-extern uint32_t __data_start__, __data_end__, __data_load__;
-extern uint32_t __bss_start__, __bss_end__;
 extern uint32_t __stack_top__;
-using InitFn = void (*)();
-extern InitFn __preinit_array_start[], __preinit_array_end[];
-extern InitFn __init_array_start[], __init_array_end[];
 
 // main() itself may not be called in ISO C++; the same symbol under
 // another name may.
@@ -62,15 +59,7 @@ extern "C" __attribute__((noreturn)) void Reset_Handler() {
   *cpacr = *cpacr | (0xFu << 20);  // CP10, CP11 full access
   __asm volatile("dsb\n\tisb" ::: "memory");
 
-  // Copy .data, zero .bss: volatile pointers keep GCC from turning the
-  // loops into memcpy/memset calls before the runtime is set up.
-  volatile uint32_t* dst = &__data_start__;
-  const volatile uint32_t* src = &__data_load__;
-  while (dst < &__data_end__) *dst++ = *src++;
-  for (volatile uint32_t* b = &__bss_start__; b < &__bss_end__;) *b++ = 0u;
-
-  for (InitFn* f = __preinit_array_start; f < __preinit_array_end; ++f) (*f)();
-  for (InitFn* f = __init_array_start; f < __init_array_end; ++f) (*f)();
+  ftsmc::mcu::crt_init();  // .data, .bss, static constructors
 
   const int status = ftsmc_app_main();
   ftsmc::mcu::semihost_exit(status);
