@@ -15,25 +15,15 @@
 #include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
+#include "task_rig.hpp"
 
 using namespace ftsmc;
 using namespace ftsmc::canopen;
 
 namespace {
 
-using Bus = hal::LoopbackBus<3, 256>;  // 0 controller, 1 drives, 2 test tap
-
-struct Adapter final : hal::CanPortInterface {
-  explicit Adapter(Bus::Port& p) : port(p) {}
-  hal::CanStatus send(const hal::CanFrame& f) override {
-    if (f.id == drop_id) return hal::CanStatus::kOk;  // lost on the wire
-    return port.send(f);
-  }
-  hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
-  hal::BusState bus_state() const override { return port.bus_state(); }
-  Bus::Port& port;
-  uint32_t drop_id = 0xFFFFFFFFu;
-};
+using Bus = task_rig::RigBus;
+using Adapter = task_rig::DropPort;  // frames with drop_id are lost on the wire
 
 struct Recorder {
   std::vector<CycleRecord> cycles;
@@ -78,12 +68,7 @@ struct Rig {
     clock.advance_us(us);
   }
   bool run_until(const std::function<bool()>& pred, uint64_t max_us) {
-    const uint64_t end = clock.now_us() + max_us;
-    while (clock.now_us() < end) {
-      if (pred()) return true;
-      step();
-    }
-    return pred();
+    return task_rig::run_until(clock, [this] { step(); }, pred, max_us);
   }
   void inject(const hal::CanFrame& f) { bus.port(2).send(f); }
   // The last RPDO1 sent to `node`.

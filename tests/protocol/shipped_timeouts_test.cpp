@@ -29,6 +29,7 @@
 #include "drive_core.hpp"
 #include "ftsmc/control_task.hpp"
 #include "ftsmc/hal/loopback_can.hpp"
+#include "task_rig.hpp"
 
 using namespace ftsmc;
 using namespace ftsmc::canopen;
@@ -37,20 +38,8 @@ namespace {
 
 constexpr uint64_t kStepUs = 10;  // one scheduling round
 
-using Bus = hal::LoopbackBus<3, 256>;  // 0 controller, 1 drives, 2 test tap
-
-// The drives' port: frames with drop_id are lost on the wire.
-struct DrivePort final : hal::CanPortInterface {
-  explicit DrivePort(Bus::Port& p) : port(p) {}
-  hal::CanStatus send(const hal::CanFrame& f) override {
-    if (f.id == drop_id) return hal::CanStatus::kOk;
-    return port.send(f);
-  }
-  hal::CanStatus receive(hal::CanFrame& f) override { return port.receive(f); }
-  hal::BusState bus_state() const override { return port.bus_state(); }
-  Bus::Port& port;
-  uint32_t drop_id = 0xFFFFFFFFu;
-};
+using Bus = task_rig::RigBus;
+using DrivePort = task_rig::DropPort;
 
 struct Recorder {
   const hal::ManualClock* clock = nullptr;
@@ -117,12 +106,7 @@ struct Rig {
     clock.advance_us(kStepUs);
   }
   bool run_until(const std::function<bool()>& pred, uint64_t max_us) {
-    const uint64_t end = clock.now_us() + max_us;
-    while (clock.now_us() < end) {
-      if (pred()) return true;
-      step();
-    }
-    return pred();
+    return task_rig::run_until(clock, [this] { step(); }, pred, max_us);
   }
   bool both_enabled() const {
     return drives->state(0) == DriveState::kOperationEnabled &&
