@@ -48,6 +48,7 @@ const char* to_string(ConfigStatus s) {
     case ConfigStatus::kTimeoutInvalid: return "timeout_invalid";
     case ConfigStatus::kTooManyCycles: return "too_many_cycles";
     case ConfigStatus::kTelemetryDividerTooSmall: return "telemetry_divider_too_small";
+    case ConfigStatus::kPacingNotBuiltIn: return "pacing_not_built_in";
   }
   return "unknown";
 }

@@ -27,7 +27,8 @@ volatile uint8_t g_ftsmc_fdcan_status = 0xFF;
 namespace {
 
 using Port = ftsmc::hal::stm32g4::FdcanPort;
-using Task = ftsmc::ControlTask<Port, ftsmc::mcu::SysTickClock, ftsmc::NullObserver, ftsmc::PaperReference>;
+using Task = ftsmc::ControlTask<Port, ftsmc::mcu::SysTickClock, ftsmc::NullObserver, ftsmc::PaperReference,
+                                ftsmc::task::PeriodicPacing>;
 
 Port& port() {
   static Port p(*reinterpret_cast<ftsmc::hal::stm32g4::FdcanRegisters*>(board::kFdcan1Base),

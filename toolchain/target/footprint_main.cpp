@@ -25,7 +25,8 @@ constexpr uintptr_t kFdcan1Base = 0x40006400u;
 constexpr uintptr_t kSramcanBase = 0x4000A400u;
 
 using Port = ftsmc::hal::stm32g4::FdcanPort;
-using Task = ftsmc::ControlTask<Port, ftsmc::mcu::SysTickClock, ftsmc::NullObserver, ftsmc::PaperReference>;
+using Task = ftsmc::ControlTask<Port, ftsmc::mcu::SysTickClock, ftsmc::NullObserver, ftsmc::PaperReference,
+                                ftsmc::task::PeriodicPacing>;
 
 Port& port() {
   static Port p(*reinterpret_cast<ftsmc::hal::stm32g4::FdcanRegisters*>(kFdcan1Base),

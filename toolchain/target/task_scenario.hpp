@@ -122,9 +122,10 @@ TaskSummary run_task_case(const ControlConfig& cfg, const Clock& clock, Idle idl
   DriveModel<TaskBus::Port> drives(bus.port(1), dm);
   const PaperReference ref;
   TaskObserver<Hook> obs(cfg.law.tf_s, 1.0f / static_cast<float>(cfg.rate_hz), hook);
-  // PaperReference, not the Reference interface: no indirect call per cycle.
-  ControlTask<TaskBus::Port, Clock, TaskObserver<Hook>, PaperReference> task(bus.port(0), clock, cfg,
-                                                                              ref, obs);
+  // PaperReference, not the Reference interface: no indirect call per
+  // cycle; periodic pacing only, as a board runs it.
+  ControlTask<TaskBus::Port, Clock, TaskObserver<Hook>, PaperReference, task::PeriodicPacing> task(
+      bus.port(0), clock, cfg, ref, obs);
   drives.power_on(clock.now_us());
   task.start();
   while (!task.done()) {

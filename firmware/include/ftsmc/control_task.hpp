@@ -8,7 +8,7 @@
 //          previous torque, feedback_miss_limit of them in a row latch
 //          feedback_missing. When SYNC goes out is the pacing's
 //          (task/pacing.hpp: periodic real time or lockstep, chosen once
-//          from ControlConfig::lockstep).
+//          from ControlConfig::lockstep, or periodic only at compile time).
 // Faults (task/task_core.hpp): latched (first one wins) with a numbered
 //          code and the node; the task then commands zero torque with a
 //          quick-stop controlword.
@@ -52,12 +52,15 @@ namespace ftsmc {
 // chosen at run time) or a final implementation such as PaperReference (a
 // direct call: the cycle's call graph then has no indirect call, and its
 // stack is bounded by analysis; the MCU image does this).
-template <class Port, class Clock, class Observer = NullObserver, class Ref = Reference>
-class ControlTask : task::Boot<Port, Clock, Observer, Ref> {
+// Pacing: task::Pacing (periodic or lockstep, from ControlConfig::lockstep)
+// or task::PeriodicPacing (periodic only; lockstep refused at start).
+template <class Port, class Clock, class Observer = NullObserver, class Ref = Reference,
+          class Pacing = task::Pacing>
+class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing> {
   static_assert(hal::is_can_port_v<Port>, "Port must satisfy the CanPort contract (hal/can.hpp)");
   static_assert(hal::is_clock_v<Clock>, "Clock must provide uint64_t now_us() const");
   static_assert(std::is_base_of_v<Reference, Ref>, "Ref must implement ftsmc::Reference");
-  using Base = task::Boot<Port, Clock, Observer, Ref>;
+  using Base = task::Boot<Port, Clock, Observer, Ref, Pacing>;
   using Accept = task::CyclicExchange::Accept;
   using Base::cfg_;
   using Base::clock_;
@@ -71,7 +74,7 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref> {
 
   // Validates the configuration and starts the boot sequence.
   void start() {
-    const ConfigStatus cs = validate(cfg_);
+    const ConfigStatus cs = Pacing::can_run(this->pacing_mode()) ? validate(cfg_) : ConfigStatus::kPacingNotBuiltIn;
     if (cs != ConfigStatus::kOk) {
       latch(TaskFault::kInvalidConfig, 0, static_cast<uint32_t>(cs));
       return;
@@ -156,16 +159,17 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref> {
     const uint8_t node = canopen::node_of(f.id);
     const int i = this->drive_index(node);
     if (i < 0 || f.id > hal::kCanStdIdMask) return;  // not ours (the filter normally drops these)
-    Accept a = Accept::kIgnored;
+    if (fc == canopen::kCobTpdo1 || fc == canopen::kCobTpdo2) {
+      const Accept a = fc == canopen::kCobTpdo1 ? this->on_tpdo(f, i) : this->on_tpdo2(f, i);
+      if (a == Accept::kComplete) this->complete_cycle(now);
+      return;
+    }
     switch (fc) {
       case canopen::kCobHeartbeat: this->on_heartbeat(f, i, now); break;
       case canopen::kCobEmcy: this->on_emcy(f, i); break;
       case canopen::kCobSdoTx: this->on_sdo(f, i, now); break;
-      case canopen::kCobTpdo1: a = this->on_tpdo(f, i); break;
-      case canopen::kCobTpdo2: a = this->on_tpdo2(f, i); break;
       default: break;
     }
-    if (a == Accept::kComplete) this->complete_cycle(now);
   }
 
   // ---- timeouts, producer heartbeat, SYNC

@@ -19,9 +19,9 @@
 
 namespace ftsmc::task {
 
-template <class Port, class Clock, class Observer, class Ref>
-class Boot : public Running<Port, Clock, Observer, Ref> {
-  using Base = Running<Port, Clock, Observer, Ref>;
+template <class Port, class Clock, class Observer, class Ref, class PacingT>
+class Boot : public Running<Port, Clock, Observer, Ref, PacingT> {
+  using Base = Running<Port, Clock, Observer, Ref, PacingT>;
 
  protected:
   using Base::cfg_;

@@ -22,7 +22,7 @@
 
 namespace ftsmc::task {
 
-template <class Port, class Clock, class Observer, class Ref>
+template <class Port, class Clock, class Observer, class Ref, class PacingT>
 class Running : public TaskCore<Port, Clock, Observer> {
   using Core = TaskCore<Port, Clock, Observer>;
 
@@ -61,9 +61,12 @@ class Running : public TaskCore<Port, Clock, Observer> {
     control_.reset();
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
-    pacing_.start(cfg_.lockstep ? Pacing::Mode::kLockstep : Pacing::Mode::kPeriodic, now,
-                  1000000u / cfg_.rate_hz);
+    pacing_.start(pacing_mode(), now, 1000000u / cfg_.rate_hz);
     if (pacing_.syncs_on_completion()) send_sync(now);
+  }
+
+  typename PacingT::Mode pacing_mode() const {
+    return cfg_.lockstep ? PacingT::Mode::kLockstep : PacingT::Mode::kPeriodic;
   }
 
   void send_sync(uint64_t now) {
@@ -180,7 +183,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
     // the drives' plant by one period, missed or not); in real time
     // `cycles` periods of wall time (cycles lost on a slow host do not
     // lengthen the run).
-    if (CycleCount::ends_before(uint64_t{count_.k} + 1u, cfg_.cycles)) {
+    if (CycleCount::ends_before(count_.k + 1u, cfg_.cycles)) {
       this->finish(now);
       return;
     }
@@ -247,7 +250,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
   }
 
   const Ref& ref_;
-  Pacing pacing_;
+  PacingT pacing_;
   CyclicExchange cyc_;
   uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider
   Cycle control_;

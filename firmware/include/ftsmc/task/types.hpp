@@ -61,6 +61,7 @@ enum class ConfigStatus : uint8_t {
   kTimeoutInvalid = 5,       // every timeout > 0
   kTooManyCycles = 6,        // cycles <= 2^24: float(k) stays exact
   kTelemetryDividerTooSmall = 7,  // telemetry_divider 0 (off) or >= kTelemetryMinDivider
+  kPacingNotBuiltIn = 8,     // lockstep asked of a task built with periodic pacing only (task/pacing.hpp)
 };
 
 // Telemetry (task/telemetry.hpp): 2 frames of 135 bit per divider cycles. At
