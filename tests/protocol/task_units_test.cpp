@@ -13,6 +13,7 @@
 #include "ftsmc/task/drive_setup.hpp"
 #include "ftsmc/task/feedback_check.hpp"
 #include "ftsmc/task/output_guard.hpp"
+#include "ftsmc/task/pacing.hpp"
 #include "ftsmc/task/sdo_client.hpp"
 #include "ftsmc/task/tx_queue.hpp"
 #include "ftsmc/control_task.hpp"
@@ -446,4 +447,70 @@ TEST(ControlTaskFramesLost, TheDetailIsTheCountAtTheLatchingPollAndLaterLossesDo
   EXPECT_EQ(task.fault().fault, TaskFault::kFramesLost);
   EXPECT_EQ(task.fault().detail, 3u);
   EXPECT_EQ(task.fault().cycle, cycle);
+}
+
+// ---- Pacing and CycleCount (task/pacing.hpp)
+TEST(Pacing, APeriodicSyncAdvancesTheLawTimeByEveryTickPassedSkippedOnesIncluded) {
+  PeriodicPacing p;
+  p.start(PeriodicPacing::Mode::kPeriodic, 0, 1000);
+  EXPECT_FALSE(p.syncs_on_completion());
+  EXPECT_EQ(p.due(0, false, 0, 200000), 1u);    // the first tick is at the start
+  EXPECT_EQ(p.due(999, true, 0, 200000), 0u);   // the period has not passed
+  EXPECT_EQ(p.due(1000, true, 0, 200000), 1u);  // on time: one period
+  // Polled late, at 4500: the ticks at 2000 and 3000 were skipped, and the
+  // SYNC now is the 4000 tick's, three periods after the one at 1000.
+  EXPECT_EQ(p.due(4500, true, 1000, 200000), 3u);
+  EXPECT_EQ(p.missed(), 2u);
+  EXPECT_EQ(p.due(5000, true, 4500, 200000), 1u);
+  EXPECT_EQ(p.deadline_us(1000000), 6000u);  // the next tick, sooner than the coarse wait
+  EXPECT_EQ(p.deadline_us(5500), 5500u);
+  EXPECT_EQ(p.period_us(), 1000u);
+}
+
+TEST(Pacing, ALockstepSyncIsDueOnlyWhenTheOpenCycleWaitedLongerThanTheFeedbackTimeout) {
+  Pacing p;
+  ASSERT_TRUE(Pacing::can_run(Pacing::Mode::kLockstep));
+  p.start(Pacing::Mode::kLockstep, 0, 1000);
+  EXPECT_TRUE(p.syncs_on_completion());
+  EXPECT_EQ(p.due(1200, true, 1000, 200), 0u);  // waited exactly the timeout
+  EXPECT_EQ(p.due(1201, true, 1000, 200), 1u);  // one microsecond more: missed, one period
+  EXPECT_EQ(p.due(9000, false, 1000, 200), 0u);  // no open cycle: nothing to time out
+  EXPECT_EQ(p.deadline_us(3000), 3000u);         // no tick: the coarse wait
+  EXPECT_EQ(p.missed(), 0u);
+}
+
+TEST(CycleCount, UntilTheLawIsArmedEverySyncOpensCycleZeroAndARunEndsAfterItsLastCycle) {
+  CycleCount c;
+  c.k = 5;
+  EXPECT_EQ(c.next(false, 7), 0u);  // not armed: law time has not started
+  EXPECT_EQ(c.next(true, 3), 8u);
+  EXPECT_EQ(c.next(true, uint64_t{1} << 40), (uint64_t{1} << 40) + 5u);  // no wrap in 32 bits
+  EXPECT_FALSE(CycleCount::ends_before(9u, 10u));  // cycle 9 is the 10th: it runs
+  EXPECT_TRUE(CycleCount::ends_before(10u, 10u));
+  EXPECT_TRUE(CycleCount::ends_before(uint64_t{1} << 40, 10u));
+  EXPECT_FALSE(CycleCount::ends_before(uint64_t{1} << 40, 0u));  // 0: until stop()
+}
+
+TEST(ControlTaskPacing, ATaskBuiltWithPeriodicPacingOnlyRefusesLockstepAtStartAndRunsPeriodic) {
+  hal::ManualClock clock;
+  const PaperReference ref;
+  NullObserver obs;
+  ControlConfig cfg;
+  cfg.lockstep = true;
+  ScriptedPort refused_port;
+  ControlTask<ScriptedPort, hal::ManualClock, NullObserver, PaperReference, PeriodicPacing> refused(
+      refused_port, clock, cfg, ref, obs);
+  refused.start();
+  EXPECT_EQ(refused.state(), TaskState::kFaulted);
+  EXPECT_EQ(refused.fault().fault, TaskFault::kInvalidConfig);
+  EXPECT_EQ(refused.fault().detail, static_cast<uint32_t>(ConfigStatus::kPacingNotBuiltIn));
+  EXPECT_TRUE(refused_port.sent.empty());  // not even the NMT reset
+
+  cfg.lockstep = false;
+  ScriptedPort port;
+  ControlTask<ScriptedPort, hal::ManualClock, NullObserver, PaperReference, PeriodicPacing> task(
+      port, clock, cfg, ref, obs);
+  task.start();
+  EXPECT_EQ(task.state(), TaskState::kWaitBoot);
+  EXPECT_EQ(task.fault().fault, TaskFault::kNone);
 }
