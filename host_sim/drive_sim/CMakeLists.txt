@@ -13,14 +13,16 @@ if(TARGET ftsmc::socketcan)
   target_compile_options(ftsmc-drive-sim PRIVATE -Wall -Wextra -Werror)
 endif()
 
-# The EDS is generated from the object dictionary table (object_dictionary.hpp).
-# `--target update-eds` rewrites the checked-in file; the unit test
-# DriveEds.FileOnDiskIsTheGeneratorOutput / ControllerEds.* fail when they are stale.
+# The EDS files and docs/object-dictionary.md are generated from the object
+# dictionary tables (object_dictionary.hpp, firmware's task/controller_od.hpp).
+# `--target update-eds` rewrites the checked-in files; the unit tests
+# DriveEds.*, ControllerEds.* and ObjectDictionaryDocs.* fail when they are stale.
 add_executable(ftsmc-eds-gen eds_gen.cpp)
 target_link_libraries(ftsmc-eds-gen PRIVATE ftsmc::drive_core)
 target_compile_options(ftsmc-eds-gen PRIVATE -Wall -Wextra -Werror)
 add_custom_target(update-eds
   COMMAND ftsmc-eds-gen ${CMAKE_CURRENT_SOURCE_DIR}/ftsmc-drive.eds
   COMMAND ftsmc-eds-gen --controller ${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds
+  COMMAND ftsmc-eds-gen --markdown ${PROJECT_SOURCE_DIR}/docs/object-dictionary.md
   DEPENDS ftsmc-eds-gen
-  COMMENT "Regenerating ftsmc-drive.eds and ftsmc-controller.eds from their object dictionary tables")
+  COMMENT "Regenerating ftsmc-drive.eds, ftsmc-controller.eds and docs/object-dictionary.md from the object dictionary tables")

@@ -19,8 +19,6 @@ constexpr uint8_t kReasonPosition = 4;
 constexpr uint8_t kReasonVelocity = 5;
 constexpr uint8_t kReasonNmt = 6;
 constexpr uint8_t kReasonSyncLost = 7;
-constexpr uint32_t kDeviceType = 0x00020192;  // CiA 402, servo drive
-constexpr uint32_t kRatedTorque_mNm = 10000;  // 0x6076: 10 N m
 constexpr uint8_t kReasonSyncLength = 8;
 constexpr uint8_t kReasonErrorReset = 0;
 
@@ -118,7 +116,8 @@ void DriveSim::reset_application(int i) {
   d.comm_error = false;
   d.sync_length_error = false;
   d.fault_reported = false;
-  const double pm = cfg_.torque_limit_Nm / 10.0 * 1000.0;
+  const double rated_Nm = od::kRatedTorque_mNm / 1000.0;  // 0x6076
+  const double pm = cfg_.torque_limit_Nm / rated_Nm * 1000.0;
   d.max_torque_permille = static_cast<uint16_t>(pm > 65535.0 ? 65535.0 : (pm < 0.0 ? 0.0 : pm));
 }
 
@@ -414,7 +413,7 @@ void DriveSim::on_sync(uint64_t now_us) {
     // Torque only in operation enabled and in the one supported mode (CST).
     if (d.cia402.torque_enabled() && d.mode == kModeCyclicSyncTorque) {
       double u = plant::torque_from_raw(d.target_raw, cfg_.wire);
-      const double lim = static_cast<double>(d.max_torque_permille) * 10.0 / 1000.0;
+      const double lim = static_cast<double>(d.max_torque_permille) * (od::kRatedTorque_mNm / 1000.0) / 1000.0;
       if (u > lim) u = lim;
       if (u < -lim) u = -lim;
       d.applied_Nm = u;
@@ -497,85 +496,66 @@ void DriveSim::apply_controlword(int i, uint16_t cw, uint64_t now_us) {
   log(b);
 }
 
-// Live values; every other entry reads its table value (object_dictionary.hpp).
-uint32_t DriveSim::od_read(int i, uint16_t index, uint8_t sub) const {
-  const Drive& d = d_[i];
-  const plant::TwoLinkPlant::State& x = plant_.state();
-  switch (index) {
-    case 0x1001: return error_register(i);
-    case 0x1016:
-      if (sub == 1) {
-        return (uint32_t{cfg_.controller_node_id} << 16) |
-               (cfg_.controller_heartbeat_timeout_ms & 0xFFFFu);
-      }
-      break;
-    case 0x1006: return d.sync_period_us;
-    case 0x1017: return d.heartbeat_ms;
-    case 0x1019: return d.sync_overflow;
-    case kObjControlword: return d.last_cw;
-    case kObjStatusword: return d.cia402.statusword();
-    case kObjModesOfOperation: return static_cast<uint8_t>(d.mode);
-    case kObjModesDisplay: return static_cast<uint8_t>(d.mode);
-    case kObjPositionActual:
-      return static_cast<uint32_t>(plant::encoder_counts(x.q_rad[i], cfg_.wire));
-    case kObjVelocityActual:
-      return static_cast<uint32_t>(plant::velocity_raw(x.dq_radps[i], cfg_.wire));
-    case kObjTargetTorque: return static_cast<uint16_t>(d.target_raw);
-    case kObjMaxTorque: return d.max_torque_permille;
-    case kObjTorqueActual: {
-      const int32_t raw =
-          plant::round_sat_i32(d.applied_Nm / static_cast<double>(cfg_.wire.torque_lsb_Nm));
-      return static_cast<uint16_t>(static_cast<int16_t>(raw < -32768 ? -32768 : (raw > 32767 ? 32767 : raw)));
-    }
-    default: break;
-  }
-  const od::Entry* e = od::find(index, sub);
-  return e ? od::default_for(*e, d.node) : 0;
+// The object dictionary's accessors (object_dictionary.hpp): the computed
+// objects and the writes that act. Every other entry is a member of
+// DriveNode or a constant of the table.
+uint32_t DriveObjects::error_register(const NodeContext& c, const DriveNode&) {
+  return c.sim.error_register(c.i);
 }
 
-uint32_t DriveSim::od_write(int i, uint16_t index, uint8_t sub, uint32_t value, uint64_t now_us) {
-  Drive& d = d_[i];
-  switch (index) {
-    case 0x1005:
-      return value == kCobSync ? 0 : kSdoAbortRange;  // consumer of 0x080 only
-    case 0x1016:  // the consumed node and time are --controller-node / --hb-timeout-ms
-    case kObjRatedTorque:  // the simulated motor's rating is fixed
-      return value == od_read(i, index, sub) ? 0 : kSdoAbortRange;
-    case 0x1006:
-      d.sync_period_us = value;  // from the next SYNC gap on; 0 turns the watchdog off
-      return 0;
-    case 0x1017:
-      d.heartbeat_ms = static_cast<uint16_t>(value);
-      d.next_heartbeat_us = now_us + uint64_t{d.heartbeat_ms} * 1000u;
-      return 0;
-    case 0x1019:
-      if (value == 1 || value > 240) return kSdoAbortRange;  // CiA 301: 1, 241..255 reserved
-      d.sync_overflow = static_cast<uint8_t>(value);
-      return 0;
-    case kObjControlword:
-      apply_controlword(i, static_cast<uint16_t>(value), now_us);
-      return 0;
-    case kObjModesOfOperation: {
-      const int8_t mode = static_cast<int8_t>(value & 0xFFu);
-      // 10 (CST) or 0 (no mode: no torque).
-      if (mode != kModeCyclicSyncTorque && mode != 0) return kSdoAbortRange;
-      d.mode = mode;
-      return 0;
-    }
-    case kObjTargetTorque:
-      d.target_raw = static_cast<int16_t>(value & 0xFFFFu);  // applied from the next SYNC
-      return 0;
-    case kObjMaxTorque:
-      d.max_torque_permille = static_cast<uint16_t>(value);
-      return 0;
-    default:
-      return kSdoAbortReadOnly;  // not reached: the table marks only these rw
-  }
+uint32_t DriveObjects::consumer_heartbeat(const NodeContext& c, const DriveNode&) {
+  return (uint32_t{c.sim.cfg_.controller_node_id} << 16) |
+         (c.sim.cfg_.controller_heartbeat_timeout_ms & 0xFFFFu);
 }
 
-// A generic expedited SDO server over the table: existence (0x06020000 /
-// 0x06090011), access (0x06010001 / 0x06010002), size (0x06070010), then
-// the value.
+// The consumed node and time are --controller-node / --hb-timeout-ms.
+uint32_t DriveObjects::write_consumer_heartbeat(NodeContext& c, DriveNode& d, uint32_t raw) {
+  return raw == consumer_heartbeat(c, d) ? 0 : kSdoAbortRange;
+}
+
+uint32_t DriveObjects::write_heartbeat(NodeContext& c, DriveNode& d, uint32_t raw) {
+  d.heartbeat_ms = static_cast<uint16_t>(raw);
+  d.next_heartbeat_us = c.now_us + uint64_t{d.heartbeat_ms} * 1000u;
+  return 0;
+}
+
+// The range is 0..240; 1 is reserved too (CiA 301 7.5.2.22).
+uint32_t DriveObjects::write_sync_overflow(NodeContext&, DriveNode& d, uint32_t raw) {
+  if (raw == 1) return kSdoAbortRange;
+  d.sync_overflow = static_cast<uint8_t>(raw);
+  return 0;
+}
+
+uint32_t DriveObjects::write_controlword(NodeContext& c, DriveNode&, uint32_t raw) {
+  c.sim.apply_controlword(c.i, static_cast<uint16_t>(raw), c.now_us);
+  return 0;
+}
+
+uint32_t DriveObjects::statusword(const NodeContext&, const DriveNode& d) { return d.cia402.statusword(); }
+
+// The range is 0..10: 10 (CST) or 0 (no mode: no torque).
+uint32_t DriveObjects::write_mode(NodeContext&, DriveNode& d, uint32_t raw) {
+  const int8_t mode = static_cast<int8_t>(raw & 0xFFu);
+  if (mode != kModeCyclicSyncTorque && mode != 0) return kSdoAbortRange;
+  d.mode = mode;
+  return 0;
+}
+
+uint32_t DriveObjects::position_actual(const NodeContext& c, const DriveNode&) {
+  return static_cast<uint32_t>(plant::encoder_counts(c.sim.plant_.state().q_rad[c.i], c.sim.cfg_.wire));
+}
+
+uint32_t DriveObjects::velocity_actual(const NodeContext& c, const DriveNode&) {
+  return static_cast<uint32_t>(plant::velocity_raw(c.sim.plant_.state().dq_radps[c.i], c.sim.cfg_.wire));
+}
+
+uint32_t DriveObjects::torque_actual(const NodeContext& c, const DriveNode& d) {
+  const int32_t raw = plant::round_sat_i32(d.applied_Nm / static_cast<double>(c.sim.cfg_.wire.torque_lsb_Nm));
+  return static_cast<uint16_t>(static_cast<int16_t>(raw < -32768 ? -32768 : (raw > 32767 ? 32767 : raw)));
+}
+
+// The expedited SDO server: canopen::od::upload/download over the table
+// (existence, access, size, range, value, in CiA 301's order of checks).
 void DriveSim::on_sdo(int i, const hal::CanFrame& f, uint64_t now_us) {
   Drive& d = d_[i];
   if (d.nmt == NmtState::kStopped) return;  // SDO is off in NMT stopped
@@ -587,21 +567,15 @@ void DriveSim::on_sdo(int i, const hal::CanFrame& f, uint64_t now_us) {
     return;
   }
   if (m.kind == SdoKind::kAbort) return;
-  const auto abort = [&](uint32_t code) {
-    send(encode_sdo_abort(d.node, kCobSdoTx, m.index, m.subindex, code));
-  };
-  const od::Entry* e = od::find(m.index, m.subindex);
-  if (e == nullptr) return abort(od::has_index(m.index) ? kSdoAbortNoSubindex : kSdoAbortNoObject);
-  const uint8_t size = od::size_of(e->type);
+  NodeContext c{*this, i, now_us};
   if (m.kind == SdoKind::kDownload) {
-    if (!od::writable(e->access)) return abort(kSdoAbortReadOnly);
-    if (m.size != size) return abort(kSdoAbortLength);
-    const uint32_t code = od_write(i, m.index, m.subindex, m.value, now_us);
-    if (code != 0) return abort(code);
+    const uint32_t code = canopen::od::download(od::kDictionary, c, d, m.index, m.subindex, m.value, m.size);
+    if (code != 0) return send(encode_sdo_abort(d.node, kCobSdoTx, m.index, m.subindex, code));
     return send(encode_sdo_download_response(d.node, m.index, m.subindex));
   }
-  if (!od::readable(e->access)) return abort(kSdoAbortWriteOnly);
-  send(encode_sdo_upload_response(d.node, m.index, m.subindex, od_read(i, m.index, m.subindex), size));
+  const canopen::od::UploadResult r = canopen::od::upload(od::kDictionary, c, d, d.node, m.index, m.subindex);
+  if (r.abort != 0) return send(encode_sdo_abort(d.node, kCobSdoTx, m.index, m.subindex, r.abort));
+  send(encode_sdo_upload_response(d.node, m.index, m.subindex, r.value, r.size));
 }
 
 }  // namespace ftsmc::drive

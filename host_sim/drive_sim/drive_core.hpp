@@ -26,19 +26,24 @@
 #include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/hal/can.hpp"
 #include "ftsmc/wire_units.hpp"
+#include "object_dictionary.hpp"
 #include "two_link_plant.hpp"
 
 namespace ftsmc::drive {
 
+// The defaults of the values the object dictionary serves are the table's
+// (object_dictionary.hpp): 0x1006, 0x1016:1, 0x1017, 0x6072.
 struct DriveConfig {
   uint8_t node_id[2] = {1, 2};
-  uint8_t controller_node_id = 0x7F;  // heartbeat consumed by the watchdog
+  // 0x1016:1 = node << 16 | ms: the controller, whose heartbeat the
+  // watchdog consumes.
+  uint8_t controller_node_id = static_cast<uint8_t>(od::kDictionary.default_of(0x1016, 1) >> 16);
   double rate_hz = 1000.0;            // control period of lockstep mode
   bool lockstep = true;
-  uint32_t heartbeat_period_ms = 100;  // 0x1017
+  uint32_t heartbeat_period_ms = od::kDictionary.default_of(0x1017, 0);
   // 0x1016: controller heartbeat timeout; 0 disables. Armed by the first
   // controller heartbeat.
-  uint32_t controller_heartbeat_timeout_ms = 1000;
+  uint32_t controller_heartbeat_timeout_ms = od::kDictionary.default_of(0x1016, 1) & 0xFFFFu;
   // Command watchdog: this many SYNCs in a row without an RPDO1 -> quick stop + EMCY.
   uint32_t watchdog_syncs = 10;
   // ... or this long without an RPDO1 while enabled (catches a dead SYNC
@@ -50,12 +55,14 @@ struct DriveConfig {
   // quick-stop (EMCY 0x8100, reason 7). A dead controller stops its SYNCs
   // with everything else, so this is what bounds the time its last torque
   // stays applied: 5 periods = 5 ms at 1 kHz, instead of watchdog_ms.
-  // 1000 = sync_period_us_for(rate_hz) at the default rate (ftsmc-drive-sim
-  // derives it from --rate-hz with that function unless --sync-period-us is
-  // given).
-  uint32_t sync_period_us = 1000;
+  // The default is sync_period_us_for(rate_hz) at the default rate
+  // (ftsmc-drive-sim derives it from --rate-hz with that function unless
+  // --sync-period-us is given; DriveConfigDefaults.* checks the two agree).
+  uint32_t sync_period_us = od::kDictionary.default_of(0x1006, 0);
   uint32_t sync_timeout_periods = 5;
-  double torque_limit_Nm = 300.0;      // 0x6072 (per mille of 10 N m = 30000)
+  // 0x6072: per mille of the rated torque 0x6076 (30000 = 300 N m).
+  double torque_limit_Nm = od::kDictionary.default_of(canopen::kObjMaxTorque, 0) / 1000.0 *
+                           od::kRatedTorque_mNm / 1000.0;
   double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
   double velocity_limit_radps = 50.0;  // |dq| beyond -> fault + EMCY
   // NMT reset node / reset communication: the node is silent for this long,
@@ -129,35 +136,9 @@ class DriveSim {
   uint64_t speculation_misses() const { return spec_misses_; }
 
  private:
-  struct Drive {
-    uint8_t node = 1;
-    canopen::NmtState nmt = canopen::NmtState::kBootUp;
-    canopen::Cia402Slave cia402;
-    int8_t mode = 0;
-    bool rpdo_pending = false;
-    canopen::CommandPdo latched;
-    int16_t target_raw = 0;
-    uint16_t last_cw = 0;  // 0x6040 as last written (SDO or RPDO1)
-    double applied_Nm = 0.0;
-    uint32_t syncs_without_rpdo = 0;
-    uint64_t last_rpdo_us = 0;
-    uint16_t max_torque_permille = 30000;
-    uint16_t heartbeat_ms = 100;     // 0x1017
-    uint64_t next_heartbeat_us = 0;
-    uint8_t sync_overflow = 0;       // 0x1019
-    uint32_t sync_period_us = 0;     // 0x1006 (power-on: DriveConfig::sync_period_us)
-    // Error register 0x1001 is computed from these (bit 0 generic whenever
-    // any is set, bit 4 communication); clearing the last one sends EMCY 0x0000.
-    bool comm_error = false;         // watchdog / heartbeat / NMT quick stop
-    bool sync_length_error = false;  // SYNC length does not match 0x1019
-    bool fault_reported = false;     // device fault (position / velocity limit)
-    // NMT reset in progress: silent until boot_at_us, then boot-up.
-    bool resetting = false;
-    uint64_t boot_at_us = 0;
-    // SYNC watchdog armed: a SYNC has come while this drive was enabled
-    // (enabling by SDO between runs must not trip on an old SYNC time).
-    bool sync_armed = false;
-  };
+  using Drive = DriveNode;
+  friend struct DriveObjects;
+
 
   uint8_t error_register(int i) const;
   // Updates one error condition; sends EMCY 0x0000 when the register clears.
@@ -165,9 +146,6 @@ class DriveSim {
   void reset_application(int i);
   void reset_communication(int i);
   void begin_reset(int i, uint64_t now_us);
-  uint32_t od_read(int i, uint16_t index, uint8_t sub) const;
-  // Returns 0 or the SDO abort code.
-  uint32_t od_write(int i, uint16_t index, uint8_t sub, uint32_t value, uint64_t now_us);
 
   void send(const hal::CanFrame& f);
   void log(const std::string& s);

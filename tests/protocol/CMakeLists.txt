@@ -7,7 +7,8 @@ add_executable(ftsmc_protocol_tests
   drive_conformance_test.cpp
   shipped_timeouts_test.cpp
   task_units_test.cpp
-  cycle_test.cpp)
+  cycle_test.cpp
+  od_test.cpp)
 target_link_libraries(ftsmc_protocol_tests PRIVATE ftsmc::firmware ftsmc::drive_core ftsmc::simcore GTest::gtest_main)
 target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
@@ -15,7 +16,8 @@ target_compile_definitions(ftsmc_protocol_tests PRIVATE
   FTSMC_CIA_OBJECTS="${CMAKE_CURRENT_SOURCE_DIR}/cia_objects.txt"
   FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds"
   FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}"
-  FTSMC_DOCS_HIL="${PROJECT_SOURCE_DIR}/docs/hil.md")
+  FTSMC_DOCS_HIL="${PROJECT_SOURCE_DIR}/docs/hil.md"
+  FTSMC_DOCS_OD="${PROJECT_SOURCE_DIR}/docs/object-dictionary.md")
 gtest_discover_tests(ftsmc_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # host_sim/scripts/telemetry-plot on a candump log of the in-process rig

@@ -724,7 +724,7 @@ TEST(DriveEds, FileOnDiskIsTheGeneratorOutput) {
                           "cmake --build build/default --target update-eds";
 }
 
-#include "controller_od.hpp"
+#include "ftsmc/task/controller_od.hpp"
 #include "ftsmc/control_task.hpp"
 
 TEST(ControllerEds, FileOnDiskIsTheGeneratorOutput) {
@@ -740,17 +740,17 @@ namespace {
 // Field `sub` of a frame mapped by `mapping` (table entries), little-endian,
 // sign-extended when the mapped object is signed.
 int64_t mapped_field(const hal::CanFrame& f, uint16_t mapping, uint8_t sub) {
-  namespace c = drive::od::controller;
+  namespace c = task::od;
   uint32_t off = 0;
-  for (const auto& e : c::kTable) {
+  for (const auto& e : c::kDictionary) {
     if (e.index != mapping || e.sub == 0) continue;
     const uint32_t m = e.default_value;
     const uint32_t bits = m & 0xFFu;
     if (e.sub == sub) {
       uint64_t v = 0;
       for (uint32_t b = 0; b < bits / 8; ++b) v |= uint64_t{f.data[off / 8 + b]} << (8 * b);
-      const drive::od::Entry* obj = nullptr;
-      for (const auto& o : c::kTable) {
+      const c::Entry* obj = nullptr;
+      for (const auto& o : c::kDictionary) {
         if (o.index == (m >> 16) && o.sub == ((m >> 8) & 0xFFu)) obj = &o;
       }
       EXPECT_NE(obj, nullptr) << std::hex << m;
@@ -771,7 +771,7 @@ int64_t mapped_field(const hal::CanFrame& f, uint16_t mapping, uint8_t sub) {
 // The EDS's telemetry mapping describes the frames the control task sends:
 // decode encoded frames through the table and get the values back.
 TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
-  namespace c = drive::od::controller;
+  namespace c = task::od;
   const ControlConfig cfg;
   task::TelemetryCycle t;
   t.phase = law::Phase::kTvsmc;
@@ -781,7 +781,7 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   const hal::CanFrame f1 = task::encode_telemetry_cycle(cfg.own_node_id, t);
   EXPECT_EQ(f1.id, 0x1FFu);
   uint32_t bits = 0;
-  for (const auto& e : c::kTable) {
+  for (const auto& e : c::kDictionary) {
     if (e.index == 0x1A02 && e.sub != 0) bits += e.default_value & 0xFFu;
     if (e.index == 0x1802 && e.sub == 1) {
       EXPECT_EQ(e.default_value + cfg.own_node_id, f1.id);
@@ -809,14 +809,24 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   EXPECT_EQ(mapped_field(f2, 0x1A03, 4), 65535);
   EXPECT_EQ(mapped_field(f2, 0x1A03, 5), 7);
   // The configuration values the EDS states are the controller's defaults.
-  EXPECT_EQ(drive::od::default_for(*std::find_if(std::begin(c::kTable), std::end(c::kTable),
-                                                 [](const auto& e) { return e.index == 0x1017; }), 0),
-            cfg.heartbeat_period_ms);
-  EXPECT_EQ(c::kConsumerTime_ms, cfg.heartbeat_timeout_ms);
-  EXPECT_EQ(c::kNode[0], cfg.node_id[0]);
-  EXPECT_EQ(c::kNode[1], cfg.node_id[1]);
-  EXPECT_EQ(c::kCyclePeriod_us, 1000000u / cfg.rate_hz);
-  EXPECT_EQ(c::kTelemetryType, cfg.telemetry_divider);
+  const auto def = [](uint16_t index, uint8_t sub) {
+    const c::Entry* e = c::kDictionary.find(index, sub);
+    EXPECT_NE(e, nullptr) << hex4(index) << ":" << int(sub);
+    return e ? drive::od::default_for(*e, 0) : 0xDEADBEEFu;
+  };
+  EXPECT_EQ(def(0x1017, 0), cfg.heartbeat_period_ms);
+  EXPECT_EQ(def(0x1016, 1), uint32_t{cfg.node_id[0]} << 16 | cfg.heartbeat_timeout_ms);
+  EXPECT_EQ(def(0x1016, 2), uint32_t{cfg.node_id[1]} << 16 | cfg.heartbeat_timeout_ms);
+  EXPECT_EQ(def(0x1400, 1), kCobTpdo1 + cfg.node_id[0]);
+  EXPECT_EQ(def(0x1401, 1), kCobTpdo1 + cfg.node_id[1]);
+  EXPECT_EQ(def(0x1402, 1), kCobTpdo2 + cfg.node_id[0]);
+  EXPECT_EQ(def(0x1403, 1), kCobTpdo2 + cfg.node_id[1]);
+  EXPECT_EQ(def(0x1800, 1), kCobRpdo1 + cfg.node_id[0]);
+  EXPECT_EQ(def(0x1801, 1), kCobRpdo1 + cfg.node_id[1]);
+  EXPECT_EQ(def(0x1006, 0), 1000000u / cfg.rate_hz);
+  EXPECT_EQ(def(0x1802, 2), cfg.telemetry_divider);
+  EXPECT_EQ(def(0x1803, 2), cfg.telemetry_divider);
+  EXPECT_EQ(def(0x2110, 0), cfg.telemetry_divider);
 }
 
 // The docs' object table (docs/hil.md, "Drive (ftsmc-drive.eds): objects")

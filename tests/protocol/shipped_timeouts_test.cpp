@@ -250,7 +250,7 @@ TEST(ShippedTimeouts, CommandWatchdogHoldsThroughNineSyncsWithoutRpdoAndQuickSto
   size_t last_sync = 0, last_rpdo = 0;
   for (size_t n = 0; n < r.tapped.size(); ++n) {
     if (r.tapped[n].f.id == kCobSync) last_sync = n;
-    if ((r.tapped[n].f.id & 0x780u) == kCobRpdo1) last_rpdo = n;
+    if (canopen::function_code(r.tapped[n].f.id) == kCobRpdo1) last_rpdo = n;
   }
   ASSERT_GT(last_rpdo, last_sync) << "the controller's last RPDO1s must be pending at the drives";
   const size_t from = r.tapped.size();
@@ -417,7 +417,7 @@ TEST(ShippedTimeouts, MissLimitLatchesFeedbackMissingAtTheTickThatClosesTheTwent
   EXPECT_EQ(r.obs.fault_us - sync_k_us, 21'000u);
   size_t last_tpdo = 0;
   for (size_t n = 0; n < r.tapped.size(); ++n)
-    if ((r.tapped[n].f.id & 0x780u) == kCobTpdo1) last_tpdo = n;
+    if (canopen::function_code(r.tapped[n].f.id) == kCobTpdo1) last_tpdo = n;
   size_t syncs = 0;
   for (size_t n = last_tpdo + 1; n < r.tapped.size(); ++n)
     if (r.tapped[n].f.id == kCobSync && r.tapped[n].t_us < r.obs.fault_us) ++syncs;

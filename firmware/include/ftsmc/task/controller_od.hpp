@@ -1,46 +1,88 @@
-// The controller's object dictionary (node 127), as one constexpr table from
-// which host_sim/controller/ftsmc-controller.eds is generated (ftsmc-eds-gen).
-// The controller is the NMT master and serves no SDO: the values are its
-// default configuration (ControlConfig, telemetry.hpp), checked against the
-// firmware's constants by the static_asserts below and by
-// ControllerEds.TelemetryMappingDescribesTheFramesTheTaskSends.
+// The controller's object dictionary (node 127), as one constexpr table of
+// canopen::od entries (ftsmc/canopen/od.hpp) over its configuration: the
+// entries that are configuration point at ControlConfig (a member or an
+// accessor of Objects) and take their defaults from ControlConfig{} (kTable
+// = with_defaults(kRows, ControlConfig{})), so the struct's initialisers are
+// the one statement of those values. The process-data objects (0x2001..
+// 0x2005, 0x2100, 0x2101) carry no storage yet: the controller serves no
+// SDO. The EDS host_sim/controller/ftsmc-controller.eds and the controller's
+// table in docs/object-dictionary.md are generated from this table
+// (ftsmc-eds-gen). Firmware: no heap, no floating point.
+//
+// Adding an object is one row in kRows (and an accessor in Objects when
+// its value is computed): {index, sub, object code, type, access,
+// PDO-mappable, default (kFromConfig when `at` is set), default relative to
+// the node id, object name, name, unit, at, range}; keep kRows ordered by
+// (index, sub) (static_assert).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 
 #include "ftsmc/canopen/cia301.hpp"
-#include "ftsmc/canopen/cia402.hpp"
-#include "ftsmc/task/telemetry.hpp"
-#include "object_dictionary.hpp"
+#include "ftsmc/canopen/od.hpp"
+#include "ftsmc/task/types.hpp"
 
-namespace ftsmc::drive::od::controller {
+namespace ftsmc::task::od {
 
+using canopen::od::Access;
+using canopen::od::DataType;
+using canopen::od::map;
+using canopen::od::NoContext;
+using canopen::od::ObjectCode;
+using canopen::od::Table;
+using canopen::kCobRpdo1;
+using canopen::kCobSync;
+using canopen::kCobTpdo1;
+using canopen::kCobTpdo2;
+
+using Entry = canopen::od::Entry<ControlConfig>;
+using R = canopen::od::Storage<ControlConfig>;
+
+// Identity (0x1018 and the EDS [DeviceInfo]).
+constexpr uint32_t kVendorId = 0x00000000;  // no CiA vendor id registered
 constexpr uint32_t kProductCode = 0x00000002;
-constexpr uint8_t kNode[2] = {1, 2};  // ControlConfig::node_id default
-constexpr uint32_t kSyncProducer = 0x40000000u | canopen::kCobSync;  // 0x1005 bit 30: generates SYNC
-constexpr uint32_t kCyclePeriod_us = 1000;  // 0x1006 at --rate-hz 1000
-constexpr uint32_t kConsumerTime_ms = 1000; // ControlConfig::heartbeat_timeout_ms
-constexpr uint32_t kProducerTime_ms = 50;   // ControlConfig::heartbeat_period_ms
-constexpr uint32_t hb(uint8_t node) { return (uint32_t{node} << 16) | kConsumerTime_ms; }
-// Telemetry: transmission type N = every Nth SYNC (TPDO4 half a divider later).
-constexpr uint8_t kTelemetryType = static_cast<uint8_t>(task::kTelemetryDefaultDivider);
+constexpr uint32_t kRevision = 0x00000001;
+constexpr uint32_t kSerial = 0x00000000;
+constexpr uint32_t kSyncProducer = 0x40000000u | kCobSync;  // 0x1005 bit 30: generates SYNC
 // Event-driven (manufacturer specific): once per cycle, after both feedback sets.
 constexpr uint8_t kEventDriven = 0xFE;
+// The default of a row whose value lives in ControlConfig (with_defaults
+// replaces it by the value read from ControlConfig{}).
+constexpr uint32_t kFromConfig = 0;
+
+// The configuration objects that are computed from ControlConfig.
+struct Objects {
+  // 0x1006: the SYNC period [us] at rate_hz.
+  static constexpr uint32_t cycle_period_us(const NoContext&, const ControlConfig& c) {
+    return c.rate_hz == 0 ? 0 : 1000000u / c.rate_hz;
+  }
+  // 0x1016:1/2: drive node << 16 | heartbeat timeout [ms].
+  template <int kJoint>
+  static constexpr uint32_t consumer_heartbeat(const NoContext&, const ControlConfig& c) {
+    return (uint32_t{c.node_id[kJoint]} << 16) | (c.heartbeat_timeout_ms & 0xFFFFu);
+  }
+  // A PDO of the drive of joint kJoint.
+  template <uint32_t kFunctionCode, int kJoint>
+  static constexpr uint32_t cob_of_drive(const NoContext&, const ControlConfig& c) {
+    return canopen::cob_id(kFunctionCode, c.node_id[kJoint]);
+  }
+};
 
 using DT = DataType;
 using AC = Access;
 using OC = ObjectCode;
 
 // clang-format off
-constexpr Entry kTable[] = {
+constexpr Entry kRows[] = {
   {0x1000, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, 0, false, "Device type", "Device type"},
   {0x1001, 0, OC::kVar, DT::kUnsigned8, AC::kRo, false, 0, false, "Error register", "Error register"},
   {0x1005, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kSyncProducer, false, "COB-ID SYNC", "COB-ID SYNC"},
-  {0x1006, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kCyclePeriod_us, false, "Communication cycle period", "Communication cycle period"},
+  {0x1006, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Communication cycle period", "Communication cycle period", "us", R{&Objects::cycle_period_us}},
   {0x1016, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Consumer heartbeat time", "Highest sub-index supported"},
-  {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kConst, false, hb(kNode[0]), false, "Consumer heartbeat time", "Consumer heartbeat time 1"},
-  {0x1016, 2, OC::kArray, DT::kUnsigned32, AC::kConst, false, hb(kNode[1]), false, "Consumer heartbeat time", "Consumer heartbeat time 2"},
-  {0x1017, 0, OC::kVar, DT::kUnsigned16, AC::kConst, false, kProducerTime_ms, false, "Producer heartbeat time", "Producer heartbeat time"},
+  {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Consumer heartbeat time", "Consumer heartbeat time 1", "node << 16 | ms", R{&Objects::consumer_heartbeat<0>}},
+  {0x1016, 2, OC::kArray, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Consumer heartbeat time", "Consumer heartbeat time 2", "node << 16 | ms", R{&Objects::consumer_heartbeat<1>}},
+  {0x1017, 0, OC::kVar, DT::kUnsigned16, AC::kConst, false, kFromConfig, false, "Producer heartbeat time", "Producer heartbeat time", "ms", &ControlConfig::heartbeat_period_ms},
   {0x1018, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 4, false, "Identity object", "Highest sub-index supported"},
   {0x1018, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kVendorId, false, "Identity object", "Vendor-ID"},
   {0x1018, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kProductCode, false, "Identity object", "Product code"},
@@ -48,16 +90,16 @@ constexpr Entry kTable[] = {
   {0x1018, 4, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kSerial, false, "Identity object", "Serial number"},
   // ---- RPDO1..4: the drives' TPDO1 (feedback) and TPDO2 (statusword)
   {0x1400, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO1 communication parameter", "Highest sub-index supported"},
-  {0x1400, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1 + kNode[0], false, "RPDO1 communication parameter", "COB-ID used by RPDO"},
+  {0x1400, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "RPDO1 communication parameter", "COB-ID used by RPDO", "", R{&Objects::cob_of_drive<kCobTpdo1, 0>}},
   {0x1400, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO1 communication parameter", "Transmission type"},
   {0x1401, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO2 communication parameter", "Highest sub-index supported"},
-  {0x1401, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1 + kNode[1], false, "RPDO2 communication parameter", "COB-ID used by RPDO"},
+  {0x1401, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "RPDO2 communication parameter", "COB-ID used by RPDO", "", R{&Objects::cob_of_drive<kCobTpdo1, 1>}},
   {0x1401, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO2 communication parameter", "Transmission type"},
   {0x1402, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO3 communication parameter", "Highest sub-index supported"},
-  {0x1402, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2 + kNode[0], false, "RPDO3 communication parameter", "COB-ID used by RPDO"},
+  {0x1402, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "RPDO3 communication parameter", "COB-ID used by RPDO", "", R{&Objects::cob_of_drive<kCobTpdo2, 0>}},
   {0x1402, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO3 communication parameter", "Transmission type"},
   {0x1403, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO4 communication parameter", "Highest sub-index supported"},
-  {0x1403, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2 + kNode[1], false, "RPDO4 communication parameter", "COB-ID used by RPDO"},
+  {0x1403, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "RPDO4 communication parameter", "COB-ID used by RPDO", "", R{&Objects::cob_of_drive<kCobTpdo2, 1>}},
   {0x1403, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO4 communication parameter", "Transmission type"},
   {0x1600, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO1 mapping parameter", "Number of mapped objects"},
   {0x1600, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2001, 1, 32), false, "RPDO1 mapping parameter", "Mapped object 1"},
@@ -71,17 +113,17 @@ constexpr Entry kTable[] = {
   {0x1603, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2003, 2, 16), false, "RPDO4 mapping parameter", "Mapped object 1"},
   // ---- TPDO1/2: the drives' RPDO1 (target torque, controlword); TPDO3/4: telemetry
   {0x1800, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO1 communication parameter", "Highest sub-index supported"},
-  {0x1800, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobRpdo1 + kNode[0], false, "TPDO1 communication parameter", "COB-ID used by TPDO"},
+  {0x1800, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "TPDO1 communication parameter", "COB-ID used by TPDO", "", R{&Objects::cob_of_drive<kCobRpdo1, 0>}},
   {0x1800, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "TPDO1 communication parameter", "Transmission type"},
   {0x1801, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO2 communication parameter", "Highest sub-index supported"},
-  {0x1801, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobRpdo1 + kNode[1], false, "TPDO2 communication parameter", "COB-ID used by TPDO"},
+  {0x1801, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "TPDO2 communication parameter", "COB-ID used by TPDO", "", R{&Objects::cob_of_drive<kCobRpdo1, 1>}},
   {0x1801, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "TPDO2 communication parameter", "Transmission type"},
   {0x1802, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO3 communication parameter (telemetry)", "Highest sub-index supported"},
-  {0x1802, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo1, true, "TPDO3 communication parameter (telemetry)", "COB-ID used by TPDO"},
-  {0x1802, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kTelemetryType, false, "TPDO3 communication parameter (telemetry)", "Transmission type"},
+  {0x1802, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kCobTpdo1, true, "TPDO3 communication parameter (telemetry)", "COB-ID used by TPDO"},
+  {0x1802, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kFromConfig, false, "TPDO3 communication parameter (telemetry)", "Transmission type", "SYNCs", &ControlConfig::telemetry_divider},
   {0x1803, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO4 communication parameter (telemetry)", "Highest sub-index supported"},
-  {0x1803, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, canopen::kCobTpdo2, true, "TPDO4 communication parameter (telemetry)", "COB-ID used by TPDO"},
-  {0x1803, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kTelemetryType, false, "TPDO4 communication parameter (telemetry)", "Transmission type"},
+  {0x1803, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kCobTpdo2, true, "TPDO4 communication parameter (telemetry)", "COB-ID used by TPDO"},
+  {0x1803, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kFromConfig, false, "TPDO4 communication parameter (telemetry)", "Transmission type", "SYNCs", &ControlConfig::telemetry_divider},
   {0x1A00, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO1 mapping parameter", "Number of mapped objects"},
   {0x1A00, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2004, 1, 16), false, "TPDO1 mapping parameter", "Mapped object 1"},
   {0x1A00, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2005, 1, 16), false, "TPDO1 mapping parameter", "Mapped object 2"},
@@ -128,21 +170,16 @@ constexpr Entry kTable[] = {
   {0x2101, 3, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Feedback age [us]"},
   {0x2101, 4, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Late cycles"},
   {0x2101, 5, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry status", "Incomplete cycles"},
-  {0x2110, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, task::kTelemetryDefaultDivider, false, "Telemetry divider", "Telemetry divider"},
+  {0x2110, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Telemetry divider", "Telemetry divider", "cycles", &ControlConfig::telemetry_divider},
 };
 // clang-format on
 
-constexpr size_t kEntries = sizeof(kTable) / sizeof(kTable[0]);
+constexpr auto kTable = canopen::od::with_defaults(kRows, NoContext{}, ControlConfig{});
+constexpr Table<Entry> kDictionary = kTable.table();
+constexpr size_t kEntries = kDictionary.size;
 
-constexpr bool well_formed() {
-  for (size_t k = 1; k < kEntries; ++k) {
-    const Entry& p = kTable[k - 1];
-    const Entry& e = kTable[k];
-    if (p.index > e.index || (p.index == e.index && p.sub >= e.sub)) return false;
-    if (e.object == ObjectCode::kVar && e.sub != 0) return false;
-  }
-  return true;
-}
-static_assert(well_formed(), "controller object dictionary: ordered, VAR sub 0");
+static_assert(kDictionary.well_formed(), "controller object dictionary: ordered, VAR sub 0, ARRAY/RECORD sub 0");
+static_assert(canopen::od::defaults_are_storage_of(kDictionary, NoContext{}, ControlConfig{}),
+              "every configuration object's default is ControlConfig{}'s value");
 
-}  // namespace ftsmc::drive::od::controller
+}  // namespace ftsmc::task::od

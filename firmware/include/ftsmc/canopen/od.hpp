@@ -1,0 +1,376 @@
+// A CANopen object dictionary as one constexpr table per device, after
+// CANopenNode's OD.c: every entry carries its metadata (index, sub-index,
+// data type, access, default, range, name, unit) AND where its live value
+// lives: a member pointer into the device's state struct, or read/write
+// accessor functions for computed objects and objects with side effects.
+// read()/write() and the expedited SDO upload()/download() are generic code
+// over such a table: no switch on raw indices. Firmware rules: no heap, no
+// exceptions, no floating point.
+//
+// Entry<State, Ctx>: State is the struct the member pointers point into;
+// Ctx is what accessors get besides it (NoContext when State is enough).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "ftsmc/canopen/cia301.hpp"
+
+namespace ftsmc::canopen::od {
+
+// CiA 301 data type indices (table 44) used here.
+enum class DataType : uint16_t {
+  kInteger8 = 0x0002,
+  kInteger16 = 0x0003,
+  kInteger32 = 0x0004,
+  kUnsigned8 = 0x0005,
+  kUnsigned16 = 0x0006,
+  kUnsigned32 = 0x0007,
+};
+
+constexpr uint8_t size_of(DataType t) {
+  switch (t) {
+    case DataType::kInteger8: case DataType::kUnsigned8: return 1;
+    case DataType::kInteger16: case DataType::kUnsigned16: return 2;
+    case DataType::kInteger32: case DataType::kUnsigned32: return 4;
+  }
+  return 0;
+}
+constexpr bool is_signed(DataType t) {
+  return t == DataType::kInteger8 || t == DataType::kInteger16 || t == DataType::kInteger32;
+}
+// The raw bits of a value of type t (upload, download and EDS all carry these).
+constexpr uint32_t mask_of(DataType t) {
+  return size_of(t) >= 4 ? 0xFFFFFFFFu : (uint32_t{1} << (8u * size_of(t))) - 1u;
+}
+// raw bits -> value in the type's domain (sign-extended for the signed types).
+constexpr int64_t value_of(DataType t, uint32_t raw) {
+  const uint32_t bits = raw & mask_of(t);
+  if (!is_signed(t)) return int64_t{bits};
+  const uint32_t sign = uint32_t{1} << (8u * size_of(t) - 1u);
+  return (bits & sign) != 0 ? int64_t{bits} - 2 * int64_t{sign} : int64_t{bits};
+}
+constexpr int64_t type_min(DataType t) { return is_signed(t) ? value_of(t, mask_of(t) / 2u + 1u) : 0; }
+constexpr int64_t type_max(DataType t) { return is_signed(t) ? int64_t{mask_of(t) / 2u} : int64_t{mask_of(t)}; }
+
+// CiA 301 object codes (table 42).
+enum class ObjectCode : uint8_t { kVar = 0x7, kArray = 0x8, kRecord = 0x9 };
+
+// EDS AccessType. kRo: read only, may change (process data); kConst: never
+// changes; kRw / kWo as in CiA 306.
+enum class Access : uint8_t { kRo, kConst, kRw, kWo };
+constexpr bool readable(Access a) { return a != Access::kWo; }
+constexpr bool writable(Access a) { return a == Access::kRw || a == Access::kWo; }
+
+// The values a write may carry, in the type's domain (value_of); unlimited:
+// the whole type.
+struct Range {
+  bool limited = false;
+  int64_t lo = 0;
+  int64_t hi = 0;
+};
+constexpr Range range(int64_t lo, int64_t hi) { return Range{true, lo, hi}; }
+constexpr Range only(int64_t v) { return Range{true, v, v}; }
+
+// An empty accessor context.
+struct NoContext {};
+
+// Where an entry's value lives. Read: the read accessor if set, else the
+// member; none of both: the entry's default (a constant). Write: the write
+// accessor if set (it stores and acts, and returns 0 or an SDO abort code),
+// else the member.
+template <class State, class Ctx = NoContext>
+struct Storage {
+  using ReadFn = uint32_t (*)(const Ctx&, const State&);
+  using WriteFn = uint32_t (*)(Ctx&, State&, uint32_t raw);
+  enum class Kind : uint8_t { kNone, kU8, kU16, kU32, kI8, kI16, kI32 };
+  union Field {
+    struct Empty {} none;
+    uint8_t State::*u8;
+    uint16_t State::*u16;
+    uint32_t State::*u32;
+    int8_t State::*i8;
+    int16_t State::*i16;
+    int32_t State::*i32;
+    constexpr Field() : none{} {}
+    constexpr Field(uint8_t State::*p) : u8(p) {}
+    constexpr Field(uint16_t State::*p) : u16(p) {}
+    constexpr Field(uint32_t State::*p) : u32(p) {}
+    constexpr Field(int8_t State::*p) : i8(p) {}
+    constexpr Field(int16_t State::*p) : i16(p) {}
+    constexpr Field(int32_t State::*p) : i32(p) {}
+  };
+
+  Kind kind = Kind::kNone;
+  Field field{};
+  ReadFn read = nullptr;
+  WriteFn write = nullptr;
+
+  constexpr Storage() = default;
+  constexpr Storage(uint8_t State::*p, WriteFn w = nullptr) : kind(Kind::kU8), field(p), write(w) {}
+  constexpr Storage(uint16_t State::*p, WriteFn w = nullptr) : kind(Kind::kU16), field(p), write(w) {}
+  constexpr Storage(uint32_t State::*p, WriteFn w = nullptr) : kind(Kind::kU32), field(p), write(w) {}
+  constexpr Storage(int8_t State::*p, WriteFn w = nullptr) : kind(Kind::kI8), field(p), write(w) {}
+  constexpr Storage(int16_t State::*p, WriteFn w = nullptr) : kind(Kind::kI16), field(p), write(w) {}
+  constexpr Storage(int32_t State::*p, WriteFn w = nullptr) : kind(Kind::kI32), field(p), write(w) {}
+  constexpr Storage(ReadFn r, WriteFn w = nullptr) : read(r), write(w) {}
+
+  constexpr bool has_value() const { return read != nullptr || kind != Kind::kNone; }
+  constexpr bool stores() const { return write != nullptr || kind != Kind::kNone; }
+
+  // The member's value as raw bits (two's complement for the signed kinds).
+  constexpr uint32_t load(const State& s) const {
+    switch (kind) {
+      case Kind::kNone: break;
+      case Kind::kU8: return s.*(field.u8);
+      case Kind::kU16: return s.*(field.u16);
+      case Kind::kU32: return s.*(field.u32);
+      case Kind::kI8: return static_cast<uint32_t>(static_cast<int32_t>(s.*(field.i8)));
+      case Kind::kI16: return static_cast<uint32_t>(static_cast<int32_t>(s.*(field.i16)));
+      case Kind::kI32: return static_cast<uint32_t>(s.*(field.i32));
+    }
+    return 0;
+  }
+  // Stores a value already checked against the entry's type and range.
+  constexpr void store(State& s, int64_t v) const {
+    switch (kind) {
+      case Kind::kNone: break;
+      case Kind::kU8: s.*(field.u8) = static_cast<uint8_t>(v); break;
+      case Kind::kU16: s.*(field.u16) = static_cast<uint16_t>(v); break;
+      case Kind::kU32: s.*(field.u32) = static_cast<uint32_t>(v); break;
+      case Kind::kI8: s.*(field.i8) = static_cast<int8_t>(v); break;
+      case Kind::kI16: s.*(field.i16) = static_cast<int16_t>(v); break;
+      case Kind::kI32: s.*(field.i32) = static_cast<int32_t>(v); break;
+    }
+  }
+  // The smallest and largest value the member can hold.
+  constexpr int64_t holds_min() const {
+    switch (kind) {
+      case Kind::kI8: return -128;
+      case Kind::kI16: return -32768;
+      case Kind::kI32: return -2147483647 - 1;
+      default: return 0;
+    }
+  }
+  constexpr int64_t holds_max() const {
+    switch (kind) {
+      case Kind::kU8: return 0xFF;
+      case Kind::kU16: return 0xFFFF;
+      case Kind::kU32: return 0xFFFFFFFF;
+      case Kind::kI8: return 127;
+      case Kind::kI16: return 32767;
+      case Kind::kI32: return 2147483647;
+      default: return 0;
+    }
+  }
+};
+
+template <class State, class Ctx = NoContext>
+struct Entry {
+  using StateType = State;
+  using CtxType = Ctx;
+  using StorageType = Storage<State, Ctx>;
+  uint16_t index;
+  uint8_t sub;
+  ObjectCode object;       // of the whole index (same on every sub-index row)
+  DataType type;
+  Access access;
+  bool pdo_mappable;
+  uint32_t default_value;  // power-on value (raw bits); + node id when node_relative
+  bool node_relative;      // EDS "$NODEID+..."
+  const char* object_name; // the index's name (EDS ParameterName of [XXXX])
+  const char* name;        // the sub-index's name (same as object_name for a VAR)
+  const char* unit = "";   // of the value on the wire, "" when it has none
+  Storage<State, Ctx> at = {};
+  Range range = {};
+
+  constexpr int64_t lowest() const { return range.limited ? range.lo : type_min(type); }
+  constexpr int64_t highest() const { return range.limited ? range.hi : type_max(type); }
+};
+
+constexpr uint32_t default_for(uint32_t default_value, bool node_relative, uint8_t node) {
+  return node_relative ? default_value + node : default_value;
+}
+template <class E>
+constexpr uint32_t default_for(const E& e, uint8_t node) {
+  return default_for(e.default_value, e.node_relative, node);
+}
+
+// PDO mapping entries: index << 16 | sub << 8 | bit length.
+constexpr uint32_t map(uint16_t index, uint8_t sub, uint8_t bits) {
+  return (uint32_t{index} << 16) | (uint32_t{sub} << 8) | bits;
+}
+
+// A view of one device's table, ordered by (index, sub).
+template <class E>
+struct Table {
+  const E* rows;
+  size_t size;
+
+  constexpr const E* begin() const { return rows; }
+  constexpr const E* end() const { return rows + size; }
+  // nullptr when (index, sub) is not in the dictionary.
+  constexpr const E* find(uint16_t index, uint8_t sub) const {
+    for (const E& e : *this) {
+      if (e.index == index && e.sub == sub) return &e;
+    }
+    return nullptr;
+  }
+  constexpr bool has_index(uint16_t index) const {
+    for (const E& e : *this) {
+      if (e.index == index) return true;
+    }
+    return false;
+  }
+  // The default of an entry that must exist (a compile error in a constant
+  // expression when it does not).
+  constexpr uint32_t default_of(uint16_t index, uint8_t sub) const {
+    const E* e = find(index, sub);
+    return e != nullptr ? e->default_value : missing_entry();
+  }
+
+  // Ordered by (index, sub); a VAR has only sub 0; the sub 0 of an
+  // ARRAY/RECORD holds its highest sub-index; every type has a size; a
+  // range lies inside the type and inside what the member holds; a
+  // writable entry stores (or its range admits its default only).
+  constexpr bool well_formed() const {
+    for (size_t k = 0; k < size; ++k) {
+      const E& e = rows[k];
+      if (size_of(e.type) == 0) return false;
+      if (e.object == ObjectCode::kVar && e.sub != 0) return false;
+      if (k > 0) {
+        const E& p = rows[k - 1];
+        if (p.index > e.index || (p.index == e.index && p.sub >= e.sub)) return false;
+        if (p.index == e.index && p.object != e.object) return false;
+      }
+      if (e.object != ObjectCode::kVar && e.sub == 0) {
+        uint32_t highest = 0;
+        for (const E& s : *this) {
+          if (s.index == e.index && s.sub > highest) highest = s.sub;
+        }
+        if (e.default_value != highest) return false;
+      }
+      if (e.lowest() > e.highest() || e.lowest() < type_min(e.type) || e.highest() > type_max(e.type)) {
+        return false;
+      }
+      if (e.at.kind != decltype(e.at)::Kind::kNone && e.at.write == nullptr && writable(e.access) &&
+          (e.lowest() < e.at.holds_min() || e.highest() > e.at.holds_max())) {
+        return false;
+      }
+      if (writable(e.access) && !e.at.stores() &&
+          !(e.range.limited && e.range.lo == e.range.hi &&
+            e.range.lo == value_of(e.type, e.default_value) && !e.node_relative)) {
+        return false;
+      }
+    }
+    return true;
+  }
+
+ private:
+  static uint32_t missing_entry() { return 0; }  // not constexpr: a constant lookup of a missing entry does not compile
+};
+
+template <class E, size_t N>
+constexpr Table<E> table(const E (&rows)[N]) {
+  return Table<E>{rows, N};
+}
+
+// The entry's present value, raw bits of its type.
+template <class E>
+constexpr uint32_t read(const E& e, const typename E::CtxType& c, const typename E::StateType& s,
+                        uint8_t node) {
+  uint32_t v = default_for(e, node);
+  if (e.at.read != nullptr) v = e.at.read(c, s);
+  else if (e.at.kind != decltype(e.at)::Kind::kNone) v = e.at.load(s);
+  return v & mask_of(e.type);
+}
+
+// Writes raw bits of the entry's type: checks the range, then stores or
+// calls the write accessor. Returns 0 or the SDO abort code (range:
+// 0x06090030). Access and size are the caller's (download()).
+template <class E>
+constexpr uint32_t write(const E& e, typename E::CtxType& c, typename E::StateType& s, uint32_t raw) {
+  const uint32_t bits = raw & mask_of(e.type);
+  const int64_t v = value_of(e.type, bits);
+  if (v < e.lowest() || v > e.highest()) return kSdoAbortRange;
+  if (e.at.write != nullptr) return e.at.write(c, s, bits);
+  e.at.store(s, v);
+  return 0;
+}
+
+// Expedited SDO over a table, in CiA 301's order of checks: existence
+// (0x06020000 no object / 0x06090011 no sub-index), access (0x06010001
+// write only / 0x06010002 read only), size (0x06070010), range, value.
+struct UploadResult {
+  uint32_t abort = 0;  // 0: value/size valid
+  uint32_t value = 0;
+  uint8_t size = 0;
+};
+
+template <class E>
+constexpr uint32_t lookup_abort(const Table<E>& t, uint16_t index, const E* e) {
+  return e != nullptr ? 0 : (t.has_index(index) ? kSdoAbortNoSubindex : kSdoAbortNoObject);
+}
+
+template <class E>
+constexpr UploadResult upload(const Table<E>& t, const typename E::CtxType& c,
+                              const typename E::StateType& s, uint8_t node, uint16_t index, uint8_t sub) {
+  const E* e = t.find(index, sub);
+  UploadResult r;
+  r.abort = lookup_abort(t, index, e);
+  if (r.abort != 0) return r;
+  if (!readable(e->access)) {
+    r.abort = kSdoAbortWriteOnly;
+    return r;
+  }
+  r.value = read(*e, c, s, node);
+  r.size = size_of(e->type);
+  return r;
+}
+
+// size: the byte count the request carries.
+template <class E>
+constexpr uint32_t download(const Table<E>& t, typename E::CtxType& c, typename E::StateType& s,
+                            uint16_t index, uint8_t sub, uint32_t value, uint8_t size) {
+  const E* e = t.find(index, sub);
+  const uint32_t abort = lookup_abort(t, index, e);
+  if (abort != 0) return abort;
+  if (!writable(e->access)) return kSdoAbortReadOnly;
+  if (size != size_of(e->type)) return kSdoAbortLength;
+  return write(*e, c, s, value);
+}
+
+// Every entry whose value lives in State reads its default from `defaults`
+// (the device's default state): the check that the table and the struct's
+// initialisers state one fact, not two.
+template <class E>
+constexpr bool defaults_are_storage_of(const Table<E>& t, const typename E::CtxType& c,
+                                       const typename E::StateType& defaults) {
+  for (const E& e : t) {
+    if (e.at.has_value() && read(e, c, defaults, 0) != (e.default_value & mask_of(e.type))) return false;
+  }
+  return true;
+}
+
+// A table that owns its rows: what with_defaults() returns.
+template <class E, size_t N>
+struct Rows {
+  E row[N];
+  constexpr Table<E> table() const { return Table<E>{row, N}; }
+};
+
+// The rows with every default of an entry whose value lives in State read
+// from `defaults` (the device's default state), so that the struct's
+// initialisers are the one statement of those values.
+template <class E, size_t N>
+constexpr Rows<E, N> with_defaults(const E (&rows)[N], const typename E::CtxType& c,
+                                   const typename E::StateType& defaults) {
+  Rows<E, N> out{};
+  for (size_t k = 0; k < N; ++k) {
+    out.row[k] = rows[k];
+    if (rows[k].at.has_value()) out.row[k].default_value = read(rows[k], c, defaults, 0);
+  }
+  return out;
+}
+
+}  // namespace ftsmc::canopen::od
