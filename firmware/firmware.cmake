@@ -4,6 +4,7 @@
 add_library(ftsmc_firmware STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/cia301.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/cia402.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/canopen/od.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/canopen/pdo_map.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/control_task.cpp)
 add_library(ftsmc::firmware ALIAS ftsmc_firmware)
