@@ -710,6 +710,27 @@ TEST(DriveConformance, ConsumerHeartbeatAndRatedTorqueAcceptOnlyTheirPresentValu
   }
 }
 
+// The write ranges of the table bound both sides, and an accessor's rule
+// (0x1019: 1 reserved; 0x6060: 0 or 10) comes on top: an out-of-range write
+// aborts 0x06090030 and leaves the value; the bounds themselves are accepted.
+TEST(DriveConformance, SyncOverflowAndModeWritesOutsideTheirValuesAbortWithValueRange) {
+  Master m;
+  for (uint32_t bad : {1u, 241u, 255u}) {
+    EXPECT_EQ(m.sdo(1, true, 0x1019, 0, bad, 1).value, kSdoAbortRange) << bad;
+    EXPECT_EQ(m.read(1, 0x1019, 0), 0u) << bad;
+  }
+  m.write_ok(1, 0x1019, 0, 240, 1);
+  EXPECT_EQ(m.read(1, 0x1019, 0), 240u);
+  m.write_ok(1, 0x1019, 0, 2, 1);
+  EXPECT_EQ(m.read(1, 0x1019, 0), 2u);
+  for (uint32_t bad : {0xFFu /* -1 */, 0x80u /* -128 */, 5u, 11u}) {
+    EXPECT_EQ(m.sdo(2, true, kObjModesOfOperation, 0, bad, 1).value, kSdoAbortRange) << bad;
+    EXPECT_EQ(m.read(2, kObjModesDisplay, 0), 0u) << bad;
+  }
+  m.write_ok(2, kObjModesOfOperation, 0, 10, 1);
+  EXPECT_EQ(m.read(2, kObjModesDisplay, 0), 10u);
+}
+
 #include "eds.hpp"
 
 // One source of truth: the checked-in EDS is what the generator writes from

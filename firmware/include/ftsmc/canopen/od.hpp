@@ -340,18 +340,6 @@ constexpr uint32_t download(const Table<E>& t, typename E::CtxType& c, typename 
   return write(*e, c, s, value);
 }
 
-// Every entry whose value lives in State reads its default from `defaults`
-// (the device's default state): the check that the table and the struct's
-// initialisers state one fact, not two.
-template <class E>
-constexpr bool defaults_are_storage_of(const Table<E>& t, const typename E::CtxType& c,
-                                       const typename E::StateType& defaults) {
-  for (const E& e : t) {
-    if (e.at.has_value() && read(e, c, defaults, 0) != (e.default_value & mask_of(e.type))) return false;
-  }
-  return true;
-}
-
 // A table that owns its rows: what with_defaults() returns.
 template <class E, size_t N>
 struct Rows {

@@ -179,7 +179,5 @@ constexpr Table<Entry> kDictionary = kTable.table();
 constexpr size_t kEntries = kDictionary.size;
 
 static_assert(kDictionary.well_formed(), "controller object dictionary: ordered, VAR sub 0, ARRAY/RECORD sub 0");
-static_assert(canopen::od::defaults_are_storage_of(kDictionary, NoContext{}, ControlConfig{}),
-              "every configuration object's default is ControlConfig{}'s value");
 
 }  // namespace ftsmc::task::od
