@@ -37,13 +37,13 @@ struct DriveConfig {
   uint8_t node_id[2] = {1, 2};
   // 0x1016:1 = node << 16 | ms: the controller, whose heartbeat the
   // watchdog consumes.
-  uint8_t controller_node_id = static_cast<uint8_t>(od::kDictionary.default_of(0x1016, 1) >> 16);
+  uint8_t controller_node_id = static_cast<uint8_t>(od::kDefaultConsumerHeartbeat >> 16);
   double rate_hz = 1000.0;            // control period of lockstep mode
   bool lockstep = true;
-  uint32_t heartbeat_period_ms = od::kDictionary.default_of(0x1017, 0);
+  uint32_t heartbeat_period_ms = od::kDefaultHeartbeat_ms;
   // 0x1016: controller heartbeat timeout; 0 disables. Armed by the first
   // controller heartbeat.
-  uint32_t controller_heartbeat_timeout_ms = od::kDictionary.default_of(0x1016, 1) & 0xFFFFu;
+  uint32_t controller_heartbeat_timeout_ms = od::kDefaultConsumerHeartbeat & 0xFFFFu;
   // Command watchdog: this many SYNCs in a row without an RPDO1 -> quick stop + EMCY.
   uint32_t watchdog_syncs = 10;
   // ... or this long without an RPDO1 while enabled (catches a dead SYNC
@@ -58,10 +58,10 @@ struct DriveConfig {
   // The default is sync_period_us_for(rate_hz) at the default rate
   // (ftsmc-drive-sim derives it from --rate-hz with that function unless
   // --sync-period-us is given; DriveConfigDefaults.* checks the two agree).
-  uint32_t sync_period_us = od::kDictionary.default_of(0x1006, 0);
+  uint32_t sync_period_us = od::kDefaultSyncPeriod_us;
   uint32_t sync_timeout_periods = 5;
   // 0x6072: per mille of the rated torque 0x6076 (30000 = 300 N m).
-  double torque_limit_Nm = od::kDictionary.default_of(canopen::kObjMaxTorque, 0) / 1000.0 *
+  double torque_limit_Nm = od::kDefaultMaxTorque_permille / 1000.0 *
                            od::kRatedTorque_mNm / 1000.0;
   double position_limit_rad = 6.0;     // |q| beyond -> fault + EMCY
   double velocity_limit_radps = 50.0;  // |dq| beyond -> fault + EMCY
@@ -136,6 +136,8 @@ class DriveSim {
   uint64_t speculation_misses() const { return spec_misses_; }
 
  private:
+  // One node's state; the object dictionary's members point into it, and
+  // its accessors (DriveObjects) reach the rest of the drive pair.
   using Drive = DriveNode;
   friend struct DriveObjects;
 

@@ -203,6 +203,14 @@ constexpr const Entry* find(uint16_t index, uint8_t sub) { return kDictionary.fi
 constexpr bool has_index(uint16_t index) { return kDictionary.has_index(index); }
 using cod::default_for;
 
+// The power-on values DriveConfig takes (drive_core.hpp), evaluated here at
+// compile time: a lookup of an entry that is not in the table does not
+// compile.
+constexpr uint32_t kDefaultSyncPeriod_us = kDictionary.default_of(0x1006, 0);
+constexpr uint32_t kDefaultConsumerHeartbeat = kDictionary.default_of(0x1016, 1);  // node << 16 | ms
+constexpr uint32_t kDefaultHeartbeat_ms = kDictionary.default_of(0x1017, 0);
+constexpr uint32_t kDefaultMaxTorque_permille = kDictionary.default_of(canopen::kObjMaxTorque, 0);
+
 static_assert(kDictionary.well_formed(),
               "object dictionary table: order, VAR sub 0, ARRAY/RECORD sub 0, ranges, writable entries store");
 // The mapping objects describe the layout pdo_map.hpp encodes.

@@ -120,6 +120,8 @@ constexpr Entry kRows[] = {
   {0x1801, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "TPDO2 communication parameter", "Transmission type"},
   {0x1802, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO3 communication parameter (telemetry)", "Highest sub-index supported"},
   {0x1802, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kCobTpdo1, true, "TPDO3 communication parameter (telemetry)", "COB-ID used by TPDO"},
+  // Transmission type N = every Nth SYNC: the telemetry divider (UNSIGNED8
+  // on the wire).
   {0x1802, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kFromConfig, false, "TPDO3 communication parameter (telemetry)", "Transmission type", "SYNCs", &ControlConfig::telemetry_divider},
   {0x1803, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO4 communication parameter (telemetry)", "Highest sub-index supported"},
   {0x1803, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kCobTpdo2, true, "TPDO4 communication parameter (telemetry)", "COB-ID used by TPDO"},
