@@ -116,20 +116,26 @@ Command fault_command(const Params& p, float t_s, Fault f) {
   return c;
 }
 
-constexpr float kFloatMax = std::numeric_limits<float>::max();
-
-// |x| <= FLT_MAX: false for NaN and +/-Inf (the comparison with NaN is
-// false).
-bool finite_abs(float x) { return abs_f(x) <= kFloatMax; }
-
 uint32_t bits_of(float x) {
   uint32_t u;
   std::memcpy(&u, &x, sizeof u);
   return u;
 }
+
+// 2 |x|, as bits: the bit pattern with the sign shifted out. For
+// non-negative floats the IEEE order is the unsigned order of their bits,
+// and NaN lies above +Inf, so for a positive finite limit
+//   abs_bits(x) <= abs_bits(limit)  <=>  abs_f(x) <= limit
+// for every x (false for NaN, as the float comparison): the same test in
+// integer instructions (the M4F's float compare costs vcmp, vmrs and an IT
+// block for the absolute value).
+inline uint32_t abs_bits(float x) { return bits_of(x) << 1u; }
+// abs_bits(FLT_MAX): abs_bits(x) <= kFiniteAbsBits <=> x finite.
+constexpr uint32_t kFiniteAbsBits = 0xFEFFFFFEu;
+
+// The bits in which a and b differ (0 when equal).
 uint32_t diff(float a, float b) { return bits_of(a) ^ bits_of(b); }
 uint32_t diff(int32_t a, int32_t b) { return static_cast<uint32_t>(a ^ b); }
-
 // n (1 - e^{-q~}) element-wise; |q~| <= 20 so e^{-q~} <= 4.9e8 is finite.
 Vec2 exp_term(float n, const Vec2& e) {
   return {n * (1.0f - exp_f(-e[0])), n * (1.0f - exp_f(-e[1]))};
@@ -203,30 +209,55 @@ struct Predicted {
   SinCos t2;
 };
 
-// predict()'s integration, in place on x. Out of line, with x by one
-// pointer: its DynamicsTerms live in this frame, not in step()'s, and the
-// call passes no argument on the stack (the control cycle's stack budget,
-// 512 B, includes step()'s frame).
-__attribute__((noinline)) void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
+// predict()'s integration, in place on x, over periods = 1 or 2 periods of
+// h with the torques u_Nm[0..periods-1] held one period each. Out of line,
+// with x by one pointer: its DynamicsTerms live in this frame, not in
+// step()'s, and the call passes no argument on the stack (the control
+// cycle's stack budget, 512 B, includes step()'s frame).
+//
+// M0, C0 dq and G0 are evaluated once, at the measured state; the
+// acceleration of period j is a_j = M0^-1 (u_j - C0 dq - G0), constant over
+// that period, so (exact for piecewise constant accelerations)
+//   dq += h (a_0 + ... + a_{D-1}),
+//   q  += D h dq + h^2/2 sum_j (2 (D - j) - 1) a_j,
+// one 2x2 solve per sum (M0^-1 is linear). For D = 1: q += h dq + h^2/2 a_0,
+// dq += h a_0.
+__attribute__((always_inline)) inline void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
                                                 float h, Predicted& x) {
-  const float half_h2 = 0.5f * h * h;
-  for (int32_t j = 0; j < periods; ++j) {
-    const DynamicsTerms d = dynamics_trig(k, x.t1, x.t2, x.dq);
-    const float r0 = u_Nm[j][0] - d.Cdq[0] - d.G[0];
-    const float r1 = u_Nm[j][1] - d.Cdq[1] - d.G[1];
-    // M0 is symmetric positive definite: det > 0 for valid masses and lengths.
-    const float inv_det = 1.0f / (d.M.a00 * d.M.a11 - d.M.a01 * d.M.a10);
-    const float qdd0 = (d.M.a11 * r0 - d.M.a01 * r1) * inv_det;
-    const float qdd1 = (d.M.a00 * r1 - d.M.a10 * r0) * inv_det;
-    const float dl0 = h * x.dq[0] + half_h2 * qdd0;
-    const float dl1 = h * x.dq[1] + half_h2 * qdd1;
-    x.q[0] += dl0;
-    x.q[1] += dl1;
-    x.dq[0] += h * qdd0;
-    x.dq[1] += h * qdd1;
-    x.t1 = rotate(x.t1, dl0);
-    x.t2 = rotate(x.t2, dl1);
+  const DynamicsTerms d = dynamics_trig(k, x.t1, x.t2, x.dq);
+  // b_w = sum_j (2 (D - j) - 1) b_j and b_s = sum_j b_j, b_j = u_j - C0 dq - G0.
+  float bw0 = u_Nm[0][0] - d.Cdq[0] - d.G[0];
+  float bw1 = u_Nm[0][1] - d.Cdq[1] - d.G[1];
+  float bs0 = bw0;
+  float bs1 = bw1;
+  if (periods == 2) {
+    const float c0 = u_Nm[1][0] - d.Cdq[0] - d.G[0];
+    const float c1 = u_Nm[1][1] - d.Cdq[1] - d.G[1];
+    bs0 = bw0 + c0;
+    bs1 = bw1 + c1;
+    bw0 = 3.0f * bw0 + c0;
+    bw1 = 3.0f * bw1 + c1;
   }
+  // M0 is symmetric positive definite: det > 0 for valid masses and lengths.
+  const float inv_det = 1.0f / (d.M.a00 * d.M.a11 - d.M.a01 * d.M.a10);
+  const float qw0 = (d.M.a11 * bw0 - d.M.a01 * bw1) * inv_det;
+  const float qw1 = (d.M.a00 * bw1 - d.M.a10 * bw0) * inv_det;
+  float qs0 = qw0;
+  float qs1 = qw1;
+  if (periods == 2) {
+    qs0 = (d.M.a11 * bs0 - d.M.a01 * bs1) * inv_det;
+    qs1 = (d.M.a00 * bs1 - d.M.a10 * bs0) * inv_det;
+  }
+  const float dh = static_cast<float>(periods) * h;  // exact: h for D = 1, 2 h for D = 2
+  const float half_h2 = 0.5f * h * h;
+  const float dl0 = dh * x.dq[0] + half_h2 * qw0;
+  const float dl1 = dh * x.dq[1] + half_h2 * qw1;
+  x.q[0] += dl0;
+  x.q[1] += dl1;
+  x.dq[0] += h * qs0;
+  x.dq[1] += h * qs1;
+  x.t1 = rotate(x.t1, dl0);
+  x.t2 = rotate(x.t2, dl1);
 }
 
 // M0(q) b + C0(q, dq) dq + G0(q): the torque for the bracket b, with the
@@ -329,12 +360,17 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   // them). |dq| <= v_max implies dq finite; |q - q_d| <= e_max implies q
   // and q_d finite; dq finite and dq - dq_d finite imply dq_d finite. When
   // it fails, classify() names the first failed check, as before.
-  const bool ok = s.armed && same_params(p, s.params) && t_s_measured >= 0.0f && t_s_measured <= kFloatMax &&
-                  abs_f(m.dq_radps[0]) <= p.max_abs_velocity_radps &&
-                  abs_f(m.dq_radps[1]) <= p.max_abs_velocity_radps &&
-                  abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
-                  finite_abs(de[0]) && finite_abs(de[1]) && finite_abs(ref_measured.ddq_radps2[0]) &&
-                  finite_abs(ref_measured.ddq_radps2[1]);
+  // The limits are positive and finite (validated): the range tests compare
+  // bits (abs_bits()), with the float comparisons' truth values.
+  // 0 <= t <= FLT_MAX: the bits of +0 .. FLT_MAX, or -0.
+  const uint32_t t_bits = bits_of(t_s_measured);
+  const bool ok = s.armed && same_params(p, s.params) && (t_bits <= 0x7F7FFFFFu || t_bits == 0x80000000u) &&
+                  abs_bits(m.dq_radps[0]) <= abs_bits(p.max_abs_velocity_radps) &&
+                  abs_bits(m.dq_radps[1]) <= abs_bits(p.max_abs_velocity_radps) &&
+                  abs_bits(e[0]) <= abs_bits(p.max_abs_error_rad) &&
+                  abs_bits(e[1]) <= abs_bits(p.max_abs_error_rad) && abs_bits(de[0]) <= kFiniteAbsBits &&
+                  abs_bits(de[1]) <= kFiniteAbsBits && abs_bits(ref_measured.ddq_radps2[0]) <= kFiniteAbsBits &&
+                  abs_bits(ref_measured.ddq_radps2[1]) <= kFiniteAbsBits;
   if (!ok) {
     const Fault f = classify(p, s, t_s_measured, m, ref_measured);
     if (f != Fault::kNone) return fault_command(p, t_s_measured, f);
@@ -355,10 +391,11 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
       e[i] = x.q[i] - (ref_measured.q_rad[i] + h * ref_measured.dq_radps[i] + 0.5f * h * h * ddq_d[i]);
       de[i] = x.dq[i] - (ref_measured.dq_radps[i] + h * ddq_d[i]);
     }
-    // The comparisons are false for NaN: test the good case.
-    if (!(abs_f(e[0]) <= p.max_abs_error_rad && abs_f(e[1]) <= p.max_abs_error_rad &&
-          abs_f(x.dq[0]) <= p.max_abs_velocity_radps && abs_f(x.dq[1]) <= p.max_abs_velocity_radps &&
-          finite_abs(de[0]) && finite_abs(de[1]))) {
+    // The tests are false for NaN: test the good case.
+    if (!(abs_bits(e[0]) <= abs_bits(p.max_abs_error_rad) && abs_bits(e[1]) <= abs_bits(p.max_abs_error_rad) &&
+          abs_bits(x.dq[0]) <= abs_bits(p.max_abs_velocity_radps) &&
+          abs_bits(x.dq[1]) <= abs_bits(p.max_abs_velocity_radps) && abs_bits(de[0]) <= kFiniteAbsBits &&
+          abs_bits(de[1]) <= kFiniteAbsBits)) {
       return fault_command(p, t_s_measured, Fault::kPredictedStateOutOfRange);
     }
   }
@@ -415,7 +452,11 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   const Vec2 torque = nominal_torque_trig(s.nominal, x.t1, x.t2, x.dq, accel - sat_s * p.v);
   // Built in the caller's slot (a prvalue: no copy, no memset of a
   // default-constructed Command).
-  if (!is_finite(torque) || !is_finite(sv)) {
+  // 0 x is +-0 for a finite x and NaN for +-Inf and NaN, and a NaN stays NaN
+  // through the sum: one comparison for "torque and S finite" (IEEE
+  // semantics: no -ffast-math, as is_finite()).
+  const float zero_if_finite = torque[0] * 0.0f + torque[1] * 0.0f + sv[0] * 0.0f + sv[1] * 0.0f;
+  if (!(zero_if_finite == 0.0f)) {
     return Command{Vec2{}, Vec2{}, Vec2{}, e, de, tau_s, eps, phase, Fault::kNonFiniteTorque};
   }
   return Command{torque, sv, sat_s, e, de, tau_s, eps, phase, Fault::kNone};

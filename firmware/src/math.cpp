@@ -159,9 +159,14 @@ float exp_f(float x) {
 
 float pow_ratio(float a, const RatioExponent& x) {
   if (!(x.num > 0 && x.num < x.den)) return std::numeric_limits<float>::quiet_NaN();
-  if (!(a > 0.0f)) return a == 0.0f ? 0.0f : std::numeric_limits<float>::quiet_NaN();
-  if (!(a <= std::numeric_limits<float>::max())) return a;  // +Inf
   uint32_t u = bits_of(a);
+  // One unsigned test for "0 < a <= FLT_MAX": the bits of exactly those
+  // floats are 1 .. 0x7F7FFFFF (0 is +0; -0, negatives, NaN and +Inf lie
+  // outside).
+  if (u - 1u >= 0x7F7FFFFFu) {
+    if (!(a > 0.0f)) return a == 0.0f ? 0.0f : std::numeric_limits<float>::quiet_NaN();
+    return a;  // +Inf
+  }
   int32_t k = 0;
   if (u < 0x00800000u) {  // subnormal: scale by 2^23 (exact) first
     u = bits_of(a * 8388608.0f);

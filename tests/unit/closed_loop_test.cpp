@@ -169,16 +169,24 @@ TEST(ClosedLoopTest, RunIsDeterministic) {
 
 
 // Delay compensation with an exact nominal model and no disturbance: the
-// prediction differs from the plant only by its Taylor-2 remainder (law.hpp,
-// predict(); ~1e-6 rad/s per period here) and float rounding, so the loop
-// with one period of delay and compensation is the no-delay loop one period
-// later. Its e(tf) and max |e| after tf are the no-delay run's to within
-// the float resolution of q near 2 rad: 4 ulp = 1e-6 rad (measured: within
-// 2.1e-7 rad). The same delay without compensation chatters (a period-2
-// oscillation of the switching term: 114 N m per sample measured against
-// 0.24) and its error after tf grows 250-fold (2.1e-4 rad against 8.6e-7):
-// the bounds below (10 N m, 10 x the no-delay bound) fail if compensation
-// does nothing.
+// prediction differs from the plant only by its remainder (law.hpp,
+// predict(): at most J (D h)^2 / 2 in dq, J (D h)^3 / 6 in q) and float
+// rounding. With one period of delay that is ~1e-7 rad/s here and the
+// compensated loop is the no-delay loop one period later: its e(tf) and
+// max |e| after tf are the no-delay run's to within the float resolution of
+// q near 2 rad, 4 ulp = 1e-6 rad (measured: within 2.1e-7 rad).
+// With two periods the remainder is (D h)^2 = 4 times larger, and it shows:
+// the NTSMC phase settles where the predicted dq~ cancels the prediction's
+// dq error eps, i.e. with S2 = 0 at |q~| = K eps^beta, so the excess over
+// the no-delay run grows like eps^beta: by 4^beta (10.1 for beta = 5/3)
+// from one period to two at the same J (measured: 8.1). The two-period
+// bounds are the one-period excess measured here (plus 4 ulp) times
+// 4^beta, on top of the no-delay run and its 4 ulp.
+// The same delay without compensation chatters (a period-2 oscillation of
+// the switching term: 114 N m per sample measured against 0.24) and its
+// error after tf grows 250-fold (2.1e-4 rad against 8.6e-7): the bounds
+// below (10 N m, 10 x the no-delay bound, and 10 x the two-period bound)
+// fail if compensation does nothing.
 TEST(ClosedLoopTest, DelayCompensationRestoresTheNoDelayLoopWithAnExactModel) {
   Config c = recommended_config();
   c.law.nominal = kPaperTrueModel;
@@ -186,19 +194,27 @@ TEST(ClosedLoopTest, DelayCompensationRestoresTheNoDelayLoopWithAnExactModel) {
   const Summary s0 = run(c, {});
   ASSERT_EQ(s0.first_fault, law::Fault::kNone);
   const double ulp4 = 4 * 2.4e-7;
+  const double beta = static_cast<double>(c.law.beta_p1) / c.law.beta_p2;
+  double excess_tf = 0.0, excess_after = 0.0;  // one period's, then the two-period allowance
   for (uint32_t d : {1u, 2u}) {
     Config k = c;
     k.delay_samples = d;
     k.law.delay_periods = static_cast<int32_t>(d);
     const Summary sc = run(k, {});
     ASSERT_EQ(sc.first_fault, law::Fault::kNone) << d;
-    EXPECT_LE(max_abs2(sc.e_tf), max_abs2(s0.e_tf) + ulp4) << d;
-    EXPECT_LE(sc.max_abs_e_after_tf, s0.max_abs_e_after_tf + ulp4) << d;
+    const double e_tf = max_abs2(sc.e_tf) - max_abs2(s0.e_tf);
+    const double e_after = sc.max_abs_e_after_tf - s0.max_abs_e_after_tf;
+    EXPECT_LE(e_tf, ulp4 + excess_tf) << d;
+    EXPECT_LE(e_after, ulp4 + excess_after) << d;
     EXPECT_LT(sc.max_du_elsewhere, 2 * s0.max_du_elsewhere + 0.1) << d;
     k.law.delay_periods = 0;
     const Summary su = run(k, {});
     EXPECT_GT(su.max_du_elsewhere, 10.0) << d;
-    EXPECT_GT(su.max_abs_e_after_tf, 10 * (s0.max_abs_e_after_tf + ulp4)) << d;
+    EXPECT_GT(su.max_abs_e_after_tf, 10 * (s0.max_abs_e_after_tf + ulp4 + excess_after)) << d;
+    if (d == 1) {
+      excess_tf = std::pow(4.0, beta) * (std::fabs(e_tf) + ulp4);
+      excess_after = std::pow(4.0, beta) * (std::fabs(e_after) + ulp4);
+    }
   }
 }
 

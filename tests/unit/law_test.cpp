@@ -520,17 +520,22 @@ TEST(LawTest, LoopStepRecordsTheTorqueItReturnsAndTheConstStepDoesNot) {
 // sub-steps per period, so its own error is ~1e-15) over one and two
 // periods at 1 kHz, with the torque held as the drive holds it.
 //
-// Bounds, per component, from the scheme (law.hpp, predict()):
-//  - exact model (nominal = true, no u_d): only the Taylor-2 remainder,
-//    h^2/2 J in dq and h^3/6 J in q per period, J = max |dqdd/dt| over the
-//    interval, taken as 1.5 x the largest secant slope of the plant's qdd
-//    over its 10 sub-intervals (the jerk varies by far less than half its
-//    size within 1 ms: the arm's fastest dynamics are ~0.1 s), plus float
-//    rounding: 4 ulp of |q| (<= 2.4e-7 rad at 2 rad) and of |dq|.
+// Bounds, per component, from the scheme (law.hpp, predict()): the model
+// is evaluated once, at the measured state, and each period's acceleration
+// a_j = M0^-1 (u_j - C0 dq - G0) is held; over D periods the state-dependent
+// part drifts by at most J t after t, J = max |d/dt qdd(x(t), u_j)| over
+// the interval and over both torques, so the error is at most
+// J (D h)^2 / 2 in dq and J (D h)^3 / 6 in q.
+//  - exact model (nominal = true, no u_d): only that remainder, with J taken
+//    as 1.5 x the largest secant slope of the plant's qdd(x(t), u_j) over
+//    its 10 sub-intervals per period, for each u_j along the trajectory
+//    (the jerk varies by far less than half its size within 1 ms: the arm's
+//    fastest dynamics are ~0.1 s), plus float rounding: 4 ulp of |q| (<=
+//    2.4e-7 rad at 2 rad) and of |dq|.
 //  - mismatched model (true masses 0.5/0.8 kg, nominal 0.3/0.5): the error
 //    is then dominated by the model, h |qdd - qdd0| in dq and h^2/2 |qdd -
 //    qdd0| in q for one period, with qdd - qdd0 from the two plants at the
-//    start; what is left must be within the remainders of both models.
+//    start; what is left must be within the remainder of the nominal model.
 // Both sides are checked: the error stays inside the bound, and for the
 // mismatched case it is the model's (so a predictor that ignored the torque
 // or the model would miss it by far more than the bound).
@@ -566,25 +571,28 @@ TEST(LawTest, PredictionMatchesTheTruePlantOverOneAndTwoPeriods) {
         x0.dq_radps = {m.dq_radps[0], m.dq_radps[1]};
         TwoLinkPlant tru(tp, x0), nom(np, x0);
         double J = 0;
+        const plant::Vec2d ua{u0[0], u0[1]}, ub{u1[0], u1[1]};
         for (int j = 0; j < periods; ++j) {
-          const Vec2 u = periods == 2 && j == 0 ? u0 : (periods == 2 ? u1 : u0);
-          const plant::Vec2d ud{u[0], u[1]};
+          const plant::Vec2d ud = periods == 2 && j == 1 ? ub : ua;
           for (TwoLinkPlant* pl : {&tru, &nom}) {
             for (int sub = 0; sub < 10; ++sub) {
               const auto st = pl->state();
-              const auto qa = pl->acceleration(st.t_s, st.q_rad, st.dq_radps, ud);
               pl->step(h / 10, ud);
               const auto sn = pl->state();
-              const auto qb = pl->acceleration(sn.t_s, sn.q_rad, sn.dq_radps, ud);
-              for (int i = 0; i < 2; ++i) J = std::max(J, 1.5 * std::fabs(qb[i] - qa[i]) / (h / 10));
+              // The drift of qdd(x(t), u_j) for each torque the prediction holds.
+              for (const plant::Vec2d& uj : {ua, ub}) {
+                if (periods == 1 && &uj == &ub) continue;
+                const auto qa = pl->acceleration(st.t_s, st.q_rad, st.dq_radps, uj);
+                const auto qb = pl->acceleration(sn.t_s, sn.q_rad, sn.dq_radps, uj);
+                for (int i = 0; i < 2; ++i) J = std::max(J, 1.5 * std::fabs(qb[i] - qa[i]) / (h / 10));
+              }
             }
           }
         }
         const double P = periods;
-        // Remainders over P periods: each period's adds, and an earlier
-        // period's dq error moves q by h per later period.
-        const double rem_dq = P * h * h / 2 * J;
-        const double rem_q = P * h * h * h / 6 * J + (P - 1) * h * (h * h / 2 * J);
+        // The remainder of the frozen model over P h.
+        const double rem_dq = J * (P * h) * (P * h) / 2;
+        const double rem_q = J * (P * h) * (P * h) * (P * h) / 6;
         double model_dq = 0;
         for (int i = 0; i < 2; ++i) {
           const double eq = static_cast<double>(x.q_rad[i]) - tru.state().q_rad[i];
@@ -602,8 +610,11 @@ TEST(LawTest, PredictionMatchesTheTruePlantOverOneAndTwoPeriods) {
           }
           ++cases;
         }
-        // ... and that part is what the error is made of: far above the bound.
-        if (!exact) EXPECT_GT(model_dq, 10 * (rem_dq + P * ulp_dq)) << k;
+        // ... and that part is what the error is made of: far above the
+        // bound, 10 x for one period. The model's part grows like P h, the
+        // frozen model's remainder like (P h)^2: over two periods the margin
+        // is half, 10 / P x.
+        if (!exact) EXPECT_GT(model_dq, 10 / P * (rem_dq + P * ulp_dq)) << k;
       }
     }
   }

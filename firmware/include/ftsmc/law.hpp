@@ -312,19 +312,25 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
 // of them, oldest first), through the nominal model M0 qdd + C0 dq + G0 = u.
 // m itself when delay_periods = 0.
 //
-// Scheme, per period h with the torque u held (zero-order hold, as the
-// drive applies it): qdd = M0(q)^-1 (u - C0(q, dq) dq - G0(q)) at the start
-// of the period, then q += h dq + h^2/2 qdd, dq += h qdd (exact for a
-// constant acceleration). Its local error is h^3/6 |dqdd/dt| in q and
-// h^2/2 |dqdd/dt| in dq; at 1 kHz and the arm's |dqdd/dt| of a few hundred
-// rad/s^3 that is ~1e-7 rad/s, three orders below what the model mismatch
-// alone contributes in the same period (h |qdd - qdd0|: 0.03 rad/s for a
-// 30 rad/s^2 error of M0 at +-50 % masses), so a higher-order scheme buys
-// nothing. The sines and cosines at the predicted angles come from those at
-// the measured ones by the addition theorem with sin/cos of the increment
-// to the fifth/fourth order (error below float rounding for increments
-// under 0.1 rad, i.e. speeds under 50 rad/s at 1 kHz over two periods): no
-// extra sin_cos call.
+// Scheme, over D = delay_periods periods of h, the torque of each period
+// held (zero-order hold, as the drive applies it): M0, C0 dq and G0 are
+// evaluated once, at the measured state, the acceleration of period j is
+// a_j = M0(q)^-1 (u_j - C0(q, dq) dq - G0(q)), and
+//   dq += h sum_j a_j,  q += D h dq + h^2/2 sum_j (2 (D - j) - 1) a_j
+// (exact for a piecewise constant acceleration; for D = 1 the Taylor-2
+// step q += h dq + h^2/2 a_0, dq += h a_0). The state-dependent part of the
+// acceleration is frozen over the whole D h, so with J = |dqdd/dt| along
+// the trajectory the error is at most J (D h)^2 / 2 in dq and J (D h)^3 / 6
+// in q: at 1 kHz and the arm's J of a few hundred rad/s^3, below 1e-3 rad/s
+// and 1e-6 rad for D <= 2, against h |qdd - qdd0| = 0.03 rad/s that the
+// model mismatch alone contributes in one period (a 30 rad/s^2 error of M0
+// at +-50 % masses), so a higher-order scheme buys nothing. One evaluation
+// of the model for any D (the M4F budget of the step, 1000 instructions,
+// holds with D = 2). The sines and cosines at the predicted angles come from
+// those at the measured ones by the addition theorem with sin/cos of the
+// increment to the fifth/fourth order (error below float rounding for
+// increments under 0.1 rad, i.e. speeds under 50 rad/s at 1 kHz over two
+// periods): no extra sin_cos call.
 Measurement predict(const Params& p, const State& s, const Measurement& m);
 
 // One control step at time t_s since arming. Never returns a non-finite
