@@ -14,10 +14,12 @@
 #   step_closed_loop <phase> <steps> <min> <mean> <max> (2.)
 #   cycle <phase> <mean instructions per whole cycle>   (3.)
 # with <phase> one of tvsmc_alpha (t <= T), tvsmc (T < t <= tf), ntsmc (t > tf),
-# and in 1. "step_dc <phase>_dc<N> <instructions>" with delay compensation for N = 1, 2,
-# e.g. `toolchain/bench-insns.sh | awk '$1 == "step" {print $2, $3}'`.
-# The budget (toolchain/budgets.txt step_insns_max) is enforced by
-# `ctest -L mcu` (mcu.step_trace, mcu.step_insns_closed_loop), not here.
+# and in 1. "step_dc <phase>_dc<N> <instructions>" with delay compensation for N = 1, 2
+# ("prediction_cost <phase>_dc<N> <instructions>": compensated minus uncompensated),
+# in 2. "step_closed_loop <phase>_dc1 ..." for the closed loop with one period of
+# delay, compensated, e.g. `toolchain/bench-insns.sh | awk '$1 == "step" {print $2, $3}'`.
+# The budget (toolchain/budgets.txt step_insns_max, every phase, compensated or not)
+# is enforced by `ctest -L mcu` (mcu.step_trace, mcu.step_insns_closed_loop), not here.
 set -eu
 here=$(cd "$(dirname "$0")" && pwd)
 build=${1:-$here/../build/cortex-m4f}

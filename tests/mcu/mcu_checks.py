@@ -476,18 +476,24 @@ def cmd_trace(args):
     for i, key in ((1, "tvsmc_alpha"), (2, "tvsmc"), (3, "ntsmc")):
         steps[key] = counts[i] - empty
         print("step %s %d" % (key, steps[key]))
-    # With delay compensation for 1 and 2 periods: a figure, printed as
-    # "step_dc <phase>_dc<periods> <instructions>". It exceeds
-    # step_insns_max (docs/mcu.md), so the budget below covers the law
-    # without compensation only.
+    # With delay compensation for 1 and 2 periods, printed as
+    # "step_dc <phase>_dc<periods> <instructions>", and the prediction's
+    # cost (compensated minus uncompensated, the same call) as
+    # "prediction_cost <phase>_dc<periods> <instructions>". The same
+    # budget, every phase.
+    steps_dc = {}
     for d in (1, 2):
         for j, key in enumerate(("tvsmc_alpha", "tvsmc", "ntsmc")):
-            print("step_dc %s_dc%d %d" % (key, d, counts[5 + 3 * (d - 1) + j] - empty))
+            steps_dc["%s_dc%d" % (key, d)] = counts[5 + 3 * (d - 1) + j] - empty
+            print("step_dc %s_dc%d %d" % (key, d, steps_dc["%s_dc%d" % (key, d)]))
+    for k, v in steps_dc.items():
+        print("prediction_cost %s %d" % (k, v - steps[k.rsplit("_dc", 1)[0]]))
     print("reference %d" % (counts[4] - empty))
     fails = ["executed " + ", ".join("%s x%d" % (s, executed[s]) for s in bad)] if bad else []
     if not bad:
         print("__errno executed: 0 times")
     fails += check_step_budget(args, steps, "synthetic call")
+    fails += check_step_budget(args, steps_dc, "synthetic call, delay compensation")
     for f in fails:
         print("FAIL: " + f)
     return 1 if fails else 0
@@ -537,7 +543,11 @@ def cmd_bench(args):
     for name, key, short in (("TVSMC, alpha active (t<=T)", "run_tvsmc_reaching", "tvsmc_alpha"),
                              ("TVSMC, T<t<=tf", "run_tvsmc", "tvsmc"),
                              ("NTSMC, t>tf", "run_ntsmc", "ntsmc"),
-                             ("PaperReference::sample", "run_reference", None)):
+                             ("PaperReference::sample", "run_reference", None),
+                             # One period of delay, compensated (bench.cpp).
+                             ("TVSMC alpha, delay comp 1", "run_dc_tvsmc_reaching", "tvsmc_alpha_dc1"),
+                             ("TVSMC, delay comp 1", "run_dc_tvsmc", "tvsmc_dc1"),
+                             ("NTSMC, delay comp 1", "run_dc_ntsmc", "ntsmc_dc1")):
         n = vals[key + "_n"]
         if n == 0:
             print("%-28s %7d %9s %9s %9s" % (name, 0, "-", "-", "-"))

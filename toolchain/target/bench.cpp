@@ -185,6 +185,36 @@ int main() {
   stat[1].print("run_tvsmc");
   stat[2].print("run_ntsmc");
   ref_stat.print("run_reference");
+
+  // The same closed loop with one period of delay and the law's delay
+  // compensation (scenario.cpp, compensated_case: the plant applies the
+  // previous period's command), timing every compensated step.
+  {
+    const mcu::ScenarioConfig cd = mcu::compensated_case();
+    Stat dc[3];
+    mcu::PlantState xd = x0;
+    law::State sd;
+    Vec2 pending{};
+    for (uint32_t k = 0; k < cd.steps; ++k) {
+      const float t = static_cast<float>(k) / 1000.0f;
+      const law::Measurement m{xd.q_rad, xd.dq_radps};
+      const RefSample r = ref.sample(t);
+      if (k == 0 && law::arm(cd.params, sd, m, r) != law::Fault::kNone) return 6;
+      const uint32_t a = systick_now();
+      const law::Command c = law::step(cd.params, sd, t, m, r);
+      const uint32_t b = systick_now();
+      if (c.fault != law::Fault::kNone) return 7;
+      dc[static_cast<int>(c.phase) - 1].add(ticks_between(a, b));
+      const Vec2 applied = pending;
+      pending = c.torque_Nm;
+      if (!mcu::plant_step(kPaperTrueModel, cd.disturbance, xd, t, cd.dt_s, cd.substeps, applied)) {
+        return 8;
+      }
+    }
+    dc[0].print("run_dc_tvsmc_reaching");
+    dc[1].print("run_dc_tvsmc");
+    dc[2].print("run_dc_ntsmc");
+  }
 #endif
   mcu::semihost_write0("bench=end\n");
   return 0;

@@ -40,6 +40,12 @@ Summary run_scenario(const ScenarioConfig& cfg) {
   // are hit exactly, unlike k * 1e-3f.
   const float rate_hz = 1.0f / cfg.dt_s;
   const float rate_rounded = static_cast<float>(static_cast<uint32_t>(rate_hz + 0.5f));
+  // The delay line between the law and the plant: pending[0] is applied
+  // next, the newest command enters at pending[delay - 1].
+  const uint32_t delay = cfg.delay_samples < static_cast<uint32_t>(law::kMaxDelayPeriods)
+                             ? cfg.delay_samples
+                             : static_cast<uint32_t>(law::kMaxDelayPeriods);
+  Vec2 pending[law::kMaxDelayPeriods] = {};
 
   for (uint32_t k = 0; k < cfg.steps; ++k) {
     const float t = static_cast<float>(k) / rate_rounded;
@@ -72,7 +78,13 @@ Summary run_scenario(const ScenarioConfig& cfg) {
       s.de_tf = c.derror_radps;
     }
     s.e_final = c.error_rad;
-    if (!plant_step(kPaperTrueModel, cfg.disturbance, x, t, cfg.dt_s, cfg.substeps, c.torque_Nm)) {
+    Vec2 applied = c.torque_Nm;
+    if (delay > 0u) {
+      applied = pending[0];
+      for (uint32_t j = 0; j + 1u < delay; ++j) pending[j] = pending[j + 1u];
+      pending[delay - 1u] = c.torque_Nm;
+    }
+    if (!plant_step(kPaperTrueModel, cfg.disturbance, x, t, cfg.dt_s, cfg.substeps, applied)) {
       s.plant_ok = false;
       s.fault_step = k;
       return s;
@@ -99,11 +111,21 @@ ScenarioConfig bounded_v_case() {
   return c;
 }
 
+ScenarioConfig compensated_case() {
+  ScenarioConfig c = bounded_v_case();
+  c.delay_samples = 1;
+  c.params.delay_periods = 1;
+  c.params.period_s = c.dt_s;
+  return c;
+}
+
 int run_image_cases(LineSink put, void* ctx) {
   const Summary paper = run_scenario(paper_case());
   write_summary("paper", paper, put, ctx);
   const Summary bounded = run_scenario(bounded_v_case());
   write_summary("recommended", bounded, put, ctx);
+  const Summary compensated = run_scenario(compensated_case());
+  write_summary("recommended_dc", compensated, put, ctx);
   return exit_status(bounded);
 }
 

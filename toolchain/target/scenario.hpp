@@ -30,6 +30,11 @@ struct ScenarioConfig {
   float dt_s = 1e-3f;        // controller period, 1 kHz
   uint32_t substeps = 10;    // RK4 sub-steps per controller period
   bool disturbance = true;   // the paper's u_d(t)
+  // Periods between the feedback a torque is computed from and the period
+  // the plant applies it in (0 = at once; 1 as over the bus: the plant holds
+  // the previous period's command, zero before the first). At most
+  // law::kMaxDelayPeriods.
+  uint32_t delay_samples = 0;
 };
 
 struct Summary {
@@ -72,9 +77,16 @@ Summary run_scenario(const ScenarioConfig& cfg);
 //  * "recommended": v = 19.5 > the bound (ftsmc-sim --pick-v 1.2), bumpless
 //               NTSMC layer, sampling-aware TVSMC layer (layer_dt = 1 ms): must
 //               complete without fault; the image's exit status is this case's.
+//  * "recommended_dc": the recommended case with one period of delay
+//               between the law and the plant, as over the bus, and the law's
+//               delay compensation for it (delay_periods = 1, period = dt):
+//               the compensated step on the target. Reported and compared
+//               bit for bit; its fault, if any, is part of the summary, and its
+//               error fields are the law's view (the predicted error, law::Command).
 constexpr float kBoundedV = 19.5f;
 ScenarioConfig paper_case();
 ScenarioConfig bounded_v_case();
+ScenarioConfig compensated_case();
 
 // Output: one "key=value" line at a time through `put` (no newline in the
 // string). Floats are printed with 9 significant digits by a float-only
@@ -101,7 +113,7 @@ class SummaryLines {
 // Every key is prefixed "<name>." .
 void write_summary(const char* name, const Summary& s, LineSink put, void* ctx);
 
-// Runs both cases and prints their summaries; returns the image's exit
+// Runs the three cases and prints their summaries; returns the image's exit
 // status (the recommended case's). The target's main and the host build
 // call this, so both run exactly the same sequence.
 int run_image_cases(LineSink put, void* ctx);
