@@ -3,6 +3,8 @@
 //
 //   ftsmc-study mc [flags]      one CSV row per run (monte_carlo.hpp)
 //   ftsmc-study design [flags]  v from a mass interval and a |u_d| bound (gain_design.hpp)
+//   ftsmc-study prediction [flags]  the delay compensation's prediction error
+//                               against |u| (prediction_error.hpp)
 //
 // Exit status: 0 ok; 1 a run faulted is NOT an error here (it is a row);
 // design --check-v X exits 1 when X does not meet the bound; 2 bad flags.
@@ -17,13 +19,14 @@
 #include "closed_loop.hpp"
 #include "gain_design.hpp"
 #include "monte_carlo.hpp"
+#include "prediction_error.hpp"
 
 namespace {
 
 using namespace ftsmc;
 
 const char* kUsage =
-    "usage: ftsmc-study mc|design [flags]\n"
+    "usage: ftsmc-study mc|design|prediction [flags]\n"
     "Controller (as ftsmc-sim): --law ftsmc|ctc-pd|bl-smc|ntsmc, --ctc-wn --ctc-zeta --bl-lambda --bl-k\n"
     "  --bl-phi, and the law's flags:\n"
     "%s"
@@ -55,7 +58,11 @@ const char* kUsage =
     "  --q0-spread X --dq0-spread X   also the corners of the x0 box        [0, 0]\n"
     "  --torque-limit X    warn when the ideal motion needs more [N m]     [0]\n"
     "  --grid N            also an N x N mass grid (cross-check)           [0]\n"
-    "  --check-v X         report whether X meets the bound; exit 1 if not\n";
+    "  --check-v X         report whether X meets the bound; exit 1 if not\n"
+    "prediction: the one-period prediction error of --delay-comp 1 against |u|, one CSV row per\n"
+    "  bin, from one run of the paper's initial state and u_d with the true masses at each vertex\n"
+    "  of --m1 x --m2 and one with the true masses equal to the nominal model (case \"exact\");\n"
+    "  needs --delay 1:1 and --delay-comp 1 (with --rates: its first rate; --wire as mc)\n";
 
 int fail(const std::string& msg) {
   std::fprintf(stderr, "ftsmc-study: %s\n", msg.c_str());
@@ -95,7 +102,9 @@ int main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string mode = argv[1];
-  if (mode != "mc" && mode != "design") return fail("first argument must be mc or design (see --help)");
+  if (mode != "mc" && mode != "design" && mode != "prediction") {
+    return fail("first argument must be mc, design or prediction (see --help)");
+  }
 
   study::Scenario sc;
   study::DesignInput din;
@@ -231,6 +240,38 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "ftsmc-study: v = %.9g %s the bound %.6g (margin %.3g)\n", check_v,
                    ok ? "meets" : "FAILS", r.v_bound, check_v / r.v_bound);
       return ok ? 0 : 1;
+    }
+    return 0;
+  }
+
+  if (mode == "prediction") {
+    if (sc.delay_lo != 1 || sc.delay_hi != 1 || sc.base.law.delay_periods != 1) {
+      return fail("prediction: needs --delay 1:1 and --delay-comp 1");
+    }
+    sim::Config c = sc.base;
+    c.delay_samples = 1;
+    if (!sc.rates_hz.empty()) c.rate_hz = sc.rates_hz[0];
+    struct Case {
+      const char* name;
+      double m1, m2;
+    };
+    const TwoLinkParams& nm = sc.base.law.nominal;
+    const Case cases[] = {{"exact", nm.m1_kg, nm.m2_kg},
+                          {"vertex", sc.m1_kg.lo, sc.m2_kg.lo},
+                          {"vertex", sc.m1_kg.lo, sc.m2_kg.hi},
+                          {"vertex", sc.m1_kg.hi, sc.m2_kg.lo},
+                          {"vertex", sc.m1_kg.hi, sc.m2_kg.hi}};
+    if (header) std::printf("case,m1,m2,u_lo,u_hi,n,median_err,p95_err,median_model\n");
+    for (const Case& k : cases) {
+      sim::Config ck = c;
+      ck.plant.m1_kg = k.m1;
+      ck.plant.m2_kg = k.m2;
+      for (const study::PredictionBin& b : study::prediction_error(ck)) {
+        std::printf("%s,%.9g,%.9g,%.9g,%s,%llu,%.6g,%.6g,%.6g\n", k.name, k.m1, k.m2, b.u_lo_Nm,
+                    b.u_hi_Nm > 1e299 ? "inf" : std::to_string(b.u_hi_Nm).c_str(),
+                    static_cast<unsigned long long>(b.n), b.median_err_radps, b.p95_err_radps,
+                    b.median_model_radps);
+      }
     }
     return 0;
   }

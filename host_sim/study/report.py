@@ -184,6 +184,40 @@ for sname, sargs in scen.items():
     for law in LAWS:
         ev[(sname, law)] = mc(sname, tuned[law], n, SEED_EVAL, sargs, save=f"{sname}_{law}.csv")
 
+# ---- 3b. The compensation's prediction error against |u| ------------------
+# One bus run of the compensated law (its tuning) at each vertex of the mass
+# box and one with the exact model: the one-period prediction error of dq
+# against the torque it compensates, and the part h |(M^-1 - M0^-1) u| of it
+# that the model mismatch explains (ftsmc-study prediction).
+pred_args = (["prediction"] + tuned["ftsmc-dc"] + ["--m1", M1, "--m2", M2, "--delay", "1:1", "--rates", "1000",
+                                                    "--wire"] + COMMON)
+pred_rows = list(csv.DictReader(io.StringIO(run(pred_args).stdout)))
+for r in pred_rows:
+    for k in ("m1", "m2", "u_lo", "n", "median_err", "p95_err", "median_model"):
+        r[k] = float(r[k])
+pred_cmd = "ftsmc-study " + " ".join(pred_args)
+
+
+def pred_median(case_rows, key):
+    """The median of key over a case's samples, from its bins (bin medians weighted by their counts)."""
+    rows = sorted((r for r in case_rows if r["n"] > 0), key=lambda r: r[key])
+    total, acc = sum(r["n"] for r in rows), 0.0
+    for r in rows:
+        acc += r["n"]
+        if acc >= total / 2:
+            return r[key]
+    return float("nan")
+
+
+pred_exact = [r for r in pred_rows if r["case"] == "exact"]
+pred_vert = {}
+for r in pred_rows:
+    if r["case"] == "vertex":
+        pred_vert.setdefault((r["m1"], r["m2"]), []).append(r)
+# Model part over the error, per bin with at least 50 samples.
+pred_ratio = [r["median_model"] / r["median_err"] for rows in pred_vert.values() for r in rows
+              if r["n"] >= 50 and r["median_err"] > 0]
+
 # ---- 4. Margin validation of the design -----------------------------------
 # v = margin x v_bound of the evaluation interval; eps scaled with v so that
 # the layer's loop gain v/eps stays the tuned one (only the bound changes).
@@ -379,12 +413,16 @@ for sname in ("robust", "bus"):
               (d["ea"] <= 2 * best_ea, f"median max |e| after tf {g(d['ea'])} rad (goal <= 2 x the best baseline's {g(best_ea)})"),
               (d["peak"] <= best_peak, f"median peak torque {g(d['peak'])} N m (goal: the lowest; the others' lowest {g(best_peak)})")]
     w(f"- **Goal of the compensated law, {sname}:** " + "; ".join(("met: " if ok else "missed: ") + t for ok, t in checks) + ".")
+pv_meds = [pred_median(rows, "median_err") for rows in pred_vert.values()]
 w("- **Why the compensation loses:** the prediction uses the nominal model, 40 % lighter than the")
 w("  paper's arm and up to ±50 % off here, so its error is h (M⁻¹ - M0⁻¹) u: proportional to the very")
-w("  torque it compensates, and fed back through the switching term. It restores the no-delay loop only")
-w("  when M0 is the plant (unit test `ClosedLoopTest.DelayCompensationRestoresTheNoDelayLoopWithAnExactModel`;")
-w("  the runs that show the mechanism are in docs/paper-reproduction.md, section 4). The product's defaults")
-w("  therefore stay uncompensated.")
+w("  torque it compensates, and fed back through the switching term. Measured on the bus (section 3b,")
+w(f"  one run per mass vertex): the one-period prediction error of dq is {g(min(pv_meds))}-{g(max(pv_meds))} rad/s")
+w(f"  (median per vertex) against {g(pred_median(pred_exact, 'median_err'))} rad/s with the exact model (u_d and the wire's")
+w(f"  resolution), and h |(M⁻¹ - M0⁻¹) u| alone is {min(pred_ratio):.0%}-{max(pred_ratio):.0%} of it in every |u| bin. It")
+w("  restores the no-delay loop only when M0 is the plant (unit test")
+w("  `ClosedLoopTest.DelayCompensationRestoresTheNoDelayLoopWithAnExactModel`; the layer mechanism is in")
+w("  docs/paper-reproduction.md, section 4). The product's defaults therefore stay uncompensated.")
 w("- **Compensation against none, same tuning effort:** " + "; ".join(
     f"{sname}: converged {S[(sname, 'ftsmc-dc')]['succ']:.1f} % vs {S[(sname, 'ftsmc')]['succ']:.1f} %, median max |e| after tf "
     f"{g(S[(sname, 'ftsmc-dc')]['ea'])} vs {g(S[(sname, 'ftsmc')]['ea'])} rad"
@@ -520,6 +558,30 @@ for (e, a), (_, b) in zip(eps_rows["ftsmc"], eps_rows["ntsmc"]):
     w(f"| {e:g} | {g(med(a, 'peak_u'))} | {g(med(a, 'chatter'))} | {100 * frac(a, 'converged'):.0f} % | "
       f"{g(med(b, 'peak_u'))} | {g(med(b, 'chatter'))} | {100 * frac(b, 'converged'):.0f} % |")
 w("")
+w("### 3b. Why the compensated law loses: its prediction error against the torque\n")
+w("One bus run (1 kHz, one period of delay, wire units, the paper's initial state and u_d, 10 s) of the")
+w("compensated law with its tuning per vertex of the mass box and one with the true masses equal to the")
+w("nominal model. For every sample the law's own one-period prediction of dq (`law::predict`: the")
+w("measurement, the torque its history holds, M0) is set against the true dq one period later; the part")
+w("the model mismatch explains is h |(M⁻¹ - M0⁻¹) u| (true and nominal plant, same state). Binned by |u|")
+w("(max over the joints), medians and 95th percentiles over the joints' maximum:\n")
+w("| true m1 / m2 [kg] | \\|u\\| [N m] | samples | median error [rad/s] | p95 error [rad/s] | median h \\|(M⁻¹ - M0⁻¹) u\\| [rad/s] |")
+w("|---|---|---|---|---|---|")
+for r in pred_rows:
+    if r["n"] == 0:
+        continue
+    who = "exact (= M0)" if r["case"] == "exact" else f"{r['m1']:g} / {r['m2']:g}"
+    hi = "∞" if r["u_hi"] == "inf" else f"{float(r['u_hi']):g}"
+    w(f"| {who} | {r['u_lo']:g}-{hi} | {int(r['n'])} | {g(r['median_err'])} | {g(r['p95_err'])} | "
+      f"{g(r['median_model'])} |")
+w("")
+w(f"`{pred_cmd}`\n")
+w("With the exact model the error is what no model knows (u_d: h |M⁻¹ u_d| ≈ 1e-3 rad/s, and the wire's")
+w("resolution); with the masses off it is the model's (the last column accounts for it), up to ten times")
+w("larger. The compensated law's NTSMC layer then works on a velocity error biased by that much")
+w("(docs/paper-reproduction.md, section 4: the layer's per-sample gain exceeds what a sampled loop")
+w("tolerates). What would lift it: a prediction that does not rest on M0 alone (the last period's")
+w("observed prediction error as a disturbance estimate), not tried in this run.\n")
 w("## 4. Reproduce\n")
 w("```sh\nhost_sim/scripts/run-study            # this file and docs/study/*.png; raw CSVs in out/study/\n```\n")
 w("`ftsmc-study mc` runs on all cores (`--threads`), run i seeded by `derive_seed(seed, i)`: the same seed")
