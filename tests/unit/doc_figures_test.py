@@ -139,6 +139,26 @@ try:
 except KeyError as e:
     bad.append(f"docs/study.md: {e}")
 
+# ---- study: README's summary of the delay compensation, from summary.json
+try:
+    with open(os.path.join(root, "docs", "study", "summary.json")) as f:
+        sj = json.load(f)["scenarios"]
+    bus, rob = sj["bus"], sj["robust"]
+    quote("README.md", r"on the bus in ([\d.]+) %", [100 * bus["ftsmc"]["converged_fraction"]],
+          "the paper's law's converged runs on the bus")
+    quote("README.md", r"the compensated law converges in ([\d.]+) % of the bus runs \(([\d.]+) % robust\) "
+          r"with a median error after tf of ([\d.]+) rad",
+          [100 * bus["ftsmc-dc"]["converged_fraction"], 100 * rob["ftsmc-dc"]["converged_fraction"],
+           bus["ftsmc-dc"]["median_max_e_after_tf"]], "the compensated law's converged runs and error")
+    quote("README.md", r"lowest median peak torque on the bus \(([\d.]+) N m\)", [bus["ftsmc-dc"]["median_peak_u"]],
+          "the compensated law's median peak torque on the bus")
+    if not bus["ftsmc-dc"]["median_peak_u"] <= min(v["median_peak_u"] for v in bus.values()):
+        bad.append("README.md says the compensated law has the lowest median peak torque on the bus; summary.json says otherwise")
+    if not bus["ftsmc-dc"]["median_max_e_after_tf"] > bus["ftsmc"]["median_max_e_after_tf"]:
+        bad.append("README.md says compensation makes the error after tf worse on the bus; summary.json says otherwise")
+except (KeyError, OSError) as e:
+    bad.append(f"docs/study/summary.json: {e}")
+
 for b in bad:
     print("FAIL:", b, file=sys.stderr)
 sys.exit(1 if bad else 0)
