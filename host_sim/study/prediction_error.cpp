@@ -33,8 +33,11 @@ std::vector<PredictionBin> prediction_error(const sim::Config& c) {
   Vec2 pred_dq{};
   Vec2 u_prev{};  // the command of the previous sample: what acts over [t_k, t_k+1]
   double m_prev = 0.0, u_abs_prev = 0.0;
+  plant::Vec2d m_signed{0.0, 0.0}, at_prev{0.0, 0.0}, ua_prev{0.0, 0.0};
   const size_t nb = sizeof kPredictionBinEdges_Nm / sizeof kPredictionBinEdges_Nm[0];
   std::vector<std::vector<double>> err(nb), model(nb);
+  std::vector<double> max_res(nb, 0.0);
+  std::vector<uint64_t> over(nb, 0);
   sim::run(c, [&](const sim::Sample& x) {
     if (have_prev) {
       const double e = std::max(std::fabs(static_cast<double>(pred_dq[0]) - x.dq_radps[0]),
@@ -43,6 +46,17 @@ std::vector<PredictionBin> prediction_error(const sim::Config& c) {
       while (b + 1 < nb && u_abs_prev >= kPredictionBinEdges_Nm[b]) ++b;
       err[b].push_back(e);
       model[b].push_back(m_prev);
+      // The true acceleration at t_k+1 with the same torque: its change over
+      // the period bounds the remainder.
+      const plant::Vec2d an = tru.acceleration(x.t_s, x.q_rad, x.dq_radps, ua_prev);
+      double r = 0.0, bound = 0.0;
+      for (int j = 0; j < 2; ++j) {
+        r = std::max(r, std::fabs(static_cast<double>(pred_dq[j]) - x.dq_radps[j] - m_signed[j]));
+        const double J = 1.5 * std::fabs(an[j] - at_prev[j]) / h;
+        bound = std::max(bound, J * h * h / 2 + 4 * 1.2e-7 * std::max(1.0, std::fabs(x.dq_radps[j])));
+      }
+      max_res[b] = std::max(max_res[b], r);
+      if (r > bound) ++over[b];
     }
     have_prev = false;
     if (x.fault != law::Fault::kNone) return;
@@ -53,14 +67,20 @@ std::vector<PredictionBin> prediction_error(const sim::Config& c) {
     st.u_hist_Nm[law::kMaxDelayPeriods - 1] = u_prev;
     const law::Measurement xp = law::predict(p, st, x.y);
     pred_dq = xp.dq_radps;
+    // u: the command the law's history holds (the plant receives it in wire
+    // units and saturated, when the loop has them).
     const plant::Vec2d ud{static_cast<double>(u_prev[0]), static_cast<double>(u_prev[1])};
+    const plant::Vec2d& ua = ud;
     const plant::Vec2d z{0.0, 0.0};
-    const plant::Vec2d at = tru.acceleration(x.t_s, x.q_rad, x.dq_radps, ud);
+    const plant::Vec2d at = tru.acceleration(x.t_s, x.q_rad, x.dq_radps, ua);
     const plant::Vec2d a0 = tru.acceleration(x.t_s, x.q_rad, x.dq_radps, z);
     const plant::Vec2d nt = nom.acceleration(x.t_s, x.q_rad, x.dq_radps, ud);
     const plant::Vec2d n0 = nom.acceleration(x.t_s, x.q_rad, x.dq_radps, z);
-    m_prev = h * std::max(std::fabs((at[0] - a0[0]) - (nt[0] - n0[0])), std::fabs((at[1] - a0[1]) - (nt[1] - n0[1])));
+    for (int j = 0; j < 2; ++j) m_signed[j] = h * ((nt[j] - n0[j]) - (at[j] - a0[j]));
+    m_prev = std::max(std::fabs(m_signed[0]), std::fabs(m_signed[1]));
     u_abs_prev = std::max(std::fabs(ud[0]), std::fabs(ud[1]));
+    at_prev = at;
+    ua_prev = ua;
     u_prev = x.u_cmd_Nm;
     have_prev = true;
   });
@@ -74,6 +94,8 @@ std::vector<PredictionBin> prediction_error(const sim::Config& c) {
     r.median_err_radps = quantile(err[b], 0.5);
     r.p95_err_radps = quantile(err[b], 0.95);
     r.median_model_radps = quantile(model[b], 0.5);
+    r.max_residual_radps = max_res[b];
+    r.residual_over_bound = over[b];
     out.push_back(r);
     lo = kPredictionBinEdges_Nm[b];
   }

@@ -26,6 +26,14 @@ struct PredictionBin {
   double median_err_radps = 0.0;    // median e_k
   double p95_err_radps = 0.0;       // 95th percentile of e_k
   double median_model_radps = 0.0;  // median m_k
+  // What the model term leaves: r_k = max_j |e_kj - m_kj| with the signs
+  // kept per joint (e_kj = dq_pred - dq(t_k+1), m_kj = h ((M0^-1 - M^-1) u)_j).
+  // Without u_d and quantization it is the scheme's remainder, at most
+  // J_k h^2 / 2 with J_k the true acceleration's rate of change over the
+  // period (u held; estimated as 1.5 x its secant, as the law's unit test
+  // does) plus 4 ulp of |dq| (the float state).
+  double max_residual_radps = 0.0;
+  uint64_t residual_over_bound = 0;  // samples with r_k above that bound
 };
 
 // The bins' upper edges [N m]; the last bin is open.

@@ -8,6 +8,7 @@
 
 #include "gain_design.hpp"
 #include "monte_carlo.hpp"
+#include "prediction_error.hpp"
 
 namespace ftsmc::study {
 namespace {
@@ -186,6 +187,53 @@ TEST(StudyTest, DesignWarnsWhenTfAndTAskForMoreTorqueThanTheLimit) {
   const DesignResult fast = design(in);
   EXPECT_TRUE(fast.torque_warning);
   EXPECT_GT(fast.peak_torque_Nm, 50.0);
+}
+
+// The mechanism docs/study.md quotes (ftsmc-study prediction): the delay
+// compensation's one-period error in dq is the model's, h (M0^-1 - M^-1) u,
+// plus the scheme's remainder. With the true masses 1.5 x the nominal ones
+// (both), M, C and G all scale by 1.5, so M^-1 (u - C dq - G) =
+// M0^-1 u / 1.5 - M0^-1 (C0 dq + G0): the error is exactly the model term
+// h (1 - 1/1.5) M0^-1 u plus the remainder, at most J h^2/2 per sample (J
+// the true acceleration's rate over the period, 1.5 x its secant, + 4 ulp of
+// |dq|): no sample may leave it. Without u_d and wire units nothing else
+// enters. So the median error is the median model term to within the
+// largest remainder (a shift by at most R per sample moves the median by at
+// most R), from both sides, and with the exact model the model term is 0
+// and every error is within the remainder bound. Fails for a predictor that
+// ignores the torque (then the error is h M^-1 u, not the model term) or
+// one on the wrong model.
+TEST(StudyTest, PredictionErrorIsTheModelTermPlusTheRemainder) {
+  sim::Config c;
+  c.law.v = 38.5f;
+  c.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+  c.law.eps = 0.1f;
+  c.law.layer_dt_s = 0.008f;
+  c.law.delay_periods = 1;
+  c.delay_samples = 1;
+  c.plant.disturbance = false;
+  c.plant.m1_kg = static_cast<double>(c.law.nominal.m1_kg);
+  c.plant.m2_kg = static_cast<double>(c.law.nominal.m2_kg);
+  uint64_t n_exact = 0;
+  for (const PredictionBin& b : prediction_error(c)) {
+    n_exact += b.n;
+    EXPECT_EQ(b.residual_over_bound, 0u) << b.u_lo_Nm;
+    EXPECT_LE(b.median_model_radps, 1e-12) << b.u_lo_Nm;
+  }
+  EXPECT_GT(n_exact, 9000u);
+  c.plant.m1_kg *= 1.5;
+  c.plant.m2_kg *= 1.5;
+  int bins = 0;
+  for (const PredictionBin& b : prediction_error(c)) {
+    EXPECT_EQ(b.residual_over_bound, 0u) << b.u_lo_Nm;
+    if (b.n < 50) continue;
+    ++bins;
+    EXPECT_LE(b.median_err_radps, b.median_model_radps + b.max_residual_radps) << b.u_lo_Nm;
+    EXPECT_GE(b.median_err_radps, b.median_model_radps - b.max_residual_radps) << b.u_lo_Nm;
+    // ... and the model term is what the error is made of.
+    EXPECT_GT(b.median_model_radps, 10 * b.max_residual_radps) << b.u_lo_Nm;
+  }
+  EXPECT_GE(bins, 2);
 }
 
 }  // namespace
