@@ -1,0 +1,190 @@
+"""Controller: the motion commands and the configuration of node 127 over SDO,
+with every object taken from the controller's EDS by name (eds.py)."""
+import os
+import time
+
+import can
+
+from . import motion
+from .eds import Eds, EdsError, pack, unpack
+from .sdo import SdoClient, SdoError
+
+DEFAULT_EDS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "controller",
+                                            "ftsmc-controller.eds"))
+
+
+class Refused(Exception):
+    """The controller refused a command after accepting its frame (a move
+    refused by the admission check): code is the MoveRefusal, sentence says it."""
+
+    def __init__(self, sentence, code=None, detail=None):
+        self.sentence = sentence
+        self.code = code
+        self.detail = detail
+        super().__init__(sentence)
+
+
+def open_bus(iface):
+    """"vcan0" (SocketCAN) or "INTERFACE:CHANNEL" ("virtual:test", "socketcan:can1")."""
+    interface, _, channel = iface.partition(":") if ":" in iface else ("socketcan", "", iface)
+    try:
+        return can.Bus(interface=interface, channel=channel, receive_own_messages=False)
+    except (can.CanError, OSError, ValueError, ImportError) as e:
+        raise SdoError("cannot open %s: %s" % (iface, e)) from None
+
+
+class Controller:
+    def __init__(self, iface, node=127, eds=DEFAULT_EDS, timeout_s=0.5, poll_s=0.02):
+        self.eds = eds if isinstance(eds, Eds) else Eds.load(eds)
+        self._own_bus = not isinstance(iface, can.BusABC)
+        self.bus = open_bus(iface) if self._own_bus else iface
+        self.sdo = SdoClient(self.bus, node, timeout_s)
+        self.poll_s = poll_s
+
+    def close(self):
+        if self._own_bus:
+            self.bus.shutdown()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # -- objects --------------------------------------------------------------
+    def get(self, name):
+        o = self.eds.find(name)
+        if not o.readable:
+            raise EdsError("%s (0x%04X:%d) is %s: not readable" % (o.name, o.index, o.sub, o.access))
+        return unpack(o.data_type, self.sdo.upload(o.index, o.sub))
+
+    def set(self, name, value):
+        """Writes value, packed by the object's DataType. A value outside the
+        EDS's LowLimit..HighLimit, or an object not writable, is refused
+        here (EdsError) before the bus is used."""
+        o = self.eds.find(name)
+        if not o.writable:
+            raise EdsError("%s (0x%04X:%d) is %s: not writable" % (o.name, o.index, o.sub, o.access))
+        data = pack(o.data_type, value)
+        low, high = o.limits()
+        if (low is not None and value < low) or (high is not None and value > high):
+            raise EdsError("%s: %r is outside the EDS range [%s, %s]" % (o.name, value, o.low, o.high))
+        self.sdo.download(o.index, o.sub, data)
+
+    def _read_all(self, names):
+        return {n: self.get(n) for n in names}
+
+    def params(self):
+        """Every readable object of the configuration records, by name."""
+        objs = [o for r in motion.CONFIG_RECORDS for o in self.eds.record(r) if o.readable]
+        if not objs:
+            raise EdsError("%s has no configuration records %s" % (self.eds.source, motion.CONFIG_RECORDS))
+        return self._read_all(o.name for o in objs)
+
+    def status(self):
+        s = self._read_all(o.name for r in ("motion-status", "waypoint-queue")
+                           for o in self.eds.record(r) if o.readable)
+        if motion.STATUSWORD not in s:
+            raise EdsError("%s has no object %r" % (self.eds.source, motion.STATUSWORD))
+        s["state"] = motion.STATE_NAME.get(s[motion.STATUSWORD], "unknown")
+        return s
+
+    def store(self):
+        self.set(motion.STORE, motion.STORE_SIGNATURE)
+
+    def restore(self):
+        self.set(motion.RESTORE, motion.RESTORE_SIGNATURE)
+
+    # -- commands -------------------------------------------------------------
+    def _command(self, name):
+        self.set(motion.CONTROLWORD, motion.COMMAND[name])
+
+    def hold(self):
+        self._command("hold")
+
+    def stop(self):
+        self._command("stop")
+
+    def reset(self):
+        self._command("fault_reset")
+
+    def _state(self):
+        return self.get(motion.STATUSWORD)
+
+    def move_to(self, q_rad, duration_s, wait=False, check_timeout_s=2.0, grace_s=None):
+        """Commands a move to q_rad in duration_s seconds.
+
+        The frame's refusals come back as SdoAbort; a refusal of the
+        admission check (which runs after the write is answered) as Refused.
+        Returns {"accepted": True, "state": ...}; with wait=True also
+        "arrived", "e_at_tf" ([rad, rad], the controller's error at tf) and
+        "t_tf" (seconds from the accepted command to the end state seen by
+        this client, to within one poll), polling until the move ends or
+        duration_s + grace_s (default 1 s + 10 % of D) have passed."""
+        for name, v in zip(motion.TARGET, q_rad):
+            self.set(name, float(v))
+        self.set(motion.DURATION, float(duration_s))
+        t0 = time.monotonic()
+        self._command("move")
+        while self.get(motion.CHECK_PENDING):
+            if time.monotonic() - t0 > check_timeout_s:
+                raise SdoError("the admission check still pending after %.1f s" % check_timeout_s)
+            time.sleep(self.poll_s)
+        state = self._state()
+        if state not in (motion.STATE["moving"], motion.STATE["arrived"], motion.STATE["deadline_missed"]) \
+                and self.get(motion.LAST_COMMAND_REFUSAL) == 4:
+            code, detail = self.get(motion.LAST_MOVE_REFUSAL), self.get(motion.LAST_MOVE_DETAIL)
+            raise Refused("the move was refused by the admission check: %s (MoveRefusal %d, detail 0x%X)" % (
+                motion.MOVE_REFUSAL.get(code, "unknown"), code, detail), code, detail)
+        result = {"accepted": True, "state": motion.STATE_NAME.get(state, "unknown")}
+        if not wait:
+            return result
+        t_accept = time.monotonic()
+        deadline = t_accept + duration_s + (1.0 + 0.1 * duration_s if grace_s is None else grace_s)
+        ends = (motion.STATE["arrived"], motion.STATE["deadline_missed"], motion.STATE["faulted"],
+                motion.STATE["stopped"], motion.STATE["holding"])
+        while state not in ends and time.monotonic() < deadline:
+            time.sleep(self.poll_s)
+            state = self._state()
+        t_end = time.monotonic() - t_accept
+        result.update(state=motion.STATE_NAME.get(state, "unknown"),
+                      arrived=state == motion.STATE["arrived"],
+                      e_at_tf=[self.get(n) for n in motion.ERROR_AT_TF] if state in ends[:2] else None,
+                      t_tf=round(t_end, 4))
+        return result
+
+    def waypoints(self, points):
+        """Queues the (t, q1, q2) points, starts following them, and sends the
+        rest as the queue drains. Returns the queue's counters at the end."""
+        frames = [motion.pack_waypoint(t, (q1, q2)) for t, q1, q2 in points]
+        if not frames:
+            raise ValueError("no waypoints")
+        if any(b[0] <= a[0] for a, b in zip(points, points[1:])):
+            raise ValueError("waypoint times must increase")
+        o = self.eds.find(motion.WAYPOINT)
+        if not o.writable:
+            raise EdsError("%s (0x%04X:%d) is %s: not writable" % (o.name, o.index, o.sub, o.access))
+        first = min(len(frames), motion.WAYPOINT_CAPACITY)
+        for f in frames[:first]:
+            self.sdo.download(o.index, o.sub, f)
+        self._command("waypoints_start")
+        for f in frames[first:]:
+            while self.get(motion.QUEUE[0]) >= motion.WAYPOINT_CAPACITY:
+                time.sleep(self.poll_s)
+            self.sdo.download(o.index, o.sub, f)
+        r = self._read_all(motion.QUEUE)
+        r["sent"] = len(frames)
+        return r
+
+    def monitor(self, seconds, period_s=0.05):
+        """Samples (t_s, state, time left to tf) every period_s for seconds."""
+        out = []
+        t0 = time.monotonic()
+        while True:
+            t = time.monotonic() - t0
+            if t > seconds:
+                return out
+            st = self._state()
+            out.append({"t_s": round(t, 4), "state": motion.STATE_NAME.get(st, "unknown"),
+                        "time_left_s": self.get(motion.TIME_LEFT)})
+            time.sleep(max(0.0, period_s - (time.monotonic() - t0 - t)))
