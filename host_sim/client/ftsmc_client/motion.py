@@ -39,14 +39,14 @@ RESTORE_SIGNATURE = int.from_bytes(b"load", "little")
 
 # The EDS names of the objects the commands use.
 CONTROLWORD = "command.controlword"
-TARGET = ("command.target-q1", "command.target-q2")
-DURATION = "command.duration"
+TARGET = ("command.target-q1-rad", "command.target-q2-rad")
+DURATION = "command.duration-s"
 STATUSWORD = "motion-status.statusword"
 LAST_COMMAND_REFUSAL = "motion-status.last-command-refusal"
 LAST_MOVE_REFUSAL = "motion-status.last-move-refusal"
 LAST_MOVE_DETAIL = "motion-status.last-move-refusal-detail"
-TIME_LEFT = "motion-status.time-left-to-tf"
-ERROR_AT_TF = ("motion-status.error-at-tf-q1", "motion-status.error-at-tf-q2")
+TIME_LEFT = "motion-status.time-left-to-tf-s"
+ERROR_AT_TF = ("motion-status.error-at-tf-q1-rad", "motion-status.error-at-tf-q2-rad")
 FAULT_CODE = "motion-status.fault-code"
 FAULT_NODE = "motion-status.fault-node"
 CHECK_PENDING = "motion-status.admission-check-pending"

@@ -1,0 +1,247 @@
+"""ftsmc-client's exit statuses and JSON lines (host_sim/client/ftsmc_client/cli.py),
+run in-process against the in-test SDO responder on python-can's virtual
+interface (which connects buses of one process only). The motion state
+changes a command needs are written by each test's on_write hook: the
+responder is a double of the SDO framing, not of the controller."""
+import io
+import json
+import os
+import subprocess
+import threading
+import time
+import unittest
+
+from client_common import CLIENT_DIR, FIXTURE_EDS, channel, virtual_bus
+
+from ftsmc_client import Eds, cli, motion
+from sdo_responder import Responder
+
+EDS = Eds.load(FIXTURE_EDS)
+ST = motion.STATE
+CW = EDS.find(motion.CONTROLWORD)
+WP = EDS.find(motion.WAYPOINT)
+
+
+class Cli:
+    def __init__(self):
+        self.ch = channel()
+        self.bus = virtual_bus(self.ch)
+        self.resp = Responder(self.bus, EDS)
+        self.resp.set(motion.STATUSWORD, ST["holding"])
+
+    def __enter__(self):
+        self.resp.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self.resp.__exit__()
+        self.bus.shutdown()
+
+    def run(self, *argv):
+        out, err = io.StringIO(), io.StringIO()
+        rc = cli.main(["--iface", "virtual:" + self.ch, "--eds", FIXTURE_EDS, "--timeout", "0.2"] + list(argv),
+                      out=out, err=err)
+        lines = out.getvalue().splitlines()
+        return rc, lines, err.getvalue()
+
+
+def controlword_hook(resp, on_command):
+    def hook(index, sub, data):
+        if (index, sub) == (CW.index, CW.sub):
+            return on_command(int.from_bytes(data, "little"))
+        return None
+    return hook
+
+
+class ExitStatus(unittest.TestCase):
+    # Catches: a read printed as anything but one JSON line, a wrong exit.
+    def test_get_prints_one_json_line_with_the_name_and_value_and_exits_0(self):
+        with Cli() as c:
+            c.resp.set("limits.torque-limit-nm", 55.5)
+            rc, lines, err = c.run("get", "limits.torque-limit-nm")
+            self.assertEqual((rc, err), (0, ""))
+            self.assertEqual(len(lines), 1)
+            self.assertEqual(json.loads(lines[0]), {"name": "limits.torque-limit-nm", "value": 55.5})
+
+    # Catches: a timeout reported as a refusal or as success.
+    def test_no_answer_exits_1(self):
+        with Cli() as c:
+            c.resp.silent = True
+            rc, lines, err = c.run("status")
+            self.assertEqual((rc, lines), (1, []))
+            self.assertIn("no SDO answer from node 127", err)
+
+    # Catches: a refusal not mapped to 4 or its abort not decoded to the sentence.
+    def test_a_refused_write_exits_4_with_the_abort_sentence_on_stderr(self):
+        with Cli() as c:
+            c.resp.on_write = lambda i, s, d: 0x06090032
+            rc, lines, err = c.run("set", "limits.torque-limit-nm", "-1")
+            self.assertEqual((rc, lines), (4, []))
+            self.assertIn("0x06090032 value of parameter written too low", err)
+
+    # Catches: bad usage reaching the bus, or exiting other than 2.
+    def test_bad_usage_exits_2_before_the_bus(self):
+        with Cli() as c:
+            for argv in (["bogus"], ["move", "1", "2"], ["move", "nan", "0", "--in", "2"],
+                         ["set", "motion-status.statusword", "1"], ["get", "no-such-object"],
+                         ["set", "command.controlword", "six"], ["waypoints", "/nonexistent.csv"]):
+                rc, lines, err = c.run(*argv)
+                self.assertEqual((rc, lines), (2, []), argv)
+                self.assertTrue(err.startswith("ftsmc-client: "), argv)
+            self.assertEqual(c.resp.received, [])
+
+    # Catches: the command script not wired to main()'s exit status.
+    def test_the_command_exits_2_for_bad_usage_and_0_for_help(self):
+        exe = os.path.join(CLIENT_DIR, "ftsmc-client")
+        p = subprocess.run([exe, "move", "1"], capture_output=True, text=True, timeout=30)
+        self.assertEqual(p.returncode, 2, p.stderr)
+        p = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=30)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        self.assertIn("monitor", p.stdout)
+
+
+class Move(unittest.TestCase):
+    END_AFTER_S = 0.2
+
+    def move(self, end_state, errors):
+        """move --wait where the hook ends the move END_AFTER_S after the controlword."""
+        with Cli() as c:
+            def on_command(cw):
+                if cw != motion.COMMAND["move"]:
+                    return 0x06090030
+                c.resp.set(motion.STATUSWORD, ST["moving"])
+
+                def end():
+                    for n, e in zip(motion.ERROR_AT_TF, errors):
+                        c.resp.set(n, e)
+                    c.resp.set(motion.STATUSWORD, end_state)
+                threading.Timer(self.END_AFTER_S, end).start()
+            c.resp.on_write = controlword_hook(c.resp, on_command)
+            rc, lines, err = c.run("move", "0.5", "-0.25", "--in", "0.3", "--wait")
+            writes = {(i, s): d for i, s, d in c.resp.writes}
+        return rc, lines, err, writes
+
+    # Catches: targets or D not written before the controlword, arrival not
+    # waited for, e_at_tf not read, keys of the JSON line.
+    def test_move_wait_writes_targets_then_the_controlword_and_reports_the_arrival(self):
+        rc, lines, err, writes = self.move(ST["arrived"], (0.001, -0.002))
+        self.assertEqual((rc, err), (0, ""))
+        r = json.loads(lines[0])
+        self.assertEqual(set(r), {"accepted", "arrived", "e_at_tf", "t_tf", "state"})
+        self.assertEqual((r["accepted"], r["arrived"], r["state"]), (True, True, "arrived"))
+        # REAL32 values come back as float32: within half an ulp of 1e-3 rad.
+        for got, want in zip(r["e_at_tf"], (0.001, -0.002)):
+            self.assertAlmostEqual(got, want, delta=abs(want) * 2 ** -24)
+        # The end state appears END_AFTER_S after the controlword's write; the
+        # client's clock starts after that write's answer and two reads (a few
+        # ms on the virtual bus, at most 0.1 s under load) and sees the end at
+        # its next poll (poll_s 0.02 s, plus a read).
+        self.assertGreaterEqual(r["t_tf"], self.END_AFTER_S - 0.1)
+        self.assertLessEqual(r["t_tf"], self.END_AFTER_S + 0.02 + 0.1)
+        self.assertEqual(len(lines), 1)
+        self.assertEqual(writes[(0x2000, 2)], bytes.fromhex("0000003f"))  # 0.5
+        self.assertEqual(writes[(0x2000, 4)], bytes.fromhex("9a99993e"))  # 0.3f
+
+    # Catches: a deadline-missed move reported as done (exit 0).
+    def test_a_missed_deadline_exits_3_with_the_error_at_tf(self):
+        rc, lines, err, _ = self.move(ST["deadline_missed"], (0.25, -0.5))
+        self.assertEqual(rc, 3)
+        r = json.loads(lines[0])
+        self.assertEqual((r["accepted"], r["arrived"], r["state"], r["e_at_tf"]),
+                         (True, False, "deadline_missed", [0.25, -0.5]))
+
+    # Catches: a refusal of the admission check (after the frame's answer) taken as accepted.
+    def test_a_move_refused_by_the_admission_check_exits_4_with_the_refusal(self):
+        with Cli() as c:
+            def on_command(cw):
+                c.resp.set(motion.LAST_COMMAND_REFUSAL, 4)
+                c.resp.set(motion.LAST_MOVE_REFUSAL, 7)
+                c.resp.set(motion.LAST_MOVE_DETAIL, 1)
+            c.resp.on_write = controlword_hook(c.resp, on_command)
+            rc, lines, err = c.run("move", "0.5", "0", "--in", "2")
+        self.assertEqual((rc, lines), (4, []))
+        self.assertIn("torque limit exceeded (MoveRefusal 7, detail 0x1)", err)
+
+    # Catches: a refusal of the controlword frame itself not exiting 4.
+    def test_a_move_refused_by_its_frame_exits_4_with_the_abort_sentence(self):
+        with Cli() as c:
+            c.resp.on_write = controlword_hook(c.resp, lambda cw: 0x08000022)
+            rc, lines, err = c.run("move", "0.5", "0", "--in", "2")
+        self.assertEqual((rc, lines), (4, []))
+        self.assertIn("because of the present device state", err)
+
+
+class Commands(unittest.TestCase):
+    # Catches: a command written with another controlword than docs/motion.md's.
+    def test_hold_stop_reset_store_restore_write_their_values(self):
+        with Cli() as c:
+            for cmd in ("hold", "stop", "reset", "store", "restore"):
+                rc, lines, err = c.run(cmd)
+                self.assertEqual((rc, json.loads(lines[0])), (0, {"done": cmd}), err)
+            self.assertEqual(c.resp.writes, [
+                (0x2000, 1, b"\x02\x00"), (0x2000, 1, b"\x03\x00"), (0x2000, 1, b"\x04\x00"),
+                (0x1010, 1, b"save"), (0x1011, 1, b"load")])
+
+    # Catches: status or params missing an object of their records, or named otherwise than the EDS.
+    def test_status_and_params_print_every_object_of_their_records(self):
+        with Cli() as c:
+            c.resp.set(motion.STATUSWORD, ST["following"])
+            c.resp.set("law-parameters.v", 0.75)
+            rc, lines, err = c.run("status")
+            s = json.loads(lines[0])
+            self.assertEqual((rc, s["state"], s[motion.STATUSWORD]), (0, "following", 7))
+            want = {o.name for r in ("motion-status", "waypoint-queue") for o in EDS.record(r)} | {"state"}
+            self.assertEqual(set(s), want)
+            rc, lines, err = c.run("params")
+            p = json.loads(lines[0])
+            self.assertEqual(len(p), 29)
+            self.assertEqual(p["law-parameters.v"], 0.75)
+
+    # Catches: points sent into a full queue, packed with another unit or
+    # byte order, or out of order; the start not commanded after the first points.
+    def test_waypoints_from_a_csv_are_packed_and_streamed_as_the_queue_drains(self):
+        import tempfile
+        pts = [(0.02 * (i + 1), 0.1 * i - 1.0, -0.05 * i) for i in range(40)]
+        with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
+            f.write("t,q1,q2\n" + "".join("%g,%g,%g\n" % p for p in pts))
+        queued = [0]
+        order = []
+        with Cli() as c:
+            def hook(index, sub, data):
+                if (index, sub) == (WP.index, WP.sub):
+                    if queued[0] >= motion.WAYPOINT_CAPACITY:
+                        return 0x08000020
+                    queued[0] += 1
+                    c.resp.set(motion.QUEUE[0], queued[0])
+                    order.append(("point", data))
+                elif (index, sub) == (CW.index, CW.sub):
+                    order.append(("cw", int.from_bytes(data, "little")))
+                    threading.Thread(target=drain, daemon=True).start()
+                return None
+
+            def drain():
+                while queued[0] > 0 or len(order) < len(pts) + 1:
+                    time.sleep(0.01)
+                    if queued[0]:
+                        queued[0] -= 1
+                        c.resp.set(motion.QUEUE[0], queued[0])
+            c.resp.on_write = hook
+            rc, lines, err = c.run("waypoints", f.name)
+        os.unlink(f.name)
+        self.assertEqual(rc, 0, err)
+        self.assertEqual(json.loads(lines[0])["sent"], 40)
+        cap = motion.WAYPOINT_CAPACITY
+        self.assertEqual(order[cap], ("cw", motion.COMMAND["waypoints_start"]))
+        got = [motion.unpack_waypoint(d) for k, d in order if k == "point"]
+        self.assertEqual(len(got), 40)
+        for (t, q), (pt, p1, p2) in zip(got, pts):
+            # The encoding's resolution: 1 us and 2^-13 rad, rounded: half of each.
+            self.assertAlmostEqual(t, pt, delta=0.5e-6 + 1e-12)
+            self.assertAlmostEqual(q[0], p1, delta=2 ** -14)
+            self.assertAlmostEqual(q[1], p2, delta=2 ** -14)
+        # An independent decoding of the first point: t = 20000 us, q1 = -1 rad = -8192.
+        self.assertEqual(order[0][1], bytes.fromhex("204e0000" "00e0" "0000"))
+
+
+if __name__ == "__main__":
+    unittest.main()
