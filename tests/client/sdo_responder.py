@@ -9,6 +9,7 @@ in the HIL rig once it serves these objects.
 """
 import struct
 import threading
+import time
 
 import can
 
@@ -27,6 +28,7 @@ class Responder:
             elif o.data_type is not None and size_of(o.data_type) is not None:
                 self.values[(o.index, o.sub)] = bytes(size_of(o.data_type))
         self.received = []      # every request frame's 8 bytes, in order
+        self.received_at = []   # (time.monotonic() at its receipt, frame)
         self.writes = []        # (index, sub, bytes) of every completed download
         self.on_write = None    # f(index, sub, data) -> abort code or None (then stored)
         self.silent = False     # answer nothing (a node that is not there)
@@ -61,6 +63,7 @@ class Responder:
             if msg is None or msg.arbitration_id != 0x600 + self.node:
                 continue
             d = bytes(msg.data)
+            self.received_at.append((time.monotonic(), d))
             self.received.append(d)
             if self.silent:
                 continue

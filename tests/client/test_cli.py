@@ -39,7 +39,7 @@ class Cli:
 
     def run(self, *argv):
         out, err = io.StringIO(), io.StringIO()
-        rc = cli.main(["--iface", "virtual:" + self.ch, "--eds", FIXTURE_EDS, "--timeout", "0.2"] + list(argv),
+        rc = cli.main(["--iface", "virtual:" + self.ch, "--eds", FIXTURE_EDS, "--timeout", "1.0"] + list(argv),
                       out=out, err=err)
         lines = out.getvalue().splitlines()
         return rc, lines, err.getvalue()
@@ -104,8 +104,12 @@ class Move(unittest.TestCase):
     END_AFTER_S = 0.2
 
     def move(self, end_state, errors):
-        """move --wait where the hook ends the move END_AFTER_S after the controlword."""
+        """move --wait where the hook ends the move END_AFTER_S after the controlword.
+        Returns the exit status, stdout lines, stderr, the writes, and the bounds
+        of t_tf that the responder's receipt times imply (see t_tf_bounds)."""
         with Cli() as c:
+            end_set = []
+
             def on_command(cw):
                 if cw != motion.COMMAND["move"]:
                     return 0x06090030
@@ -115,16 +119,36 @@ class Move(unittest.TestCase):
                     for n, e in zip(motion.ERROR_AT_TF, errors):
                         c.resp.set(n, e)
                     c.resp.set(motion.STATUSWORD, end_state)
+                    end_set.append(time.monotonic())
                 threading.Timer(self.END_AFTER_S, end).start()
             c.resp.on_write = controlword_hook(c.resp, on_command)
             rc, lines, err = c.run("move", "0.5", "-0.25", "--in", "0.3", "--wait")
             writes = {(i, s): d for i, s, d in c.resp.writes}
-        return rc, lines, err, writes
+            bounds = self.t_tf_bounds(c.resp.received_at, end_set[0])
+        return rc, lines, err, writes, bounds
+
+    @staticmethod
+    def t_tf_bounds(received_at, t_end_set):
+        """The client starts t_tf after the answer to its first statusword read
+        after the controlword (request r_s) and before its next request; it
+        stops after the answer to the first read made after the end state was
+        set (r_e) and before its next request (r_e1). One clock (one process):
+        r_e - r_next <= t_tf <= r_e1 - r_s, whatever the machine's load."""
+        read = bytes([0x40, 0x01, 0x20, 0x01, 0, 0, 0, 0])
+        cw_at = [t for t, f in received_at if f[:4] == bytes([0x2B, 0x00, 0x20, 0x01])][-1]
+        after = [(t, f) for t, f in received_at if t > cw_at]
+        reads = [t for t, f in after if f == read]
+        r_s = reads[0]
+        r_next = min(t for t, f in after if t > r_s)
+        r_e = min(t for t in reads if t > t_end_set)
+        r_e1 = min(t for t, f in after if t > r_e)
+        return r_e - r_next, r_e1 - r_s
 
     # Catches: targets or D not written before the controlword, arrival not
-    # waited for, e_at_tf not read, keys of the JSON line.
+    # waited for, e_at_tf not read, keys of the JSON line, t_tf measured from
+    # elsewhere than the accepted command to the end state seen.
     def test_move_wait_writes_targets_then_the_controlword_and_reports_the_arrival(self):
-        rc, lines, err, writes = self.move(ST["arrived"], (0.001, -0.002))
+        rc, lines, err, writes, (lo, hi) = self.move(ST["arrived"], (0.001, -0.002))
         self.assertEqual((rc, err), (0, ""))
         r = json.loads(lines[0])
         self.assertEqual(set(r), {"accepted", "arrived", "e_at_tf", "t_tf", "state"})
@@ -132,19 +156,16 @@ class Move(unittest.TestCase):
         # REAL32 values come back as float32: within half an ulp of 1e-3 rad.
         for got, want in zip(r["e_at_tf"], (0.001, -0.002)):
             self.assertAlmostEqual(got, want, delta=abs(want) * 2 ** -24)
-        # The end state appears END_AFTER_S after the controlword's write; the
-        # client's clock starts after that write's answer and two reads (a few
-        # ms on the virtual bus, at most 0.1 s under load) and sees the end at
-        # its next poll (poll_s 0.02 s, plus a read).
-        self.assertGreaterEqual(r["t_tf"], self.END_AFTER_S - 0.1)
-        self.assertLessEqual(r["t_tf"], self.END_AFTER_S + 0.02 + 0.1)
+        # t_tf is printed rounded to 1e-4 s: half of that either side.
+        self.assertGreaterEqual(r["t_tf"], lo - 5e-5)
+        self.assertLessEqual(r["t_tf"], hi + 5e-5)
         self.assertEqual(len(lines), 1)
         self.assertEqual(writes[(0x2000, 2)], bytes.fromhex("0000003f"))  # 0.5
         self.assertEqual(writes[(0x2000, 4)], bytes.fromhex("9a99993e"))  # 0.3f
 
     # Catches: a deadline-missed move reported as done (exit 0).
     def test_a_missed_deadline_exits_3_with_the_error_at_tf(self):
-        rc, lines, err, _ = self.move(ST["deadline_missed"], (0.25, -0.5))
+        rc, lines, err, _, _ = self.move(ST["deadline_missed"], (0.25, -0.5))
         self.assertEqual(rc, 3)
         r = json.loads(lines[0])
         self.assertEqual((r["accepted"], r["arrived"], r["state"], r["e_at_tf"]),

@@ -21,7 +21,7 @@ class Rig:
         self.server_bus = virtual_bus(ch)
         self.client_bus = virtual_bus(ch)
         self.resp = Responder(self.server_bus, EDS)
-        self.ctl = Controller(self.client_bus, eds=EDS, timeout_s=0.2)
+        self.ctl = Controller(self.client_bus, eds=EDS, timeout_s=1.0)
 
     def __enter__(self):
         self.resp.__enter__()
