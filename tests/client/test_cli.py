@@ -264,5 +264,30 @@ class Commands(unittest.TestCase):
         self.assertEqual(order[0][1], bytes.fromhex("204e0000" "00e0" "0000"))
 
 
+class Monitor(unittest.TestCase):
+    # Catches: samples without the state or the time left, time not
+    # increasing, --plot writing no PNG.
+    def test_monitor_prints_its_samples_in_one_json_line_and_plots_them(self):
+        import tempfile
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            self.skipTest("python3-matplotlib absent (install-deps plots)")
+        with Cli() as c, tempfile.TemporaryDirectory() as d:
+            c.resp.set(motion.STATUSWORD, ST["moving"])
+            c.resp.set(motion.TIME_LEFT, 1.25)
+            png = os.path.join(d, "m.png")
+            rc, lines, err = c.run("monitor", "--seconds", "0.2", "--plot", png)
+            self.assertEqual(rc, 0, err)
+            samples = json.loads(lines[0])["samples"]
+            self.assertGreaterEqual(len(samples), 1)
+            self.assertEqual({(s["state"], s["time_left_s"]) for s in samples}, {("moving", 1.25)})
+            ts = [s["t_s"] for s in samples]
+            self.assertEqual(ts, sorted(ts))
+            self.assertLessEqual(ts[-1], 0.2)
+            with open(png, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+
+
 if __name__ == "__main__":
     unittest.main()
