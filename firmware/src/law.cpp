@@ -409,8 +409,9 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
     // (32) M0/(tf - t) E, E = dq~ + (tf - t) qdd_d - n dq~ e^{-q~} - alpha',
     // written as M0 [qdd_d + (dq~ (1 - n e^{-q~}) - alpha') / tau] so that the
     // guard tau = max(tf - t, tau_min) touches only the singular part (the
-    // reference acceleration is not scaled by it). paper-notes 3: the
-    // printed qdd~_d is the reference acceleration qdd_d.
+    // reference acceleration is not scaled by it). The qdd~_d printed in (32)
+    // is the reference acceleration qdd_d: only that reading makes S1' = 0
+    // on the ideal sliding motion.
     const float tf_minus_t = p.tf_s - t_s;
     tau_s = tf_minus_t > p.tau_min_s ? tf_minus_t : p.tau_min_s;
     const float inv_tau = 1.0f / tau_s;
@@ -432,7 +433,7 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   } else {
     // (22) S2 = q~ + K |dq~|^beta sgn(dq~); (24) F = qdd_d - dq~/(K beta |dq~|^(beta-1)),
     // written as sgn(dq~) |dq~|^(2-beta) / (K beta), finite at dq~ = 0
-    // (paper-notes 11).
+    // (1 < beta < 2, so 2 - beta > 0).
     for (int i = 0; i < 2; ++i) {
       const float a = abs_f(de[i]);
       const float sg = sign_f(de[i]);

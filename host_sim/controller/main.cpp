@@ -26,22 +26,23 @@ namespace {
 volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
 
+// The defaults in brackets are ControlConfig's, printed from it.
 const char* kUsage =
     "usage: ftsmc-controller [options]\n"
     "  --iface NAME            CAN interface [$FTSMC_CAN_IFACE or vcan0]\n"
-    "  --nodes A,B             drive node ids of joint 1 and 2 [1,2]\n"
-    "  --rate-hz R             control rate (integer Hz, 1..10000) [1000]\n"
+    "  --nodes A,B             drive node ids of joint 1 and 2 [%u,%u]\n"
+    "  --rate-hz R             control rate (integer Hz, 1..10000) [%u]\n"
     "  --duration S            run time; cycles = round(S * R) + 1 like ftsmc-sim [10]\n"
     "  --lockstep              SYNC k+1 right after cycle k's RPDOs (deterministic)\n"
-    "  --torque-limit NM       output clamp before the wire [300]\n"
-    "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [3000]\n"
-    "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
-    "  --sdo-timeout-ms N      wait for each SDO answer during configuration [500]\n"
-    "  --feedback-timeout-ms N lockstep: a cycle without both TPDOs this long is missed [200]\n"
-    "  --miss-limit N          cycles in a row without a drive's TPDO -> fault [20]; a missed\n"
+    "  --torque-limit NM       output clamp before the wire [%g]\n"
+    "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [%u]\n"
+    "  --hb-timeout-ms N       drive heartbeat consumer timeout [%u]\n"
+    "  --sdo-timeout-ms N      wait for each SDO answer during configuration [%u]\n"
+    "  --feedback-timeout-ms N lockstep: a cycle without both TPDOs this long is missed [%u]\n"
+    "  --miss-limit N          cycles in a row without a drive's TPDO -> fault [%u]; a missed\n"
     "                          cycle holds the previous torque\n"
     "  --frames-lost-limit N   received frames the socket/controller may drop before the\n"
-    "                          frames_lost fault (0..1000000) [0: the first latches]\n"
+    "                          frames_lost fault (0..1000000) [%u; 0: the first latches]\n"
     "  --sched-fifo PRIO       run under SCHED_FIFO at PRIO (1..99; needs CAP_SYS_NICE) [off]\n"
     "  --mlockall              lock all pages in RAM (mlockall; needs CAP_IPC_LOCK) [off]\n"
     "  --no-batch              one syscall per frame (no recvmmsg/sendmmsg; for benchmarks)\n"
@@ -204,8 +205,13 @@ int main(int argc, char** argv) {
     if (flag == "-h" || flag == "--help") {
       std::string tuning;
       for (const std::string& w : cli::law_flags_from(law::kPaperParams, law::kBusTuning)) tuning += " " + w;
-      std::printf(kUsage, static_cast<unsigned>(ControlConfig{}.telemetry_divider), tuning.c_str(),
-                  cli::law_flags_help());
+      const ControlConfig d;
+      std::printf(kUsage, static_cast<unsigned>(d.node_id[0]), static_cast<unsigned>(d.node_id[1]),
+                  static_cast<unsigned>(d.rate_hz), static_cast<double>(d.torque_limit_Nm),
+                  static_cast<unsigned>(d.boot_timeout_ms), static_cast<unsigned>(d.heartbeat_timeout_ms),
+                  static_cast<unsigned>(d.sdo_timeout_ms), static_cast<unsigned>(d.lockstep_feedback_timeout_ms),
+                  static_cast<unsigned>(d.feedback_miss_limit), static_cast<unsigned>(d.frames_lost_limit),
+                  static_cast<unsigned>(d.telemetry_divider), tuning.c_str(), cli::law_flags_help());
       return 0;
     }
     if (flag == "--print-defaults") {

@@ -1,4 +1,4 @@
-// Gain design over a mass interval (issue 10, part 3).
+// Gain design over a mass interval.
 //
 // Theorem 2 needs v > ||M0^-1 d|| with the lumped uncertainty (3)
 //   d = u_d - (M - M0) qdd - (C - C0) dq - (G - G0).

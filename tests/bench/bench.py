@@ -177,7 +177,7 @@ def report_md(r):
              "compiler inlines and pairs its "
              "2-vectors into SSE operations: on the host it is faster than ours (ratio < 1). "
              "KDL's recursive Newton-Euler runs three passes over the chain in double with 6-D "
-             "spatial algebra, which is what its ratio measures; the issue's goal (our step >= 15x "
+             "spatial algebra, which is what its ratio measures; the goal (our step >= 15x "
              "cheaper than KDL's model) is met only if the ratio row above says so.")
     L.append("")
     L.append("## Closed-loop simulation (ftsmc-sim, host)")

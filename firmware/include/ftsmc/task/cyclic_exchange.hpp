@@ -2,7 +2,7 @@
 // required, TPDO2 (statusword) have arrived for the open cycle, and how many
 // consecutive cycles each drive has missed.
 //
-// Pairing (issue 7): SYNC carries no counter and TPDO1 no timestamp, so a
+// Pairing: SYNC carries no counter and TPDO1 no timestamp, so a
 // TPDO1 that comes after the next SYNC cannot be told from that SYNC's own.
 // The rules: a new SYNC discards whatever the previous cycle had (a cycle
 // that did not complete is a miss for each drive that had not answered);

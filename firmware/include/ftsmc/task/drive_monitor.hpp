@@ -29,7 +29,7 @@ class DriveMonitor {
   // true the first time drive i is seen since reset(). Only a frame that
   // `announces` counts as "seen": after the controller's NMT reset that is
   // the boot-up alone, since a heartbeat may have been sent before the node
-  // heard the reset (issue 8, defect 1).
+  // heard the reset.
   bool on_heartbeat(int i, uint64_t now_us, bool announces = true) {
     last_us_[i] = now_us;
     if (seen_[i] || !announces) return false;

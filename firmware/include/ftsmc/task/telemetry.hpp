@@ -16,8 +16,8 @@
 //     u16 feedback age [us]: SYNC sent -> both drives' feedback complete, saturated
 //     u16 late cycles, u16 incomplete cycles (saturating counters since the start)
 // Two frames per `divider` cycles: 2 x 135 bit / divider on top of the
-// cyclic set (bus_load.hpp); the default divider 20 (50 Hz at 1 kHz) adds
-// 13.5 bit per cycle.
+// cyclic set (bus_load.hpp), 270 / divider bit per cycle
+// (ControlConfig::telemetry_divider holds the default).
 #pragma once
 
 #include <cstdint>

@@ -3,9 +3,9 @@
 // frame order.
 //
 // It reports, it does not react: push() and flush() return the port's
-// status and the task decides what a failure means. (It used to call back
-// into the task's fault latch, which sent a quick stop through the queue
-// again: a cycle in the call graph that no stack analysis can bound.)
+// status and the task decides what a failure means. A call back into the
+// task's fault latch would send a quick stop through the queue again: a
+// cycle in the call graph that no stack analysis can bound.
 #pragma once
 
 #include <cstdint>

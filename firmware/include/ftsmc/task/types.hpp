@@ -91,16 +91,16 @@ struct ControlConfig {
   // A cycle without both TPDO1s computes nothing: before the next SYNC the
   // task sends both drives their previous torque again (hold), so that the
   // drives' own RPDO watchdog does not count a controller that is alive.
-  // Hold, not zero: zero torque drops the arm under gravity (0.13 rad in
-  // 0.2 s, issue 7), while the last torque is at most one sample stale; as
+  // Hold, not zero: zero torque drops the arm under gravity (it falls
+  // further every cycle), while the last torque is at most one sample stale; as
   // ODrive's watchdog and moteus' timeout mode, the last command stands until
   // the limit, then the fault (zero torque, quick stop) latches. 20 cycles =
   // 20 ms at 1 kHz: the hold covers lost frames and bus-off recovery, not a
   // dead drive.
   uint32_t feedback_miss_limit = 20;
   // Lockstep mode: how long a cycle waits for both TPDO1s before it counts as
-  // missed and the next SYNC goes out (lockstep has no period). 200 ms: the
-  // emulated guest's worst SYNC->RPDO latency was 66 ms.
+  // missed and the next SYNC goes out (lockstep has no period). 200 ms: a
+  // margin over the SYNC->RPDO latency of an emulated guest (docs/hil.md).
   uint32_t lockstep_feedback_timeout_ms = 200;
   // Output guard, applied after the law and before the wire. 300 N m is
   // below the int16 wire range (327.67 N m) and above what the paper's run
@@ -117,7 +117,7 @@ struct ControlConfig {
   // as a margin: under TCG a stalled vCPU overruns the chip's 5-frame FIFO.
   uint32_t frames_lost_limit = 0;
   // Telemetry TPDOs of own_node_id every this many cycles (task/telemetry.hpp);
-  // 0 = off. Default 20: 50 Hz at 1 kHz, 13.5 bit per cycle.
+  // 0 = off. The default gives 50 Hz at 1 kHz.
   uint32_t telemetry_divider = 20;
 };
 
