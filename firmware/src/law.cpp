@@ -1,3 +1,7 @@
+// The law step and its validation, with the nominal dynamics inlined into
+// it. Over 300 lines on purpose: the step's cost budget (docs/mcu.md) is met
+// by keeping its helpers in this one translation unit, where the compiler
+// inlines them and shares the sines and cosines.
 #include "ftsmc/law.hpp"
 
 #include <cstring>
@@ -164,7 +168,7 @@ namespace {
 
 // model.hpp's inertia(), coriolis() * dq and gravity() from the constants,
 // with sin_cos(theta) and sin_cos(phi) computed once each (model.cpp takes
-// four sin_cos calls, 81 instructions each on the M4F) and
+// four sin_cos calls, the costliest part of the step on an M4F) and
 // cos(theta + phi) = cos theta cos phi - sin theta sin phi.
 __attribute__((always_inline)) inline DynamicsTerms dynamics_trig(const NominalConstants& k,
                                                                const SinCos& t1, const SinCos& t2,

@@ -6,7 +6,9 @@
 // with sat(S) = S / (|S| + eps), all vector operations element-wise.
 //
 // Configuration (Params), state latched at arming (State) and the step are
-// separate; step() is a pure function of its arguments.
+// separate; step() is a pure function of its arguments. One header over
+// 300 lines on purpose: every Params field, its ParamStatus and the
+// diagnostics of the Command are documented where a caller reads them.
 #pragma once
 
 #include <cstdint>
