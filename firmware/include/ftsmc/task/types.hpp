@@ -73,7 +73,7 @@ const char* to_string(ConfigStatus s);
 struct ControlConfig {
   uint8_t node_id[kDrives] = {1, 2};
   // The controller's own heartbeat id (consumed by the drives' watchdog).
-  uint8_t own_node_id = 0x7F;
+  uint8_t own_node_id = 127;
   uint32_t rate_hz = 1000;
   // Cycles to run; 0 = until stop(). 2^24 max so that float(k) * dt is exact in k.
   uint32_t cycles = 0;
