@@ -11,6 +11,7 @@
 //    QEMU's `-d exec,nochain -singlestep` trace between the two markers.
 #include <cstdint>
 
+#include "bench_report.hpp"
 #include "ftsmc/law.hpp"
 #include "ftsmc/reference.hpp"
 #include "scenario.hpp"
@@ -31,14 +32,7 @@ inline uint32_t systick_now() { return *kSystCvr; }
 // SysTick counts down, 24 bits.
 inline uint32_t ticks_between(uint32_t a, uint32_t b) { return (a - b) & 0x00FFFFFFu; }
 
-void line(const char* key, uint32_t v) {
-  char buf[16];
-  ftsmc::mcu::format_u32(v, buf);
-  ftsmc::mcu::semihost_write0(key);
-  ftsmc::mcu::semihost_write0("=");
-  ftsmc::mcu::semihost_write0(buf);
-  ftsmc::mcu::semihost_write0("\n");
-}
+void line(const char* key, uint32_t v) { ftsmc::mcu::report_line(key, v); }
 
 struct Stat {
   uint32_t n = 0, min = 0xFFFFFFFFu, max = 0;

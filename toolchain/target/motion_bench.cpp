@@ -5,6 +5,7 @@
 // printed; the script converts them (5 instructions per tick at -icount shift=3).
 #include <cstdint>
 
+#include "bench_report.hpp"
 #include "ftsmc/motion/supervisor.hpp"
 #include "scenario.hpp"
 #include "semihost.hpp"
@@ -18,14 +19,7 @@ volatile uint32_t* const kSystCvr = reinterpret_cast<volatile uint32_t*>(0xE000E
 inline uint32_t now() { return *kSystCvr; }
 inline uint32_t between(uint32_t a, uint32_t b) { return (a - b) & 0x00FFFFFFu; }
 
-void line(const char* key, uint32_t v) {
-  char buf[16];
-  ftsmc::mcu::format_u32(v, buf);
-  ftsmc::mcu::semihost_write0(key);
-  ftsmc::mcu::semihost_write0("=");
-  ftsmc::mcu::semihost_write0(buf);
-  ftsmc::mcu::semihost_write0("\n");
-}
+void line(const char* key, uint32_t v) { ftsmc::mcu::report_line(key, v); }
 
 struct Stat {
   uint32_t n = 0, min = 0xFFFFFFFFu, max = 0, sum = 0;
