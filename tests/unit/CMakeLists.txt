@@ -134,3 +134,10 @@ add_executable(ftsmc_motion_unit_tests motion_move_test.cpp motion_waypoints_tes
 target_link_libraries(ftsmc_motion_unit_tests PRIVATE ftsmc::firmware ftsmc::hal ftsmc::plant GTest::gtest_main)
 target_compile_options(ftsmc_motion_unit_tests PRIVATE -Wall -Wextra -Werror)
 gtest_discover_tests(ftsmc_motion_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
+
+# hal/posix: the host's file backend of the record store, through the
+# configuration record (what --store FILE keeps across a restart).
+add_executable(ftsmc_file_slots_tests file_slots_test.cpp)
+target_link_libraries(ftsmc_file_slots_tests PRIVATE ftsmc::posix_storage ftsmc::firmware ftsmc::hal GTest::gtest_main)
+target_compile_options(ftsmc_file_slots_tests PRIVATE -Wall -Wextra -Werror)
+gtest_discover_tests(ftsmc_file_slots_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
