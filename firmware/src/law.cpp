@@ -34,6 +34,8 @@ const char* to_string(ParamStatus s) {
     case ParamStatus::kDelayPeriodsInvalid: return "delay compensation must be 0, 1 or 2 periods";
     case ParamStatus::kPeriodInvalid: return "period must be finite in [0, 0.1] s, and > 0 with delay compensation";
     case ParamStatus::kNtsmcEpsInvalid: return "ntsmc_eps must be finite and >= 0 (0: from eps and ntsmc_layer)";
+    case ParamStatus::kDisturbanceGainInvalid:
+      return "disturbance_gain must be finite in [0, 1], and 0 without delay compensation";
   }
   return "unknown";
 }
@@ -226,8 +228,14 @@ struct Predicted {
 //   q  += D h dq + h^2/2 sum_j (2 (D - j) - 1) a_j,
 // one 2x2 solve per sum (M0^-1 is linear). For D = 1: q += h dq + h^2/2 a_0,
 // dq += h a_0.
+//
+// With the disturbance estimate (dist != nullptr) *dist is added to every
+// period's acceleration (sum_j (2 (D - j) - 1) = D^2, sum_j 1 = D), and
+// *dq_next receives the one-period prediction dq + h (a_0 + d) that the
+// next sample's measurement is compared with.
 __attribute__((always_inline)) inline void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
-                                                float h, Predicted& x) {
+                                                float h, Predicted& x, const Vec2* dist = nullptr,
+                                                Vec2* dq_next = nullptr) {
   const DynamicsTerms d = dynamics_trig(k, x.t1, x.t2, x.dq);
   // b_w = sum_j (2 (D - j) - 1) b_j and b_s = sum_j b_j, b_j = u_j - C0 dq - G0.
   float bw0 = u_Nm[0][0] - d.Cdq[0] - d.G[0];
@@ -244,13 +252,27 @@ __attribute__((always_inline)) inline void predict_in_place(const NominalConstan
   }
   // M0 is symmetric positive definite: det > 0 for valid masses and lengths.
   const float inv_det = 1.0f / (d.M.a00 * d.M.a11 - d.M.a01 * d.M.a10);
-  const float qw0 = (d.M.a11 * bw0 - d.M.a01 * bw1) * inv_det;
-  const float qw1 = (d.M.a00 * bw1 - d.M.a10 * bw0) * inv_det;
-  float qs0 = qw0;
-  float qs1 = qw1;
+  const float qw0_ = (d.M.a11 * bw0 - d.M.a01 * bw1) * inv_det;
+  const float qw1_ = (d.M.a00 * bw1 - d.M.a10 * bw0) * inv_det;
+  float qw0 = qw0_;
+  float qw1 = qw1_;
+  float qs0 = qw0_;
+  float qs1 = qw1_;
   if (periods == 2) {
     qs0 = (d.M.a11 * bs0 - d.M.a01 * bs1) * inv_det;
     qs1 = (d.M.a00 * bs1 - d.M.a10 * bs0) * inv_det;
+  }
+  if (dist != nullptr) {
+    const float dd = static_cast<float>(periods);  // exact: 1 or 2
+    qw0 += dd * dd * (*dist)[0];
+    qw1 += dd * dd * (*dist)[1];
+    qs0 += dd * (*dist)[0];
+    qs1 += dd * (*dist)[1];
+    // a_0 + d: for D = 2, qw - qs = 2 (a_0 + d).
+    const float a00 = periods == 2 ? 0.5f * (qw0 - qs0) : qs0;
+    const float a01 = periods == 2 ? 0.5f * (qw1 - qs1) : qs1;
+    (*dq_next)[0] = x.dq[0] + h * a00;
+    (*dq_next)[1] = x.dq[1] + h * a01;
   }
   const float dh = static_cast<float>(periods) * h;  // exact: h for D = 1, 2 h for D = 2
   const float half_h2 = 0.5f * h * h;
@@ -262,6 +284,26 @@ __attribute__((always_inline)) inline void predict_in_place(const NominalConstan
   x.dq[1] += h * qs1;
   x.t1 = rotate(x.t1, dl0);
   x.t2 = rotate(x.t2, dl1);
+}
+
+// The disturbance estimate for this sample: the stored one moved by the
+// gain times the last one-period prediction's residual (Params::
+// disturbance_gain), clamped element-wise to +-dist_max (NaN to 0). m is
+// finite and in range (step()'s checks ran), the stored prediction finite
+// (it passed the same step's checks), so the clamp only meets NaN if the
+// State is corrupted.
+__attribute__((always_inline)) inline Vec2 updated_disturbance(const State& s, const Measurement& m) {
+  Vec2 d = s.dist_radps2;
+  if (s.dq_next_valid) {
+    for (int i = 0; i < 2; ++i) {
+      const float di = d[i] + s.dist_gain_per_s * (m.dq_radps[i] - s.dq_next_radps[i]);
+      d[i] = abs_f(di) <= s.dist_max_radps2 ? di
+             : di > 0.0f                    ? s.dist_max_radps2
+             : di < 0.0f                    ? -s.dist_max_radps2
+                                            : 0.0f;
+    }
+  }
+  return d;
 }
 
 // M0(q) b + C0(q, dq) dq + G0(q): the torque for the bracket b, with the
@@ -281,7 +323,13 @@ Measurement predict(const Params& p, const State& s, const Measurement& m) {
   if (p.delay_periods <= 0) return out;
   Predicted x{m.q_rad, m.dq_radps, sin_cos(m.q_rad[0]), sin_cos(m.q_rad[1])};
   const int32_t d = p.delay_periods < kMaxDelayPeriods ? p.delay_periods : kMaxDelayPeriods;
-  predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x);
+  if (p.disturbance_gain > 0.0f) {
+    const Vec2 dist = updated_disturbance(s, m);
+    Vec2 dq_next;
+    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x, &dist, &dq_next);
+  } else {
+    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x);
+  }
   out.q_rad = x.q;
   out.dq_radps = x.dq;
   return out;
@@ -297,7 +345,8 @@ bool same_params(const Params& a, const Params& b) {
       diff(a.nominal.l2_m, b.nominal.l2_m) | diff(a.nominal.g_mps2, b.nominal.g_mps2) |
       diff(a.tau_min_s, b.tau_min_s) | diff(a.max_abs_error_rad, b.max_abs_error_rad) |
       diff(a.max_abs_velocity_radps, b.max_abs_velocity_radps) | diff(a.ntsmc_eps, b.ntsmc_eps) |
-      diff(a.delay_periods, b.delay_periods) | diff(a.period_s, b.period_s);
+      diff(a.delay_periods, b.delay_periods) | diff(a.period_s, b.period_s) |
+      diff(a.disturbance_gain, b.disturbance_gain);
   return d == 0u;
 }
 
@@ -347,6 +396,15 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   // 2 - beta = (2 p2 - p1) / p2 exactly; p2 - (p1 - p2) does not overflow
   // (p2 < p1 < 2 p2, validated) and is a positive odd integer below p2.
   s.two_minus_beta = make_ratio_exponent(p.beta_p2 - (p.beta_p1 - p.beta_p2), p.beta_p2);
+  if (p.disturbance_gain > 0.0f) {
+    // ||M0^-1|| <= trace_max / det_min over the elbow angle (kDisturbanceTorque_Nm):
+    // det = (m11_0 - m22) m22 - m2l1l2^2 cos^2 phi, trace = m11_0 + m22 + m11_c2 cos phi.
+    const NominalConstants& k = s.nominal;
+    const float det_min = (k.m11_0 - k.m22) * k.m22 - k.m2l1l2 * k.m2l1l2;
+    const float trace_max = k.m11_0 + k.m22 + k.m11_c2;
+    s.dist_max_radps2 = kDisturbanceTorque_Nm * trace_max / det_min;
+    s.dist_gain_per_s = p.disturbance_gain / p.period_s;
+  }
   s.armed = true;
   return Fault::kNone;
 }
@@ -355,8 +413,16 @@ namespace {
 // Both step() overloads: inlined into each, so the recording one is not a
 // wrapper frame around the other (the control cycle calls it; its stack
 // budget, 512 B, includes step()'s frame and its deepest callee).
+// With the disturbance estimate, *obs (the State& overload's; nullptr for
+// the const one) receives the updated estimate and the one-period
+// prediction for the next sample.
+struct Observed {
+  Vec2 dist;
+  Vec2 dq_next;
+};
 __attribute__((always_inline)) inline Command step_body(const Params& p, const State& s, float t_s_measured,
-                                                        const Measurement& m, const RefSample& ref_measured) {
+                                                        const Measurement& m, const RefSample& ref_measured,
+                                                        Observed* obs) {
   Vec2 e = m.q_rad - ref_measured.q_rad;
   Vec2 de = m.dq_radps - ref_measured.dq_radps;
   // Every fault condition of classify() in one pass, on the external inputs
@@ -385,8 +451,16 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   float t_s = t_s_measured;
   const Vec2& ddq_d = ref_measured.ddq_radps2;  // the same at t + h (ahead())
   if (p.delay_periods > 0) {
-    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
-                     p.period_s, x);
+    if (p.disturbance_gain > 0.0f) {
+      Observed o;
+      o.dist = updated_disturbance(s, m);
+      predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
+                       p.period_s, x, &o.dist, &o.dq_next);
+      if (obs != nullptr) *obs = o;
+    } else {
+      predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
+                       p.period_s, x);
+    }
     const float h = static_cast<float>(p.delay_periods) * p.period_s;
     t_s = t_s_measured + h;
     for (int i = 0; i < 2; ++i) {
@@ -470,11 +544,26 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
 }  // namespace
 
 Command step(const Params& p, const State& s, float t_s, const Measurement& m, const RefSample& ref) {
-  return step_body(p, s, t_s, m, ref);
+  return step_body(p, s, t_s, m, ref, nullptr);
 }
 
 Command step(const Params& p, State& s, float t_s, const Measurement& m, const RefSample& ref) {
-  Command c = step_body(p, s, t_s, m, ref);
+  if (p.disturbance_gain > 0.0f) {
+    Observed o;
+    Command c = step_body(p, s, t_s, m, ref, &o);
+    s.u_hist_Nm[0] = s.u_hist_Nm[1];
+    s.u_hist_Nm[1] = c.torque_Nm;
+    // A faulted step keeps the estimate and invalidates the prediction: its
+    // zero torque is not the one the prediction assumed, and an input fault
+    // computed none.
+    s.dq_next_valid = c.fault == Fault::kNone;
+    if (c.fault == Fault::kNone) {
+      s.dist_radps2 = o.dist;
+      s.dq_next_radps = o.dq_next;
+    }
+    return c;
+  }
+  Command c = step_body(p, s, t_s, m, ref, nullptr);
   s.u_hist_Nm[0] = s.u_hist_Nm[1];
   s.u_hist_Nm[1] = c.torque_Nm;
   return c;

@@ -54,6 +54,7 @@ constexpr FloatFlag kFloats[] = {
     {"--max-error", &law::Params::max_abs_error_rad},
     {"--layer-dt", &law::Params::layer_dt_s},
     {"--ntsmc-eps", &law::Params::ntsmc_eps},
+    {"--dist-gain", &law::Params::disturbance_gain},
 };
 }  // namespace
 
@@ -189,6 +190,7 @@ const char* flag_for(law::ParamStatus s) {
     case S::kDelayPeriodsInvalid: return "--delay-comp";
     case S::kPeriodInvalid: return "--rate-hz";
     case S::kNtsmcEpsInvalid: return "--ntsmc-eps";
+    case S::kDisturbanceGainInvalid: return "--dist-gain";
   }
   return "(parameters)";
 }
@@ -236,6 +238,8 @@ const char* law_flags_help() {
          "                 to the matching one at tf; 0: from eps and --ntsmc-layer  [0]\n"
          "  --delay-comp N predict the state N periods ahead (0, 1, 2) from the torques\n"
          "                 already commanded and the nominal model; 0 off      [0]\n"
+         "  --dist-gain X  delay compensation's disturbance estimate: the last period's\n"
+         "                 prediction error, filter gain in [0, 1]; 0 off     [0]\n"
          "  --tau-min X    floor on tf - t in the TVSMC division [s]    [0.01]\n"
          "  --max-error X  largest accepted |q - q_d| [rad], <= 20      [10]\n"
          "  --nominal-m1 X controller's nominal m1 [kg]                 [0.3]\n"

@@ -73,6 +73,24 @@ struct Params {
   // loop's period: ftsmc-sim and the control task set it from the rate).
   int32_t delay_periods = 0;
   float period_s = 0.0f;
+  // Disturbance estimate of the delay compensation: the acceleration the
+  // nominal model misses, observed in the last period. The State& step()
+  // keeps its one-period prediction of dq for the next sample; one period
+  // later dq_measured - dq_predicted = h (w - d), h = period_s, w the
+  // acceleration M0 missed over that period and d the estimate the
+  // prediction already held. The estimate moves by
+  //   d += disturbance_gain (dq_measured - dq_predicted) / h,
+  // i.e. d is w low-pass filtered with the pole 1 - disturbance_gain per
+  // period (1: the last period's w itself), and predict() adds d to the
+  // acceleration of every predicted period. Why a filter: the residual is
+  // divided by h, so the wire's velocity resolution and the sensor noise
+  // reach d multiplied by 1/h (1000 at 1 kHz); a gain below 1 averages
+  // them over about 1/disturbance_gain periods, at the price of lagging a
+  // changing w by as many. d is clamped element-wise to State::dist_max_radps2
+  // (arm() derives it; see kDisturbanceTorque_Nm) and reset to zero by
+  // arm(). 0 = no estimate: the prediction rests on M0 alone.
+  // disturbance_gain finite in [0, 1], and 0 without delay compensation.
+  float disturbance_gain = 0.0f;
   TwoLinkParams nominal = kPaperNominalModel;
 
   // Guard for the 1/(tf - t) term (docs/paper-reproduction.md, section 1): the singular part of the
@@ -105,6 +123,17 @@ constexpr float kMaxErrorLimit_rad = 20.0f;
 constexpr int32_t kMaxDelayPeriods = 2;
 constexpr float kMaxPeriod_s = 0.1f;
 
+// The clamp of the disturbance estimate. With the true masses within
+// [0.5, 1.5] x the nominal ones, M >= M0 / 2 (M is linear in the masses,
+// each mass's term positive semi-definite), so M^-1 - M0^-1 lies between
+// -M0^-1 / 3 and M0^-1 and the acceleration the model misses for a bracket
+// b = u - C dq - G is at most ||M0^-1|| |b|. arm() bounds ||M0^-1|| by
+// trace_max / det_min of M0 over the elbow angle and multiplies it by this
+// torque: |b| up to the drive's 50 N m limit. For the paper's nominal model
+// that is 2.24 / 0.096 x 50 = 1167 rad/s^2; an estimate beyond it is no
+// mass error of that range, and is not let through.
+constexpr float kDisturbanceTorque_Nm = 50.0f;
+
 // Why a parameter set is rejected, one code per condition of the paper (and
 // of the guards above). validate() reports the first failed check in this
 // order. The numbers are part of the interface (logged, sent over the bus):
@@ -132,6 +161,7 @@ enum class ParamStatus : uint8_t {
   kDelayPeriodsInvalid = 19,   // delay_periods not in {0, 1, 2}
   kPeriodInvalid = 20,         // period_s not finite, outside [0, kMaxPeriod_s], or 0 with a delay
   kNtsmcEpsInvalid = 21,       // ntsmc_eps not finite or negative
+  kDisturbanceGainInvalid = 22,  // disturbance_gain not finite, outside [0, 1], or > 0 with delay_periods = 0
 };
 
 const char* to_string(ParamStatus s);
@@ -184,6 +214,10 @@ constexpr ParamStatus validate(const Params& p) {
     return ParamStatus::kPeriodInvalid;
   }
   if (!(p.ntsmc_eps >= 0.0f && p.ntsmc_eps <= kFloatMaxForValidate)) return ParamStatus::kNtsmcEpsInvalid;
+  if (!(p.disturbance_gain >= 0.0f && p.disturbance_gain <= 1.0f) ||
+      (p.delay_periods == 0 && p.disturbance_gain > 0.0f)) {
+    return ParamStatus::kDisturbanceGainInvalid;
+  }
   return ParamStatus::kOk;
 }
 
@@ -292,6 +326,17 @@ struct State {
   // torque does. Zero after arm(); step(const Params&, State&, ...) shifts
   // in the torque it returns (zero on a fault, as the loop sends).
   Vec2 u_hist_Nm[kMaxDelayPeriods];
+  // The disturbance estimate (Params::disturbance_gain > 0): d, the
+  // one-period prediction of dq that the last step made for this sample
+  // (valid only when that step ran without a fault: a faulted step's
+  // torque is not the one the prediction assumed), the clamp and
+  // disturbance_gain / period_s. Zero and invalid after arm(); the State&
+  // step() updates them.
+  Vec2 dist_radps2;
+  Vec2 dq_next_radps;
+  bool dq_next_valid = false;
+  float dist_max_radps2 = 0.0f;
+  float dist_gain_per_s = 0.0f;
 };
 
 // True if a and b hold the same bits in every field (so -0 != +0; NaN
@@ -328,7 +373,9 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
 // Delay compensation: the state at t + delay_periods period_s, from the
 // measured state m and the torques in s.u_hist_Nm (the last delay_periods
 // of them, oldest first), through the nominal model M0 qdd + C0 dq + G0 = u.
-// m itself when delay_periods = 0.
+// m itself when delay_periods = 0. With Params::disturbance_gain > 0 the
+// estimate d, updated from m as step() updates it, is added to every
+// period's acceleration (what step() computes at).
 //
 // Scheme, over D = delay_periods periods of h, the torque of each period
 // held (zero-order hold, as the drive applies it): M0, C0 dq and G0 are
