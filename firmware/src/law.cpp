@@ -229,13 +229,14 @@ struct Predicted {
 // one 2x2 solve per sum (M0^-1 is linear). For D = 1: q += h dq + h^2/2 a_0,
 // dq += h a_0.
 //
-// With the disturbance estimate (dist != nullptr) *dist is added to every
-// period's acceleration (sum_j (2 (D - j) - 1) = D^2, sum_j 1 = D), and
-// *dq_next receives the one-period prediction dq + h (a_0 + d) that the
-// next sample's measurement is compared with.
+// The disturbance estimate enters as excess = -d (State::dist_excess_radps2)
+// subtracted from every period's acceleration (sum_j (2 (D - j) - 1) = D^2,
+// sum_j 1 = D): x - (+0) is x for every x, -0 included, so with the
+// estimate off (excess = +0) the prediction keeps every bit. *dq_next
+// receives the one-period prediction dq + h (a_0 + d) that the next
+// sample's measurement is compared with.
 __attribute__((always_inline)) inline void predict_in_place(const NominalConstants& k, const Vec2* u_Nm, int32_t periods,
-                                                float h, Predicted& x, const Vec2* dist = nullptr,
-                                                Vec2* dq_next = nullptr) {
+                                                float h, Predicted& x, const Vec2& excess, Vec2& dq_next) {
   const DynamicsTerms d = dynamics_trig(k, x.t1, x.t2, x.dq);
   // b_w = sum_j (2 (D - j) - 1) b_j and b_s = sum_j b_j, b_j = u_j - C0 dq - G0.
   float bw0 = u_Nm[0][0] - d.Cdq[0] - d.G[0];
@@ -262,18 +263,16 @@ __attribute__((always_inline)) inline void predict_in_place(const NominalConstan
     qs0 = (d.M.a11 * bs0 - d.M.a01 * bs1) * inv_det;
     qs1 = (d.M.a00 * bs1 - d.M.a10 * bs0) * inv_det;
   }
-  if (dist != nullptr) {
-    const float dd = static_cast<float>(periods);  // exact: 1 or 2
-    qw0 += dd * dd * (*dist)[0];
-    qw1 += dd * dd * (*dist)[1];
-    qs0 += dd * (*dist)[0];
-    qs1 += dd * (*dist)[1];
-    // a_0 + d: for D = 2, qw - qs = 2 (a_0 + d).
-    const float a00 = periods == 2 ? 0.5f * (qw0 - qs0) : qs0;
-    const float a01 = periods == 2 ? 0.5f * (qw1 - qs1) : qs1;
-    (*dq_next)[0] = x.dq[0] + h * a00;
-    (*dq_next)[1] = x.dq[1] + h * a01;
-  }
+  const float dd = static_cast<float>(periods);  // exact: 1 or 2
+  qw0 -= dd * dd * excess[0];
+  qw1 -= dd * dd * excess[1];
+  qs0 -= dd * excess[0];
+  qs1 -= dd * excess[1];
+  // a_0 + d: for D = 2, qw - qs = 2 (a_0 + d); for D = 1 it is qs.
+  const float a00 = periods == 2 ? 0.5f * (qw0 - qs0) : qs0;
+  const float a01 = periods == 2 ? 0.5f * (qw1 - qs1) : qs1;
+  dq_next[0] = x.dq[0] + h * a00;
+  dq_next[1] = x.dq[1] + h * a01;
   const float dh = static_cast<float>(periods) * h;  // exact: h for D = 1, 2 h for D = 2
   const float half_h2 = 0.5f * h * h;
   const float dl0 = dh * x.dq[0] + half_h2 * qw0;
@@ -286,24 +285,26 @@ __attribute__((always_inline)) inline void predict_in_place(const NominalConstan
   x.t2 = rotate(x.t2, dl1);
 }
 
-// The disturbance estimate for this sample: the stored one moved by the
-// gain times the last one-period prediction's residual (Params::
-// disturbance_gain), clamped element-wise to +-dist_max (NaN to 0). m is
-// finite and in range (step()'s checks ran), the stored prediction finite
-// (it passed the same step's checks), so the clamp only meets NaN if the
-// State is corrupted.
-__attribute__((always_inline)) inline Vec2 updated_disturbance(const State& s, const Measurement& m) {
-  Vec2 d = s.dist_radps2;
-  if (s.dq_next_valid) {
-    for (int i = 0; i < 2; ++i) {
-      const float di = d[i] + s.dist_gain_per_s * (m.dq_radps[i] - s.dq_next_radps[i]);
-      d[i] = abs_f(di) <= s.dist_max_radps2 ? di
-             : di > 0.0f                    ? s.dist_max_radps2
-             : di < 0.0f                    ? -s.dist_max_radps2
-                                            : 0.0f;
-    }
-  }
-  return d;
+// |x| clamped to lim (positive, finite), the sign kept; NaN becomes +-lim.
+// In bits (abs_bits()): no float compare on the step's path.
+inline float clamp_abs(float x, float lim) {
+  if (abs_bits(x) <= abs_bits(lim)) return x;
+  const uint32_t b = (bits_of(x) & 0x80000000u) | bits_of(lim);
+  float out;
+  std::memcpy(&out, &b, sizeof out);
+  return out;
+}
+
+// The disturbance estimate for this sample, as its excess -d: the stored
+// one moved by disturbance_gain / h times the last one-period prediction's
+// excess over the measurement (dist_gain_next_per_s: 0 when that step
+// made no prediction the torque followed), clamped element-wise to
+// +-dist_max. With disturbance_gain = 0 it stays +0: +0 + (+-0) = +0.
+__attribute__((always_inline)) inline Vec2 updated_excess(const State& s, const Measurement& m) {
+  return {clamp_abs(s.dist_excess_radps2[0] + s.dist_gain_next_per_s * (s.dq_next_radps[0] - m.dq_radps[0]),
+                    s.dist_max_radps2),
+          clamp_abs(s.dist_excess_radps2[1] + s.dist_gain_next_per_s * (s.dq_next_radps[1] - m.dq_radps[1]),
+                    s.dist_max_radps2)};
 }
 
 // M0(q) b + C0(q, dq) dq + G0(q): the torque for the bracket b, with the
@@ -323,17 +324,53 @@ Measurement predict(const Params& p, const State& s, const Measurement& m) {
   if (p.delay_periods <= 0) return out;
   Predicted x{m.q_rad, m.dq_radps, sin_cos(m.q_rad[0]), sin_cos(m.q_rad[1])};
   const int32_t d = p.delay_periods < kMaxDelayPeriods ? p.delay_periods : kMaxDelayPeriods;
-  if (p.disturbance_gain > 0.0f) {
-    const Vec2 dist = updated_disturbance(s, m);
-    Vec2 dq_next;
-    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x, &dist, &dq_next);
-  } else {
-    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x);
-  }
+  const Vec2 excess = updated_excess(s, m);
+  Vec2 dq_next;
+  predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - d], d, p.period_s, x, excess, dq_next);
   out.q_rad = x.q;
   out.dq_radps = x.dq;
   return out;
 }
+
+namespace {
+// A 32-bit digest of every field's bits, for step()'s fast path: each
+// field's word is rotated by its own amount and XORed in (h = ror(h, 5) ^ w,
+// one eor with a shifted operand per field on the M4F, against two loads
+// and two operations per field for the comparison with the latched copy).
+// XOR of bijections of the fields: a change of any one field (any bit of
+// it) changes the digest, so one changed parameter is always caught; two
+// fields changed at once escape it only if their rotated changes cancel
+// exactly. The fault itself is still named by same_params() (classify()).
+__attribute__((always_inline)) inline uint32_t params_digest(const Params& p) {
+  uint32_t h = 0u;
+  const auto mix = [&h](uint32_t w) { h = ((h << 27u) | (h >> 5u)) ^ w; };
+  mix(bits_of(p.n));
+  mix(bits_of(p.T_s));
+  mix(bits_of(p.tf_s));
+  mix(static_cast<uint32_t>(p.beta_p1));
+  mix(static_cast<uint32_t>(p.beta_p2));
+  mix(bits_of(p.K));
+  mix(bits_of(p.eps));
+  mix(bits_of(p.v));
+  mix(static_cast<uint32_t>(p.ntsmc_layer));
+  mix(bits_of(p.layer_dt_s));
+  mix(bits_of(p.ntsmc_eps));
+  mix(static_cast<uint32_t>(p.delay_periods));
+  mix(bits_of(p.period_s));
+  mix(bits_of(p.disturbance_gain));
+  mix(bits_of(p.nominal.m1_kg));
+  mix(bits_of(p.nominal.m2_kg));
+  mix(bits_of(p.nominal.l1_m));
+  mix(bits_of(p.nominal.l2_m));
+  mix(bits_of(p.nominal.g_mps2));
+  mix(bits_of(p.tau_min_s));
+  mix(bits_of(p.max_abs_error_rad));
+  mix(bits_of(p.max_abs_velocity_radps));
+  return h;
+}
+}  // namespace
+
+uint32_t params_digest_of(const Params& p) { return params_digest(p); }
 
 bool same_params(const Params& a, const Params& b) {
   const uint32_t d =
@@ -383,6 +420,7 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   s.A = s.D * inv_T2;
   s.B = s.A * (-2.0f * p.T_s);
   s.params = p;
+  s.params_digest = params_digest(p);
   s.nominal = nominal_constants(p.nominal);
   s.beta = static_cast<float>(p.beta_p1) / static_cast<float>(p.beta_p2);
   s.inv_k_beta = 1.0f / (p.K * s.beta);
@@ -396,15 +434,14 @@ Fault arm(const Params& p, State& s, const Measurement& m, const RefSample& ref0
   // 2 - beta = (2 p2 - p1) / p2 exactly; p2 - (p1 - p2) does not overflow
   // (p2 < p1 < 2 p2, validated) and is a positive odd integer below p2.
   s.two_minus_beta = make_ratio_exponent(p.beta_p2 - (p.beta_p1 - p.beta_p2), p.beta_p2);
-  if (p.disturbance_gain > 0.0f) {
-    // ||M0^-1|| <= trace_max / det_min over the elbow angle (kDisturbanceTorque_Nm):
-    // det = (m11_0 - m22) m22 - m2l1l2^2 cos^2 phi, trace = m11_0 + m22 + m11_c2 cos phi.
-    const NominalConstants& k = s.nominal;
-    const float det_min = (k.m11_0 - k.m22) * k.m22 - k.m2l1l2 * k.m2l1l2;
-    const float trace_max = k.m11_0 + k.m22 + k.m11_c2;
-    s.dist_max_radps2 = kDisturbanceTorque_Nm * trace_max / det_min;
-    s.dist_gain_per_s = p.disturbance_gain / p.period_s;
-  }
+  // ||M0^-1|| <= trace_max / det_min over the elbow angle (kDisturbanceTorque_Nm):
+  // det = (m11_0 - m22) m22 - m2l1l2^2 cos^2 phi, trace = m11_0 + m22 + m11_c2 cos phi.
+  const NominalConstants& k = s.nominal;
+  const float det_min = (k.m11_0 - k.m22) * k.m22 - k.m2l1l2 * k.m2l1l2;
+  const float trace_max = k.m11_0 + k.m22 + k.m11_c2;
+  s.dist_max_radps2 = kDisturbanceTorque_Nm * trace_max / det_min;
+  // disturbance_gain > 0 only with a delay, so period_s > 0 (validated).
+  s.dist_gain_per_s = p.disturbance_gain > 0.0f ? p.disturbance_gain / p.period_s : 0.0f;
   s.armed = true;
   return Fault::kNone;
 }
@@ -413,16 +450,12 @@ namespace {
 // Both step() overloads: inlined into each, so the recording one is not a
 // wrapper frame around the other (the control cycle calls it; its stack
 // budget, 512 B, includes step()'s frame and its deepest callee).
-// With the disturbance estimate, *obs (the State& overload's; nullptr for
-// the const one) receives the updated estimate and the one-period
-// prediction for the next sample.
-struct Observed {
-  Vec2 dist;
-  Vec2 dq_next;
-};
+// rec: the State& overload's State (the same object as s), where the
+// disturbance estimate and the one-period prediction are recorded;
+// nullptr for the const overload, which computes the same Command.
 __attribute__((always_inline)) inline Command step_body(const Params& p, const State& s, float t_s_measured,
                                                         const Measurement& m, const RefSample& ref_measured,
-                                                        Observed* obs) {
+                                                        State* rec) {
   Vec2 e = m.q_rad - ref_measured.q_rad;
   Vec2 de = m.dq_radps - ref_measured.dq_radps;
   // Every fault condition of classify() in one pass, on the external inputs
@@ -434,7 +467,7 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   // bits (abs_bits()), with the float comparisons' truth values.
   // 0 <= t <= FLT_MAX: the bits of +0 .. FLT_MAX, or -0.
   const uint32_t t_bits = bits_of(t_s_measured);
-  const bool ok = s.armed && same_params(p, s.params) && (t_bits <= 0x7F7FFFFFu || t_bits == 0x80000000u) &&
+  const bool ok = s.armed && params_digest(p) == s.params_digest && (t_bits <= 0x7F7FFFFFu || t_bits == 0x80000000u) &&
                   abs_bits(m.dq_radps[0]) <= abs_bits(p.max_abs_velocity_radps) &&
                   abs_bits(m.dq_radps[1]) <= abs_bits(p.max_abs_velocity_radps) &&
                   abs_bits(e[0]) <= abs_bits(p.max_abs_error_rad) &&
@@ -451,15 +484,13 @@ __attribute__((always_inline)) inline Command step_body(const Params& p, const S
   float t_s = t_s_measured;
   const Vec2& ddq_d = ref_measured.ddq_radps2;  // the same at t + h (ahead())
   if (p.delay_periods > 0) {
-    if (p.disturbance_gain > 0.0f) {
-      Observed o;
-      o.dist = updated_disturbance(s, m);
-      predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
-                       p.period_s, x, &o.dist, &o.dq_next);
-      if (obs != nullptr) *obs = o;
-    } else {
-      predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
-                       p.period_s, x);
+    const Vec2 excess = updated_excess(s, m);
+    Vec2 dq_next;
+    predict_in_place(s.nominal, &s.u_hist_Nm[kMaxDelayPeriods - p.delay_periods], p.delay_periods,
+                     p.period_s, x, excess, dq_next);
+    if (rec != nullptr) {
+      rec->dist_excess_radps2 = excess;
+      rec->dq_next_radps = dq_next;
     }
     const float h = static_cast<float>(p.delay_periods) * p.period_s;
     t_s = t_s_measured + h;
@@ -548,24 +579,13 @@ Command step(const Params& p, const State& s, float t_s, const Measurement& m, c
 }
 
 Command step(const Params& p, State& s, float t_s, const Measurement& m, const RefSample& ref) {
-  if (p.disturbance_gain > 0.0f) {
-    Observed o;
-    Command c = step_body(p, s, t_s, m, ref, &o);
-    s.u_hist_Nm[0] = s.u_hist_Nm[1];
-    s.u_hist_Nm[1] = c.torque_Nm;
-    // A faulted step keeps the estimate and invalidates the prediction: its
-    // zero torque is not the one the prediction assumed, and an input fault
-    // computed none.
-    s.dq_next_valid = c.fault == Fault::kNone;
-    if (c.fault == Fault::kNone) {
-      s.dist_radps2 = o.dist;
-      s.dq_next_radps = o.dq_next;
-    }
-    return c;
-  }
-  Command c = step_body(p, s, t_s, m, ref, nullptr);
+  Command c = step_body(p, s, t_s, m, ref, &s);
   s.u_hist_Nm[0] = s.u_hist_Nm[1];
   s.u_hist_Nm[1] = c.torque_Nm;
+  // The next sample is compared with this step's prediction only if the
+  // torque it assumed is the one sent: after a fault (zero torque, or no
+  // prediction at all) the estimate holds for one step.
+  s.dist_gain_next_per_s = c.fault == Fault::kNone ? s.dist_gain_per_s : 0.0f;
   return c;
 }
 

@@ -123,13 +123,19 @@ int main() {
     law::Params pd = p;
     pd.delay_periods = d;
     pd.period_s = 1e-3f;
+    // With the disturbance estimate, its update from a pending prediction
+    // included: the costliest compensated step.
+    pd.disturbance_gain = 0.1f;
     law::State sd;
     if (law::arm(pd, sd, {x0.q_rad, x0.dq_radps}, ref.sample(0.0f)) != law::Fault::kNone) return 1;
     sd.u_hist_Nm[0] = Vec2{-8.4f, -6.8f};
     sd.u_hist_Nm[1] = Vec2{-8.3f, -6.7f};
+    sd.dist_excess_radps2 = Vec2{4.0f, -3.0f};
     for (int i = 0; i < 3; ++i) {
       const RefSample r = ref.sample(times[i]);
       const law::Measurement m{r.q_rad + Vec2{0.01f, -0.01f}, r.dq_radps + Vec2{0.02f, -0.02f}};
+      sd.dq_next_radps = m.dq_radps + Vec2{-0.003f, 0.002f};
+      sd.dist_gain_next_per_s = sd.dist_gain_per_s;
       const law::State keep = sd;  // the same history for every phase
       const uint32_t id = static_cast<uint32_t>(5 + 3 * (d - 1) + i);
       ftsmc_bench_begin(id);
@@ -181,10 +187,13 @@ int main() {
   ref_stat.print("run_reference");
 
   // The same closed loop with one period of delay and the law's delay
-  // compensation (scenario.cpp, compensated_case: the plant applies the
+  // compensation and its disturbance estimate (scenario.cpp, compensated_case: the plant applies the
   // previous period's command), timing every compensated step.
   {
-    const mcu::ScenarioConfig cd = mcu::compensated_case();
+    mcu::ScenarioConfig cd = mcu::compensated_case();
+    // With the disturbance estimate (ftsmc-dc's filter gain): its cost in
+    // every step of the loop.
+    cd.params.disturbance_gain = 0.1f;
     Stat dc[3];
     mcu::PlantState xd = x0;
     law::State sd;

@@ -298,10 +298,12 @@ Vec2 nominal_torque(const NominalConstants& k, const Vec2& q, const Vec2& dq, co
 // D = -sigma(0), A = D / T^2, B = -2 A T (14), so S1(0) = 0 exactly.
 //
 // arm() also latches the validated parameters and what step() derives from
-// them. step() does not re-validate: it runs only if its Params equal the
-// latched copy field by field (the bit patterns of every field: cheaper on
-// the M4F than validate() and model_is_valid() inline), so what it computes
-// with has passed validate(). A different valid Params faults kParamsChangedSinceArming, an
+// them. step() does not re-validate: it runs only if the digest of its
+// Params (params_digest_of(): every field's bits, cheaper on the M4F than
+// validate() or a field-by-field comparison) equals the one latched, so
+// what it computes with has passed validate() unless two or more fields
+// changed so that their contributions to the digest cancel exactly (a
+// change of one field always shows). A different valid Params faults kParamsChangedSinceArming, an
 // invalid one kInvalidParams, as before. If the State itself is corrupted,
 // the final finiteness check still turns any NaN/Inf into a fault with zero
 // torque.
@@ -311,6 +313,7 @@ struct State {
   Vec2 B;
   Vec2 D;
   Params params;                 // the Params arm() validated
+  uint32_t params_digest = 0u;   // params_digest_of(params): step()'s fast check
   NominalConstants nominal;      // from params.nominal
   float beta = 0.0f;             // p1 / p2
   float inv_k_beta = 0.0f;       // 1 / (K beta)
@@ -326,22 +329,29 @@ struct State {
   // torque does. Zero after arm(); step(const Params&, State&, ...) shifts
   // in the torque it returns (zero on a fault, as the loop sends).
   Vec2 u_hist_Nm[kMaxDelayPeriods];
-  // The disturbance estimate (Params::disturbance_gain > 0): d, the
-  // one-period prediction of dq that the last step made for this sample
-  // (valid only when that step ran without a fault: a faulted step's
-  // torque is not the one the prediction assumed), the clamp and
-  // disturbance_gain / period_s. Zero and invalid after arm(); the State&
-  // step() updates them.
-  Vec2 dist_radps2;
+  // The disturbance estimate (Params::disturbance_gain), kept as its
+  // excess -d (so that it is +0 when off, and the prediction keeps every
+  // bit), the one-period prediction of dq that the last step made for this
+  // sample, the clamp, disturbance_gain / period_s, and the gain the next
+  // step applies to the residual: disturbance_gain / period_s after a step
+  // without a fault, 0 after a fault (its zero torque is not the one the
+  // prediction assumed) and after arm(). Zero after arm() (dist_max and
+  // dist_gain_per_s set from the Params); the State& step() updates them.
+  Vec2 dist_excess_radps2;
   Vec2 dq_next_radps;
-  bool dq_next_valid = false;
   float dist_max_radps2 = 0.0f;
+  float dist_gain_next_per_s = 0.0f;
   float dist_gain_per_s = 0.0f;
 };
 
 // True if a and b hold the same bits in every field (so -0 != +0; NaN
 // equals the same NaN). What step() checks against State::params.
 bool same_params(const Params& a, const Params& b);
+// A digest of every field's bits (each field's word rotated by its own
+// amount and XORed in): a change of any one field always changes it. step()
+// compares it with State::params_digest on its fast path (cheaper than
+// same_params() on the M4F); same_params() names the fault.
+uint32_t params_digest_of(const Params& p);
 
 // M0(q), C0(q, dq) dq and G0(q) of the latched nominal model, with two
 // sin_cos calls (theta, phi; cos(theta + phi) by the addition theorem).
