@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <utility>
 #include <limits>
 
@@ -304,12 +305,13 @@ TEST(LawTest, ParamsEditedAfterArmingFaultUntilRearmed) {
 TEST(LawTest, SameParamsSeesEveryField) {
   const Params p;
   EXPECT_TRUE(same_params(p, Params{}));
-  // One change per field; each must be seen (a field left out of
-  // same_params would let step() run with an unvalidated value).
+  // One change per field; each must be seen by same_params and by the
+  // digest step() checks (a field left out of either would let step() run
+  // with an unvalidated value).
   auto changed = [&](auto edit) {
     Params q = p;
     edit(q);
-    return !same_params(p, q) && !same_params(q, p);
+    return !same_params(p, q) && !same_params(q, p) && params_digest_of(p) != params_digest_of(q);
   };
   EXPECT_TRUE(changed([](Params& q) { q.n = 3.5f; }));
   EXPECT_TRUE(changed([](Params& q) { q.T_s = 0.5f; }));
@@ -332,6 +334,7 @@ TEST(LawTest, SameParamsSeesEveryField) {
   EXPECT_TRUE(changed([](Params& q) { q.ntsmc_eps = 1e-3f; }));
   EXPECT_TRUE(changed([](Params& q) { q.delay_periods = 1; }));
   EXPECT_TRUE(changed([](Params& q) { q.period_s = 1e-3f; }));
+  EXPECT_TRUE(changed([](Params& q) { q.disturbance_gain = 0.1f; }));
   // Bits, not values: -0 is not +0 (layer_dt_s = -0 would validate too,
   // but it is not the latched set).
   EXPECT_TRUE(changed([](Params& q) { q.layer_dt_s = -0.0f; }));
@@ -619,6 +622,212 @@ TEST(LawTest, PredictionMatchesTheTruePlantOverOneAndTwoPeriods) {
     }
   }
   EXPECT_EQ(cases, 96);
+}
+
+// The disturbance estimate against the true plant (host_sim/plant, RK4 with
+// 100 sub-steps per period), true masses 1.5 x nominal (0.45 / 0.75 kg, the
+// heavy corner of the study's +-50 %), a smooth torque held one period at
+// a time, one period of prediction at 1 kHz. The loop's State runs the
+// estimator: step(State&) each period; the test overwrites the recorded
+// torque with its own before the next prediction, as the drive would apply.
+//
+// Bounds. Let p_k be the nominal prediction of dq(k+1) (M0 alone) and
+// E_k = dq(k+1) - p_k its error: h times the period's mean of the
+// acceleration M0 misses, scheme remainder included. With gain 1 the
+// estimate at k is d_k = E_{k-1} / h (the residual of the last prediction,
+// which already held d_{k-1}, plus d_{k-1}), so the corrected error is
+//   E_k - h d_k = E_k - E_{k-1}:
+// the change of the model term over one period plus the change of the
+// remainder, exactly up to float rounding (4 ulp of |dq| <= 4 rad/s, the
+// residual being divided by h and multiplied by it again: 4 ulp of dq per
+// stage, three stages). Its size against E_k: the model term moves with
+// the torque (period 2 s here) and with the configuration (|dq| <= 3 rad/s),
+// so |E_k - E_{k-1}| <= h w_max |E|max with w_max = 2 pi / 2 s + 2 x 3 rad/s
+// (the factor 2: C dq is quadratic in dq), i.e. the corrected error is below
+// the uncorrected one by 1 / (h w_max) = 108; the test asks for 50 (float
+// rounding of 1e-6 rad/s against errors of 1e-2 caps it near 1e4).
+//  - with the exact model E_k is the scheme remainder alone, and the
+//    corrected error E_k - E_{k-1} is at most twice the largest remainder
+//    (plus rounding): no worse than uncorrected within that bound.
+// What fails: an estimate with the wrong sign (error doubled), one never
+// updated (error unchanged: factor 1), one added to q only or dq only, a
+// residual taken against the corrected prediction of the wrong period.
+TEST(LawTest, DisturbanceEstimateCutsTheOnePeriodPredictionErrorOfAHeavierPlant) {
+  using plant::TwoLinkPlant;
+  const double h = 1e-3;
+  const double ulp_dq = 4 * 4.8e-7;  // 4 ulp of |dq| <= 4 rad/s
+  for (bool exact : {false, true}) {
+    const TwoLinkParams heavy{0.45f, 0.75f, 1.0f, 0.8f, kGravity_mps2};
+    Params p;
+    p.delay_periods = 1;
+    p.period_s = 1e-3f;
+    p.disturbance_gain = 1.0f;
+    p.nominal = exact ? heavy : kPaperNominalModel;
+    Params p0 = p;
+    p0.disturbance_gain = 0.0f;
+    TwoLinkPlant::Params tp = TwoLinkPlant::Params::from(heavy, false);
+    tp.substeps = 100;
+    TwoLinkPlant::State x0;
+    x0.q_rad = {0.4, -0.3};
+    x0.dq_radps = {0.5, -0.8};
+    TwoLinkPlant tru(tp, x0);
+    const Measurement m0{{0.4f, -0.3f}, {0.5f, -0.8f}};
+    State s = armed(p, m0);
+    State s0 = armed(p0, m0);
+    double e_c = 0, e_u = 0, de_u = 0, dev = 0, max_dq = 0;
+    double prev_u[2] = {0, 0};
+    bool have_prev = false;
+    for (int k = 0; k < 1000; ++k) {
+      const double t = k * h;
+      const auto st = tru.state();
+      const Measurement m{{static_cast<float>(st.q_rad[0]), static_cast<float>(st.q_rad[1])},
+                          {static_cast<float>(st.dq_radps[0]), static_cast<float>(st.dq_radps[1])}};
+      // The true gravity (1.5 x the nominal one), damping and a 0.5 Hz
+      // excitation: a bounded, smooth motion.
+      const DynamicsTerms g0 = nominal_terms(s0, m.q_rad, m.dq_radps);
+      const Vec2 u{1.5f * g0.G[0] - 2.0f * m.dq_radps[0] + static_cast<float>(4.0 * std::sin(3.14159265 * t)),
+                   1.5f * g0.G[1] - 2.0f * m.dq_radps[1] + static_cast<float>(2.0 * std::cos(3.14159265 * t))};
+      s.u_hist_Nm[1] = u;
+      s0.u_hist_Nm[1] = u;
+      const Measurement pc = predict(p, s, m);
+      const Measurement pu = predict(p0, s0, m);
+      // The estimator's update: the reference at the measurement (no fault).
+      const RefSample r{m.q_rad, m.dq_radps, Vec2{}};
+      ASSERT_EQ(step(p, s, static_cast<float>(t), m, r).fault, Fault::kNone) << k;
+      ASSERT_EQ(step(p0, s0, static_cast<float>(t), m, r).fault, Fault::kNone) << k;
+      tru.step(h, plant::Vec2d{u[0], u[1]});
+      const auto sn = tru.state();
+      for (int i = 0; i < 2; ++i) {
+        const double eu = sn.dq_radps[i] - pu.dq_radps[i];
+        const double ec = sn.dq_radps[i] - pc.dq_radps[i];
+        max_dq = std::max(max_dq, std::fabs(sn.dq_radps[i]));
+        if (k >= 1) {
+          e_u = std::max(e_u, std::fabs(eu));
+          e_c = std::max(e_c, std::fabs(ec));
+          if (have_prev) {
+            de_u = std::max(de_u, std::fabs(eu - prev_u[i]));
+            // The identity E_k - h d_k = E_k - E_{k-1}, to rounding.
+            dev = std::max(dev, std::fabs(ec - (eu - prev_u[i])));
+          }
+        }
+        prev_u[i] = eu;
+      }
+      have_prev = true;
+    }
+    ASSERT_LE(max_dq, 3.0);
+    EXPECT_LE(dev, 3 * ulp_dq) << exact;
+    EXPECT_LE(e_c, de_u + 3 * ulp_dq) << exact;
+    if (!exact) {
+      // The factor: |E|max / |E_k - E_{k-1}|max of this motion, >= 25.
+      EXPECT_LE(25 * de_u, e_u);
+      EXPECT_LE(25 * e_c, e_u) << e_c << " " << e_u;
+    } else {
+      EXPECT_LE(e_c, 2 * e_u + 3 * ulp_dq) << e_c << " " << e_u;
+    }
+    std::printf("exact=%d e_u=%.3g e_c=%.3g de_u=%.3g dev=%.3g\n", exact, e_u, e_c, de_u, dev);
+  }
+}
+
+// The estimate's state: arm() resets it, a huge residual is clamped to
+// the bound arm() derives (kDisturbanceTorque_Nm x trace_max / det_min of
+// M0: 50 x 2.24 / 0.096 = 1166.7 rad/s^2 for the paper's nominal model), a
+// NaN in a corrupted State does not come through as NaN, and a faulted step
+// holds the estimate (no residual against a prediction its zero torque
+// broke). What fails: no reset at arm() (an old estimate biases the first
+// prediction), no clamp (1e6 rad/s^2 reaches the prediction), a clamp
+// that drops the sign, a residual taken after a fault.
+TEST(LawTest, DisturbanceEstimateIsResetAtArmingClampedAndHeldOverAFault) {
+  Params p;
+  p.delay_periods = 1;
+  p.period_s = 1e-3f;
+  p.disturbance_gain = 1.0f;
+  State s;
+  s.dist_excess_radps2 = {5.0f, -5.0f};
+  s.dist_gain_next_per_s = 7.0f;
+  ASSERT_EQ(arm(p, s, paper_initial(), PaperReference().sample(0.0f)), Fault::kNone);
+  EXPECT_EQ(s.dist_excess_radps2[0], 0.0f);
+  EXPECT_EQ(s.dist_excess_radps2[1], 0.0f);
+  EXPECT_EQ(s.dist_gain_next_per_s, 0.0f);
+  EXPECT_NEAR(s.dist_max_radps2, 50.0 * 2.24 / 0.096, 1e-3);
+  EXPECT_NEAR(s.dist_gain_per_s, 1000.0f, 1e-3f);  // 1 / 1e-3f
+  const Measurement m = paper_initial();
+  const RefSample r{m.q_rad, m.dq_radps, Vec2{}};
+  ASSERT_EQ(step(p, s, 0.0f, m, r).fault, Fault::kNone);
+  EXPECT_EQ(s.dist_gain_next_per_s, s.dist_gain_per_s);
+  // A residual of +-2 rad/s: 2000 rad/s^2, clamped with its sign.
+  s.dq_next_radps = m.dq_radps + Vec2{2.0f, -2.0f};
+  const Measurement base = predict(p, s, m);
+  State s_off = s;
+  s_off.dist_gain_next_per_s = 0.0f;
+  ASSERT_EQ(step(p, s, 1e-3f, m, r).fault, Fault::kNone);
+  EXPECT_EQ(s.dist_excess_radps2[0], s.dist_max_radps2);
+  EXPECT_EQ(s.dist_excess_radps2[1], -s.dist_max_radps2);
+  // The prediction moved by the clamped estimate d = -excess: h times it.
+  EXPECT_NEAR(base.dq_radps[0] - predict(p, s_off, m).dq_radps[0], -1e-3 * s.dist_max_radps2, 1e-4);
+  EXPECT_NEAR(base.dq_radps[1] - predict(p, s_off, m).dq_radps[1], 1e-3 * s.dist_max_radps2, 1e-4);
+  // NaN in the State: bounded, not NaN.
+  State bad = s;
+  bad.dist_excess_radps2[0] = kNaN;
+  const Measurement xb = predict(p, bad, m);
+  EXPECT_TRUE(std::isfinite(xb.dq_radps[0]));
+  EXPECT_LE(std::fabs(xb.dq_radps[0] - m.dq_radps[0]), 1e-3 * (s.dist_max_radps2 + 200.0));
+  // A fault: the estimate holds, the next residual is not taken.
+  const Vec2 held = s.dist_excess_radps2;
+  Measurement nan_m = m;
+  nan_m.q_rad[0] = kNaN;
+  ASSERT_EQ(step(p, s, 2e-3f, nan_m, r).fault, Fault::kNonFiniteMeasurement);
+  EXPECT_EQ(s.dist_gain_next_per_s, 0.0f);
+  s.dq_next_radps = m.dq_radps + Vec2{0.5f, 0.5f};
+  ASSERT_EQ(step(p, s, 3e-3f, m, r).fault, Fault::kNone);
+  EXPECT_EQ(s.dist_excess_radps2[0], held[0]);
+  EXPECT_EQ(s.dist_excess_radps2[1], held[1]);
+}
+
+// With disturbance_gain = 0 the compensated law is the one without the
+// estimate, bit for bit, whatever the estimator's fields hold: the excess
+// stays +0 (0 x residual + 0), and x - (+0) keeps every x, -0 included.
+// The sweep of the compensated step over both delays and every phase, with
+// the estimator's fields left at their arm() values and with a residual
+// pending, gives the same bits. What fails: an estimate added with + (turns
+// -0 into +0), one read when the gain is 0, a residual that is not scaled
+// by the gain.
+TEST(LawTest, WithoutTheDisturbanceEstimateTheCompensatedCommandIsUnchanged) {
+  const PaperReference ref;
+  int n = 0;
+  for (int32_t d = 1; d <= kMaxDelayPeriods; ++d) {
+    Params p;
+    p.delay_periods = d;
+    p.period_s = 1e-3f;
+    p.v = 19.5f;
+    for (float t : {0.0f, 0.5f, 3.0f, 7.0f}) {
+      for (float e : {0.0f, -0.0f, 0.01f, -0.02f}) {
+        const RefSample r = ref.sample(t);
+        const Measurement m = at(r, {e, -e}, {-0.0f, e});
+        State a = armed(p, m);
+        a.u_hist_Nm[0] = {-0.0f, 3.0f};
+        a.u_hist_Nm[1] = {2.0f, -0.0f};
+        State b = a;
+        b.dq_next_radps = {1e3f, -1e3f};  // a pending residual, gain 0
+        b.dist_gain_next_per_s = b.dist_gain_per_s;
+        const Command ca = step(p, a, t, m, r);
+        const Command cb = step(p, b, t, m, r);
+        const auto bits = [](float x) {
+          uint32_t u;
+          std::memcpy(&u, &x, sizeof u);
+          return u;
+        };
+        for (int i = 0; i < 2; ++i) {
+          EXPECT_EQ(bits(ca.torque_Nm[i]), bits(cb.torque_Nm[i])) << d << " " << t;
+          EXPECT_EQ(bits(ca.s[i]), bits(cb.s[i])) << d << " " << t;
+          EXPECT_EQ(bits(ca.derror_radps[i]), bits(cb.derror_radps[i])) << d << " " << t;
+          EXPECT_EQ(bits(ca.error_rad[i]), bits(cb.error_rad[i])) << d << " " << t;
+        }
+        EXPECT_EQ(ca.fault, cb.fault);
+        ++n;
+      }
+    }
+  }
+  EXPECT_EQ(n, 32);
 }
 
 TEST(LawTest, PredictedStateBeyondTheLimitsIsItsOwnFault) {

@@ -1,6 +1,7 @@
 // Each condition of the paper on the parameters has its own status code.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <set>
@@ -77,6 +78,28 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
       {"ntsmc eps Inf", [](Params& p) { p.ntsmc_eps = std::numeric_limits<float>::infinity(); },
        ParamStatus::kNtsmcEpsInvalid},
       {"ntsmc eps < 0", [](Params& p) { p.ntsmc_eps = -1e-3f; }, ParamStatus::kNtsmcEpsInvalid},
+      // The disturbance estimate: a gain in [0, 1] (a pole 1 - gain inside
+      // the unit circle), only on top of a prediction.
+      {"disturbance gain NaN", [](Params& p) { p.delay_periods = 1; p.period_s = 1e-3f; p.disturbance_gain = kNaN; },
+       ParamStatus::kDisturbanceGainInvalid},
+      {"disturbance gain Inf",
+       [](Params& p) {
+         p.delay_periods = 1;
+         p.period_s = 1e-3f;
+         p.disturbance_gain = std::numeric_limits<float>::infinity();
+       },
+       ParamStatus::kDisturbanceGainInvalid},
+      {"disturbance gain < 0", [](Params& p) { p.delay_periods = 1; p.period_s = 1e-3f; p.disturbance_gain = -0.1f; },
+       ParamStatus::kDisturbanceGainInvalid},
+      {"disturbance gain > 1",
+       [](Params& p) {
+         p.delay_periods = 2;
+         p.period_s = 1e-3f;
+         p.disturbance_gain = std::nextafter(1.0f, 2.0f);
+       },
+       ParamStatus::kDisturbanceGainInvalid},
+      {"disturbance gain without delay", [](Params& p) { p.period_s = 1e-3f; p.disturbance_gain = 0.1f; },
+       ParamStatus::kDisturbanceGainInvalid},
   };
   std::set<ParamStatus> seen;
   for (const Case& c : cases) {
@@ -86,7 +109,7 @@ TEST(ValidateTest, EachInvalidParameterGivesItsOwnStatus) {
     seen.insert(validate(p));
   }
   // Every non-ok code is reachable from some spoiled parameter.
-  EXPECT_EQ(seen.size(), 21u);
+  EXPECT_EQ(seen.size(), 22u);
 }
 
 TEST(ValidateTest, DelayCompensationAndTheNtsmcLayerAcceptTheirWholeRange) {
@@ -97,13 +120,18 @@ TEST(ValidateTest, DelayCompensationAndTheNtsmcLayerAcceptTheirWholeRange) {
       p.period_s = period;
       p.ntsmc_eps = 1e-3f;
       EXPECT_EQ(validate(p), ParamStatus::kOk) << d << " " << period;
+      // The disturbance gain over [0, 1] with a delay; 0 (off) without.
+      for (float g : {0.0f, 1e-3f, 0.1f, 1.0f}) {
+        p.disturbance_gain = d > 0 || g == 0.0f ? g : 0.0f;
+        EXPECT_EQ(validate(p), ParamStatus::kOk) << d << " " << period << " " << g;
+      }
     }
   }
 }
 
 TEST(ValidateTest, ThePaperParametersAreValidAndEveryStatusHasAText) {
   EXPECT_EQ(validate(kPaperParams), ParamStatus::kOk);
-  for (int i = 0; i <= 21; ++i) {
+  for (int i = 0; i <= 22; ++i) {
     const char* t = to_string(static_cast<ParamStatus>(i));
     ASSERT_NE(t, nullptr);
     EXPECT_STRNE(t, "unknown") << i;
