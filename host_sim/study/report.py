@@ -134,16 +134,23 @@ V = d_eval["v"]
 # distribution, with a seed the evaluation does not use: the largest success rate, then the
 # smallest median error after tf (2 digits), then the smallest median chattering. Switching gains (v, k) = the designed V.
 TUNE_SCEN = ROBUST
+# The disturbance estimate's filter gain of ftsmc-dc, fixed (not a tuning
+# axis): 0.1 averages the residual, divided by h, over about ten periods
+# (10 ms at 1 kHz, the wire's velocity resolution and the noise shrink by
+# about sqrt(10)) while following the model error's change with the arm's
+# motion, whose time scale is the reference's (seconds).
+DIST_GAIN = "0.1"
 # The sweeps: the robust distribution at the bus's conditions.
 SWEEP_SCEN = ["--m1", M1, "--m2", M2, "--ud-scale", UD, "--q0-spread", "0.2", "--dq0-spread", "0.3",
               "--noise-q", "0:2e-4", "--noise-dq", "0:2e-3", "--delay", "1:1", "--rates", "1000"]
 cands = {
     "ftsmc": [["--v", str(V), "--ntsmc-layer", "bumpless", "--eps", str(e), "--layer-dt", str(l)]
               for e in (0.003, 0.01, 0.03, 0.1) for l in (0, 0.004, 0.008)],
-    # The paper's law with delay compensation for one period (the bus) and
-    # the NTSMC phase's own layer: eps x NTSMC layer x layer-dt.
-    "ftsmc-dc": [["--v", str(V), "--ntsmc-layer", "bumpless", "--delay-comp", "1", "--eps", str(e),
-                  "--ntsmc-eps", str(ne), "--layer-dt", str(l)]
+    # The paper's law with delay compensation for one period (the bus), its
+    # disturbance estimate (the last period's prediction error, filter gain
+    # DIST_GAIN) and the NTSMC phase's own layer: eps x NTSMC layer x layer-dt.
+    "ftsmc-dc": [["--v", str(V), "--ntsmc-layer", "bumpless", "--delay-comp", "1", "--dist-gain", DIST_GAIN,
+                  "--eps", str(e), "--ntsmc-eps", str(ne), "--layer-dt", str(l)]
                  for e in (0.03, 0.1) for ne in (0, 0.003, 0.01) for l in (0.004, 0.008)],
     "ctc-pd": [["--law", "ctc-pd", "--ctc-wn", str(w), "--ctc-zeta", "1"]
                for w in (2, 4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128)],
@@ -189,7 +196,11 @@ for sname, sargs in scen.items():
 # box and one with the exact model: the one-period prediction error of dq
 # against the torque it compensates, and the part h |(M^-1 - M0^-1) u| of it
 # that the model mismatch explains (ftsmc-study prediction).
-pred_args = (["prediction"] + tuned["ftsmc-dc"] + ["--m1", M1, "--m2", M2, "--delay", "1:1", "--rates", "1000",
+# The prediction measured is the nominal model's alone (without the
+# disturbance estimate): the error the estimate is there to remove.
+pred_tuning = [a for i, a in enumerate(tuned["ftsmc-dc"])
+               if a != "--dist-gain" and (i == 0 or tuned["ftsmc-dc"][i - 1] != "--dist-gain")]
+pred_args = (["prediction"] + pred_tuning + ["--m1", M1, "--m2", M2, "--delay", "1:1", "--rates", "1000",
                                                     "--wire"] + COMMON)
 pred_rows = list(csv.DictReader(io.StringIO(run(pred_args).stdout)))
 for r in pred_rows:
@@ -414,7 +425,7 @@ for sname in ("robust", "bus"):
               (d["peak"] <= best_peak, f"median peak torque {g(d['peak'])} N m (goal: the lowest; the others' lowest {g(best_peak)})")]
     w(f"- **Goal of the compensated law, {sname}:** " + "; ".join(("met: " if ok else "missed: ") + t for ok, t in checks) + ".")
 pv_meds = [pred_median(rows, "median_err") for rows in pred_vert.values()]
-w("- **Why the compensation loses:** the prediction uses the nominal model, 40 % lighter than the")
+w("- **Why the nominal prediction alone loses, and the disturbance estimate:** the prediction uses the nominal model, 40 % lighter than the")
 w("  paper's arm and up to ±50 % off here, so its error is h (M⁻¹ - M0⁻¹) u: proportional to the very")
 w("  torque it compensates, and fed back through the switching term. Measured on the bus (section 3b,")
 w(f"  one run per mass vertex): the one-period prediction error of dq is {g(min(pv_meds))}-{g(max(pv_meds))} rad/s")
@@ -422,7 +433,10 @@ w(f"  (median per vertex) against {g(pred_median(pred_exact, 'median_err'))} rad
 w(f"  resolution), and h |(M⁻¹ - M0⁻¹) u| alone is {min(pred_ratio):.0%}-{max(pred_ratio):.0%} of it in every |u| bin. It")
 w("  restores the no-delay loop only when M0 is the plant (unit test")
 w("  `ClosedLoopTest.DelayCompensationRestoresTheNoDelayLoopWithAnExactModel`; the layer mechanism is in")
-w("  docs/paper-reproduction.md, section 4). The product's defaults therefore stay uncompensated.")
+w("  docs/paper-reproduction.md, section 4). ftsmc-dc therefore adds the acceleration the model missed,")
+w(f"  observed in the last period's one-period prediction error and low-pass filtered (`--dist-gain {DIST_GAIN}`,")
+w("  `law::Params::disturbance_gain`; unit test `ClosedLoopTest.DisturbanceEstimateConvergesWhereTheNominalPredictionFails`).")
+w("  The product's defaults stay uncompensated.")
 w("- **Compensation against none, same tuning effort:** " + "; ".join(
     f"{sname}: converged {S[(sname, 'ftsmc-dc')]['succ']:.1f} % vs {S[(sname, 'ftsmc')]['succ']:.1f} %, median max |e| after tf "
     f"{g(S[(sname, 'ftsmc-dc')]['ea'])} vs {g(S[(sname, 'ftsmc')]['ea'])} rad"
@@ -444,7 +458,7 @@ w("| law | form | tuned parameters |")
 w("|---|---|---|")
 desc = {
     "ftsmc": "TVSMC (31)/(32) to tf = 5 s, then NTSMC; bumpless NTSMC layer",
-    "ftsmc-dc": "the same law on the state predicted one period ahead (nominal model, the torque already commanded); NTSMC layer of its own",
+    "ftsmc-dc": "the same law on the state predicted one period ahead (nominal model, the torque already commanded, the last period's observed prediction error as a disturbance estimate); NTSMC layer of its own",
     "ctc-pd": "u = M0 (qdd_d - 2 ζ ωn dq~ - ωn² q~) + C0 dq + G0",
     "bl-smc": "s = dq~ + λ q~, u = M0 (qdd_d - λ dq~ - k sat(s/φ)) + C0 dq + G0",
     "ntsmc": "(22)/(24) from t = 0, sat(S) = S/(|S| + eps)",
@@ -580,8 +594,9 @@ w("With the exact model the error is what no model knows (u_d: h |M⁻¹ u_d| �
 w("resolution); with the masses off it is the model's (the last column accounts for it), up to ten times")
 w("larger. The compensated law's NTSMC layer then works on a velocity error biased by that much")
 w("(docs/paper-reproduction.md, section 4: the layer's per-sample gain exceeds what a sampled loop")
-w("tolerates). What would lift it: a prediction that does not rest on M0 alone (the last period's")
-w("observed prediction error as a disturbance estimate), not tried in this run.\n")
+w("tolerates). This table is the nominal prediction alone on ftsmc-dc's tuning (`--dist-gain` left out):")
+w("the error ftsmc-dc's disturbance estimate removes, up to the change of the model term over one period")
+w("(unit test `LawTest.DisturbanceEstimateCutsTheOnePeriodPredictionErrorOfAHeavierPlant`).\n")
 w("## 4. Reproduce\n")
 w("```sh\nhost_sim/scripts/run-study            # this file and docs/study/*.png; raw CSVs in out/study/\n```\n")
 w("`ftsmc-study mc` runs on all cores (`--threads`), run i seeded by `derive_seed(seed, i)`: the same seed")

@@ -154,8 +154,13 @@ try:
           "the compensated law's median peak torque on the bus")
     if not bus["ftsmc-dc"]["median_peak_u"] <= min(v["median_peak_u"] for v in bus.values()):
         bad.append("README.md says the compensated law has the lowest median peak torque on the bus; summary.json says otherwise")
-    if not bus["ftsmc-dc"]["median_max_e_after_tf"] > bus["ftsmc"]["median_max_e_after_tf"]:
-        bad.append("README.md says compensation makes the error after tf worse on the bus; summary.json says otherwise")
+    if not (bus["ftsmc-dc"]["median_max_e_after_tf"] <= bus["ftsmc"]["median_max_e_after_tf"]
+            and bus["ftsmc-dc"]["converged_fraction"] >= bus["ftsmc"]["converged_fraction"]):
+        bad.append("README.md says the compensated law is no worse than without compensation on the bus; "
+                   "summary.json says otherwise")
+    if not (rob["ftsmc-dc"]["converged_fraction"] < rob["ftsmc"]["converged_fraction"]):
+        bad.append("README.md says the compensated law is behind the uncompensated one in the robust scenario; "
+                   "summary.json says otherwise")
 except (KeyError, OSError) as e:
     bad.append(f"docs/study/summary.json: {e}")
 
