@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -216,6 +217,65 @@ TEST(ClosedLoopTest, DelayCompensationRestoresTheNoDelayLoopWithAnExactModel) {
       excess_after = std::pow(4.0, beta) * (std::fabs(e_after) + ulp4);
     }
   }
+}
+
+// The bus (1 kHz, one period of delay, the wire's integer units, the
+// paper's u_d, the 50 N m limit) with the true masses off the nominal ones
+// (the heavy corner of +-50 %, a heavy upper and light lower link, a light
+// upper and heavy lower one): the study's compensated tuning (v = 38.5,
+// bumpless layer, eps = 0.1, layer_dt = 8 ms) without compensation, with
+// the nominal prediction alone, and with the disturbance estimate (the
+// study's gain 0.1, and 1).
+//
+// Bounds. The nominal prediction's excess error after tf over the
+// uncompensated loop is driven by its bias h (M^-1 - M0^-1) u; the estimate
+// cuts that bias by a factor of 25 or more (LawTest.DisturbanceEstimate-
+// CutsTheOnePeriodPredictionErrorOfAHeavierPlant: what is left is its change
+// over one period), so to first order it cuts the excess by as much: the
+// test allows a tenth of it (a margin of 2.5 for the layer's nonlinearity)
+// in |e(tf)| and in max |e| after tf. And it converges: max |e| after tf
+// within the study's band, 0.02 rad, in every case, where the nominal
+// prediction alone leaves it in the second.
+// What fails: an estimate with the wrong sign or never updated (the
+// nominal excess stays: 10x the allowance), one that is too slow to matter
+// or clamped to nothing.
+TEST(ClosedLoopTest, DisturbanceEstimateConvergesWhereTheNominalPredictionFails) {
+  const double band = 0.02;
+  int nominal_out_of_band = 0;
+  for (const TwoLinkParams& tm : {TwoLinkParams{0.45f, 0.75f, 1.0f, 0.8f, kGravity_mps2},
+                                  TwoLinkParams{0.45f, 0.40f, 1.0f, 0.8f, kGravity_mps2},
+                                  TwoLinkParams{0.17f, 0.71f, 1.0f, 0.8f, kGravity_mps2}}) {
+    Config c;
+    c.plant = plant::TwoLinkPlant::Params::from(tm);
+    c.law.v = 38.5f;
+    c.law.ntsmc_layer = law::NtsmcLayer::kScaledByOneOverN;
+    c.law.eps = 0.1f;
+    c.law.layer_dt_s = 0.008f;
+    c.delay_samples = 1;
+    c.wire = true;
+    c.torque_limit_Nm = 50.0;
+    const Summary none = run(c, {});
+    c.law.delay_periods = 1;
+    const Summary nominal = run(c, {});
+    ASSERT_EQ(none.first_fault, law::Fault::kNone);
+    ASSERT_EQ(nominal.first_fault, law::Fault::kNone);
+    const double excess_after = nominal.max_abs_e_after_tf - none.max_abs_e_after_tf;
+    const double excess_tf = max_abs2(nominal.e_tf) - max_abs2(none.e_tf);
+    ASSERT_GT(excess_after, 0.0) << tm.m1_kg << " " << tm.m2_kg;
+    ASSERT_GT(excess_tf, 0.0) << tm.m1_kg << " " << tm.m2_kg;
+    if (nominal.max_abs_e_after_tf > band) ++nominal_out_of_band;
+    for (float gain : {0.1f, 1.0f}) {
+      c.law.disturbance_gain = gain;
+      const Summary est = run(c, {});
+      ASSERT_EQ(est.first_fault, law::Fault::kNone) << gain;
+      EXPECT_LE(est.max_abs_e_after_tf, none.max_abs_e_after_tf + excess_after / 10)
+          << tm.m1_kg << " " << tm.m2_kg << " gain " << gain;
+      EXPECT_LE(max_abs2(est.e_tf), max_abs2(none.e_tf) + excess_tf / 10)
+          << tm.m1_kg << " " << tm.m2_kg << " gain " << gain;
+      EXPECT_LE(est.max_abs_e_after_tf, band) << tm.m1_kg << " " << tm.m2_kg << " gain " << gain;
+    }
+  }
+  EXPECT_GE(nominal_out_of_band, 1);
 }
 
 // The loop sets the law's prediction period from its rate (one source).

@@ -724,7 +724,6 @@ TEST(LawTest, DisturbanceEstimateCutsTheOnePeriodPredictionErrorOfAHeavierPlant)
     } else {
       EXPECT_LE(e_c, 2 * e_u + 3 * ulp_dq) << e_c << " " << e_u;
     }
-    std::printf("exact=%d e_u=%.3g e_c=%.3g de_u=%.3g dev=%.3g\n", exact, e_u, e_c, de_u, dev);
   }
 }
 
