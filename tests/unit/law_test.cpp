@@ -638,20 +638,20 @@ TEST(LawTest, PredictionMatchesTheTruePlantOverOneAndTwoPeriods) {
 // which already held d_{k-1}, plus d_{k-1}), so the corrected error is
 //   E_k - h d_k = E_k - E_{k-1}:
 // the change of the model term over one period plus the change of the
-// remainder, exactly up to float rounding (4 ulp of |dq| <= 4 rad/s, the
-// residual being divided by h and multiplied by it again: 4 ulp of dq per
-// stage, three stages). Its size against E_k: the model term moves with
-// the torque (period 2 s here) and with the configuration (|dq| <= 3 rad/s),
-// so |E_k - E_{k-1}| <= h w_max |E|max with w_max = 2 pi / 2 s + 2 x 3 rad/s
-// (the factor 2: C dq is quadratic in dq), i.e. the corrected error is below
-// the uncorrected one by 1 / (h w_max) = 108; the test asks for 50 (float
-// rounding of 1e-6 rad/s against errors of 1e-2 caps it near 1e4).
+// remainder, exactly up to float rounding (the residual is divided by h and
+// multiplied by it again: 4 ulp of |dq| <= 4 rad/s per stage, three
+// stages). The test checks that identity, and so the factor by which the
+// estimate cuts the error is |E|max / |E_k - E_{k-1}|max: the period over
+// which the model term changes by its own size, in periods. Here the torque
+// (gravity of the true arm, damping 2 N m s, a 0.5 Hz excitation) is
+// smooth, but its damping follows the measured velocity, which the model
+// error itself moves: the term changes within a few tens of periods, and
+// the test asks for a factor of 25.
 //  - with the exact model E_k is the scheme remainder alone, and the
 //    corrected error E_k - E_{k-1} is at most twice the largest remainder
 //    (plus rounding): no worse than uncorrected within that bound.
 // What fails: an estimate with the wrong sign (error doubled), one never
-// updated (error unchanged: factor 1), one added to q only or dq only, a
-// residual taken against the corrected prediction of the wrong period.
+// updated (error unchanged: factor 1), one whose gain is not the Params'.
 TEST(LawTest, DisturbanceEstimateCutsTheOnePeriodPredictionErrorOfAHeavierPlant) {
   using plant::TwoLinkPlant;
   const double h = 1e-3;
@@ -787,9 +787,8 @@ TEST(LawTest, DisturbanceEstimateIsResetAtArmingClampedAndHeldOverAFault) {
 // stays +0 (0 x residual + 0), and x - (+0) keeps every x, -0 included.
 // The sweep of the compensated step over both delays and every phase, with
 // the estimator's fields left at their arm() values and with a residual
-// pending, gives the same bits. What fails: an estimate added with + (turns
-// -0 into +0), one read when the gain is 0, a residual that is not scaled
-// by the gain.
+// pending, gives the same bits. What fails: an estimate read when the gain
+// is 0 (a residual that is not scaled by the gain).
 TEST(LawTest, WithoutTheDisturbanceEstimateTheCompensatedCommandIsUnchanged) {
   const PaperReference ref;
   int n = 0;
