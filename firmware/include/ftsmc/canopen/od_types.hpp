@@ -97,18 +97,36 @@ struct Storage {
   Field field{};
   ReadFn read = nullptr;
   WriteFn write = nullptr;
+  bool has_read = false;
+  bool has_write = false;
 
+  // Whether read / write are set is kept in has_read / has_write, set by the
+  // constructor that takes them: the table is checked at compile time, and
+  // GCC's UBSan instrumentation makes a function pointer compared with
+  // nullptr not a constant expression. A null accessor does not compile
+  // (the nullptr_t overloads are deleted).
   constexpr Storage() = default;
-  constexpr Storage(uint8_t State::*p, WriteFn w = nullptr) : kind(Kind::kU8), field(p), write(w) {}
-  constexpr Storage(uint16_t State::*p, WriteFn w = nullptr) : kind(Kind::kU16), field(p), write(w) {}
-  constexpr Storage(uint32_t State::*p, WriteFn w = nullptr) : kind(Kind::kU32), field(p), write(w) {}
-  constexpr Storage(int8_t State::*p, WriteFn w = nullptr) : kind(Kind::kI8), field(p), write(w) {}
-  constexpr Storage(int16_t State::*p, WriteFn w = nullptr) : kind(Kind::kI16), field(p), write(w) {}
-  constexpr Storage(int32_t State::*p, WriteFn w = nullptr) : kind(Kind::kI32), field(p), write(w) {}
-  constexpr Storage(ReadFn r, WriteFn w = nullptr) : read(r), write(w) {}
+  constexpr Storage(uint8_t State::*p) : kind(Kind::kU8), field(p) {}
+  constexpr Storage(uint16_t State::*p) : kind(Kind::kU16), field(p) {}
+  constexpr Storage(uint32_t State::*p) : kind(Kind::kU32), field(p) {}
+  constexpr Storage(int8_t State::*p) : kind(Kind::kI8), field(p) {}
+  constexpr Storage(int16_t State::*p) : kind(Kind::kI16), field(p) {}
+  constexpr Storage(int32_t State::*p) : kind(Kind::kI32), field(p) {}
+  constexpr Storage(uint8_t State::*p, WriteFn w) : kind(Kind::kU8), field(p), write(w), has_write(true) {}
+  constexpr Storage(uint16_t State::*p, WriteFn w) : kind(Kind::kU16), field(p), write(w), has_write(true) {}
+  constexpr Storage(uint32_t State::*p, WriteFn w) : kind(Kind::kU32), field(p), write(w), has_write(true) {}
+  constexpr Storage(int8_t State::*p, WriteFn w) : kind(Kind::kI8), field(p), write(w), has_write(true) {}
+  constexpr Storage(int16_t State::*p, WriteFn w) : kind(Kind::kI16), field(p), write(w), has_write(true) {}
+  constexpr Storage(int32_t State::*p, WriteFn w) : kind(Kind::kI32), field(p), write(w), has_write(true) {}
+  constexpr Storage(ReadFn r) : read(r), has_read(true) {}
+  constexpr Storage(ReadFn r, WriteFn w) : read(r), write(w), has_read(true), has_write(true) {}
+  template <class P>
+  Storage(P, std::nullptr_t) = delete;
+  Storage(std::nullptr_t) = delete;
+  Storage(std::nullptr_t, WriteFn) = delete;
 
-  constexpr bool has_value() const { return read != nullptr || kind != Kind::kNone; }
-  constexpr bool stores() const { return write != nullptr || kind != Kind::kNone; }
+  constexpr bool has_value() const { return has_read || kind != Kind::kNone; }
+  constexpr bool stores() const { return has_write || kind != Kind::kNone; }
 
   // The member's value as raw bits (two's complement for the signed kinds).
   constexpr uint32_t load(const State& s) const {
