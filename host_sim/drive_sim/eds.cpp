@@ -1,6 +1,7 @@
 #include "eds.hpp"
 
 #include <cstdio>
+#include <cstring>
 #include <vector>
 
 #include "ftsmc/task/controller_od.hpp"
@@ -24,6 +25,13 @@ std::string default_text(const EdsEntry& e) {
     case od::DataType::kInteger16: return std::to_string(static_cast<int16_t>(v & 0xFFFFu));
     case od::DataType::kInteger32: return std::to_string(static_cast<int32_t>(v));
     case od::DataType::kUnsigned32: return hex(v, 8);
+    case od::DataType::kReal32: {
+      float f = 0.0f;
+      std::memcpy(&f, &v, sizeof f);
+      char b[32];
+      std::snprintf(b, sizeof b, "%.9g", static_cast<double>(f));
+      return b;
+    }
     default: return std::to_string(v);
   }
 }
@@ -199,6 +207,8 @@ const char* type_name(od::DataType t) {
     case od::DataType::kUnsigned8: return "UNSIGNED8";
     case od::DataType::kUnsigned16: return "UNSIGNED16";
     case od::DataType::kUnsigned32: return "UNSIGNED32";
+    case od::DataType::kBoolean: return "BOOLEAN";
+    case od::DataType::kReal32: return "REAL32";
   }
   return "?";
 }

@@ -12,19 +12,23 @@ namespace ftsmc::canopen::od {
 
 // CiA 301 data type indices (table 44) used here.
 enum class DataType : uint16_t {
+  kBoolean = 0x0001,
   kInteger8 = 0x0002,
   kInteger16 = 0x0003,
   kInteger32 = 0x0004,
   kUnsigned8 = 0x0005,
   kUnsigned16 = 0x0006,
   kUnsigned32 = 0x0007,
+  // IEEE 754 single: the table carries its raw bits (no floating point
+  // here); the entry's write accessor checks the value.
+  kReal32 = 0x0008,
 };
 
 constexpr uint8_t size_of(DataType t) {
   switch (t) {
-    case DataType::kInteger8: case DataType::kUnsigned8: return 1;
+    case DataType::kBoolean: case DataType::kInteger8: case DataType::kUnsigned8: return 1;
     case DataType::kInteger16: case DataType::kUnsigned16: return 2;
-    case DataType::kInteger32: case DataType::kUnsigned32: return 4;
+    case DataType::kInteger32: case DataType::kUnsigned32: case DataType::kReal32: return 4;
   }
   return 0;
 }
