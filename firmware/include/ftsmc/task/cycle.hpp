@@ -86,26 +86,40 @@ class Cycle {
   // above law::step, within the MCU's 512 B stack budget for a poll().
   template <class Ref>
   __attribute__((always_inline)) void step(const CycleInput& in, const Ref& ref, CycleOutput& out) {
+    if (!check(in, out)) return;
+    const bool arm = !started_;
+    started_ = true;
+    step_law(in.m, law_, arm, in.t_s, ref, out);
+  }
+
+  // The two halves of step() for a caller that decides between them when
+  // and with what the law is armed (service mode: the motion supervisor).
+  // check(): statuswords and plausibility; false with the fault in `out`.
+  __attribute__((always_inline)) bool check(const CycleInput& in, CycleOutput& out) {
     for (int i = 0; i < kDrives; ++i) {
       if (!canopen::statusword_operation_enabled(in.statusword[i])) {
         report(out, TaskFault::kDriveLeftOperationEnabled, i, in.statusword[i]);
-        return;
+        return false;
       }
     }
     const FeedbackCheck fc = check_feedback(in.m, last_q_, armed(), in.k - last_k_, lim_.feedback);
     if (fc.verdict != FeedbackVerdict::kOk) {
       report(out, TaskFault::kImplausibleFeedback, fc.drive, static_cast<uint32_t>(fc.verdict));
-      return;
+      return false;
     }
     last_q_ = in.m.q_rad;
     last_k_ = in.k;
-    out.ref = ref.sample(in.t_s);
+    return true;
+  }
+  // step_law(): law::arm with `p` on the reference's sample at t_s when
+  // `arm` (t_s is then the arming time), law::step at t_s, the guard.
+  template <class Ref>
+  __attribute__((always_inline)) void step_law(const law::Measurement& m, const law::Params& p, bool arm,
+                                               float t_s, const Ref& ref, CycleOutput& out) {
+    out.ref = ref.sample(t_s);
     law::Fault arm_fault = law::Fault::kNone;
-    if (!started_) {
-      started_ = true;
-      arm_fault = law::arm(law_, law_state_, in.m, out.ref);
-    }
-    out.cmd = law::step(law_, law_state_, in.t_s, in.m, out.ref);
+    if (arm) arm_fault = law::arm(p, law_state_, m, out.ref);
+    out.cmd = law::step(p, law_state_, t_s, m, out.ref);
     if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
       const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
       report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
