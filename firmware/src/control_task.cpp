@@ -49,6 +49,9 @@ const char* to_string(ConfigStatus s) {
     case ConfigStatus::kTooManyCycles: return "too_many_cycles";
     case ConfigStatus::kTelemetryDividerTooSmall: return "telemetry_divider_too_small";
     case ConfigStatus::kPacingNotBuiltIn: return "pacing_not_built_in";
+    case ConfigStatus::kServiceNotBuiltIn: return "service_not_built_in";
+    case ConfigStatus::kServiceWithCycleCount: return "service_with_cycle_count";
+    case ConfigStatus::kInvalidMotionParams: return "invalid_motion_params";
   }
   return "unknown";
 }

@@ -33,6 +33,9 @@ const char* kUsage =
     "  --rate-hz R             control rate (integer Hz, 1..10000) [1000]\n"
     "  --duration S            run time; cycles = round(S * R) + 1 like ftsmc-sim [10]\n"
     "  --lockstep              SYNC k+1 right after cycle k's RPDOs (deterministic)\n"
+    "  --service               service mode: hold the measured pose after the CiA 402 walk and take\n"
+    "                          motion commands and configuration over SDO (node 127, docs/motion.md);\n"
+    "                          runs until SIGINT or a fault (--duration is ignored)\n"
     "  --torque-limit NM       output clamp before the wire [300]\n"
     "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [3000]\n"
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [1000]\n"
@@ -216,6 +219,10 @@ int main(int argc, char** argv) {
       cfg.lockstep = true;
       continue;
     }
+    if (flag == "--service") {
+      cfg.service = true;
+      continue;
+    }
     if (flag == "--mlockall") {
       want_mlockall = true;
       continue;
@@ -292,12 +299,12 @@ int main(int argc, char** argv) {
   if (cfg.law.delay_periods > 0) cfg.law.period_s = 1.0f / static_cast<float>(cfg.rate_hz);
   const law::ParamStatus ps = law::validate(cfg.law);
   if (ps != law::ParamStatus::kOk) return fail(std::string(cli::flag_for(ps)) + ": " + law::to_string(ps));
-  cfg.cycles = static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;
+  cfg.cycles = cfg.service ? 0u : static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;
   const ConfigStatus cs = validate(cfg);
   if (cs != ConfigStatus::kOk) return fail(std::string("configuration: ") + to_string(cs));
 
   hal::SocketCanPort port;
-  const task::RxIds rx = task::rx_ids(cfg.node_id);  // the ids ControlTask receives
+  const task::RxIds rx = task::rx_ids(cfg.node_id, cfg.own_node_id);  // the ids ControlTask receives (its SDO server's too)
   for (size_t k = 0; k < rx.count; ++k) port.add_filter(rx.id[k]);
   if (port.open(iface.c_str()) != hal::OpenStatus::kOk) {
     std::fprintf(stderr, "ftsmc-controller: %s\n", port.message());
@@ -339,7 +346,8 @@ int main(int argc, char** argv) {
     spin_us = 0;
   }
   const PaperReference ref;
-  ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger> task(port, clock, cfg, ref, obs);
+  ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger, Reference, task::Pacing, /*kService=*/true> task(
+      port, clock, cfg, ref, obs);
   obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],
           cfg.node_id[1], cfg.rate_hz, cfg.cycles, cfg.lockstep ? "lockstep" : "real time");
   // The per-cycle frame set's worst case (bit stuffing), for this rate on a

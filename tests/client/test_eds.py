@@ -31,7 +31,7 @@ class CommittedEds(unittest.TestCase):
         eds = E.Eds.load(CONTROLLER_EDS)
         self.assertEqual(len(eds.objects), variable_sections(CONTROLLER_EDS))
         o = eds.find("joint-position-actual-value.joint-1-position-counts")
-        self.assertEqual((o.index, o.sub, o.data_type, o.access, o.pdo_mapping), (0x2001, 1, E.INTEGER32, "ro", True))
+        self.assertEqual((o.index, o.sub, o.data_type, o.access, o.pdo_mapping), (0x2010, 1, E.INTEGER32, "ro", True))
         o = eds.find("identity-object.vendor-id")
         self.assertEqual((o.index, o.sub, o.data_type, o.access), (0x1018, 1, E.UNSIGNED32, "const"))
         o = eds.find("producer-heartbeat-time")

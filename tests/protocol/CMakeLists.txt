@@ -8,7 +8,8 @@ add_executable(ftsmc_protocol_tests
   shipped_timeouts_test.cpp
   task_units_test.cpp
   cycle_test.cpp
-  od_test.cpp)
+  od_test.cpp
+  service_test.cpp)
 target_link_libraries(ftsmc_protocol_tests PRIVATE ftsmc::firmware ftsmc::drive_core ftsmc::simcore GTest::gtest_main)
 target_compile_options(ftsmc_protocol_tests PRIVATE -Wall -Wextra -Werror)
 target_compile_definitions(ftsmc_protocol_tests PRIVATE
@@ -17,7 +18,8 @@ target_compile_definitions(ftsmc_protocol_tests PRIVATE
   FTSMC_CONTROLLER_EDS="${PROJECT_SOURCE_DIR}/host_sim/controller/ftsmc-controller.eds"
   FTSMC_TEST_OUT_DIR="${CMAKE_CURRENT_BINARY_DIR}"
   FTSMC_DOCS_HIL="${PROJECT_SOURCE_DIR}/docs/hil.md"
-  FTSMC_DOCS_OD="${PROJECT_SOURCE_DIR}/docs/object-dictionary.md")
+  FTSMC_DOCS_OD="${PROJECT_SOURCE_DIR}/docs/object-dictionary.md"
+  FTSMC_DOCS_MOTION="${PROJECT_SOURCE_DIR}/docs/motion.md")
 gtest_discover_tests(ftsmc_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # host_sim/scripts/telemetry-plot on a candump log of the in-process rig

@@ -54,13 +54,17 @@ namespace ftsmc {
 // stack is bounded by analysis; the MCU image does this).
 // Pacing: task::Pacing (periodic or lockstep, from ControlConfig::lockstep)
 // or task::PeriodicPacing (periodic only; lockstep refused at start).
+// kService: service mode (ControlConfig::service) and the SDO server of
+// the own node built in (task/running.hpp); without it, a configuration
+// asking for service is refused at start and the own node's SDO requests
+// are not received.
 template <class Port, class Clock, class Observer = NullObserver, class Ref = Reference,
-          class Pacing = task::Pacing>
-class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing> {
+          class Pacing = task::Pacing, bool kService = false>
+class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
   static_assert(hal::is_can_port_v<Port>, "Port must satisfy the CanPort contract (hal/can.hpp)");
   static_assert(hal::is_clock_v<Clock>, "Clock must provide uint64_t now_us() const");
   static_assert(std::is_base_of_v<Reference, Ref>, "Ref must implement ftsmc::Reference");
-  using Base = task::Boot<Port, Clock, Observer, Ref, Pacing>;
+  using Base = task::Boot<Port, Clock, Observer, Ref, Pacing, kService>;
   using Accept = task::CyclicExchange::Accept;
   using Base::cfg_;
   using Base::clock_;
@@ -74,12 +78,14 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing> {
 
   // Validates the configuration and starts the boot sequence.
   void start() {
-    const ConfigStatus cs = Pacing::can_run(this->pacing_mode()) ? validate(cfg_) : ConfigStatus::kPacingNotBuiltIn;
+    ConfigStatus cs = Pacing::can_run(this->pacing_mode()) ? validate(cfg_) : ConfigStatus::kPacingNotBuiltIn;
+    if (!kService && cfg_.service) cs = ConfigStatus::kServiceNotBuiltIn;
     if (cs != ConfigStatus::kOk) {
       latch(TaskFault::kInvalidConfig, 0, static_cast<uint32_t>(cs));
       return;
     }
     this->set_limits();
+    if constexpr (kService) this->svc_.params = motion_params(cfg_);
     const uint64_t now = clock_.now_us();
     this->next_heartbeat_us_ = now;
     if constexpr (hal::has_rx_lost_v<Port>) rx_lost_at_start_ = port_.rx_lost();
@@ -117,6 +123,9 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing> {
     }
     this->flush();
     service(clock_.now_us());
+    if constexpr (kService) {
+      if (done()) this->end_service();
+    }
     this->flush();
   }
 
@@ -153,6 +162,12 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing> {
       return;
     }
     if (done()) return;
+    if constexpr (kService) {
+      if (f.id == canopen::cob_id(canopen::kCobSdoRx, cfg_.own_node_id)) {
+        this->on_sdo_request(f);
+        return;
+      }
+    }
     // The cases below are task::kRxFunctionCodes (task/rx_ids.hpp), the list
     // every receive filter is built from.
     const uint32_t fc = canopen::function_code(f.id);

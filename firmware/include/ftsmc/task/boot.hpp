@@ -19,9 +19,9 @@
 
 namespace ftsmc::task {
 
-template <class Port, class Clock, class Observer, class Ref, class PacingT>
-class Boot : public Running<Port, Clock, Observer, Ref, PacingT> {
-  using Base = Running<Port, Clock, Observer, Ref, PacingT>;
+template <class Port, class Clock, class Observer, class Ref, class PacingT, bool kService = false>
+class Boot : public Running<Port, Clock, Observer, Ref, PacingT, kService> {
+  using Base = Running<Port, Clock, Observer, Ref, PacingT, kService>;
 
  protected:
   using Base::cfg_;

@@ -8,21 +8,35 @@
 // (task/pacing.hpp); a cycle without both drives' frames by the next SYNC
 // holds the previous torque, and feedback_miss_limit such cycles in a row
 // for one drive latch feedback_missing.
+//
+// Service mode (ControlConfig::service, built in with kService): each
+// cycle runs the motion supervisor between the cycle's checks and the law
+// (service_cycle()); the supervisor decides when the law is armed, with
+// which Params and on which reference, and the run ends on a stop command,
+// stop() or a fault. The SDO server of the task's own node
+// (on_sdo_request()) serves the controller's object dictionary.
 #pragma once
 
 #include <cstdint>
+#include <type_traits>
 
 #include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/reference.hpp"
 #include "ftsmc/task/cycle.hpp"
 #include "ftsmc/task/cyclic_exchange.hpp"
 #include "ftsmc/task/pacing.hpp"
+#include "ftsmc/task/controller_od.hpp"
+#include "ftsmc/task/motion_aborts.hpp"
+#include "ftsmc/task/service.hpp"
 #include "ftsmc/task/task_core.hpp"
 #include "ftsmc/wire_units.hpp"
 
 namespace ftsmc::task {
 
-template <class Port, class Clock, class Observer, class Ref, class PacingT>
+// What a task built without service mode keeps of it: nothing.
+struct NoService {};
+
+template <class Port, class Clock, class Observer, class Ref, class PacingT, bool kService = false>
 class Running : public TaskCore<Port, Clock, Observer> {
   using Core = TaskCore<Port, Clock, Observer>;
 
@@ -61,6 +75,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
     control_.reset();
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
+    if constexpr (kService) svc_.stepping = cfg_.service;
     pacing_.start(pacing_mode(), now, 1000000u / cfg_.rate_hz);
     if (pacing_.syncs_on_completion()) send_sync(now);
   }
@@ -162,9 +177,22 @@ class Running : public TaskCore<Port, Clock, Observer> {
       r.m.dq_radps[i] = canopen::velocity_radps(cyc_.feedback(i).velocity_raw, cfg_.wire);
       r.statusword[i] = cyc_.statusword(i);
     }
-    control_.step(r, ref_, r);
+    bool stop = false;
+    if constexpr (kService) {
+      if (cfg_.service) {
+        stop = service_cycle(r);
+      } else {
+        control_.step(r, ref_, r);
+      }
+    } else {
+      control_.step(r, ref_, r);
+    }
     if (r.fault != TaskFault::kNone) {
       latch(r.fault, r.drive < 0 ? uint8_t{0} : cfg_.node_id[r.drive], r.detail);
+      return;
+    }
+    if (stop) {
+      this->finish(now);
       return;
     }
     for (int i = 0; i < kDrives; ++i) {
@@ -206,6 +234,9 @@ class Running : public TaskCore<Port, Clock, Observer> {
       t.phase = r.cmd.phase;
       t.s = r.cmd.s;
       t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
+      if constexpr (kService) {
+        if (cfg_.service) t.time_to_tf_s = svc_.out.time_to_tf_s;  // the active move's tf, 0 unless moving
+      }
       t.bus = port_.bus_state();
       (void)tx_.push(encode_telemetry_cycle(cfg_.own_node_id, t));
     } else if (phase == d / 2) {
@@ -249,7 +280,99 @@ class Running : public TaskCore<Port, Clock, Observer> {
     return !this->done();
   }
 
+  // ---- service mode
+  // The cycle's checks, the supervisor, the law on the supervisor's
+  // reference at its law time. True: the supervisor stopped (quick stop,
+  // the run ends).
+  bool service_cycle(CycleRecord& r) {
+    if (!control_.check(r, r)) return false;
+    Service& s = svc_;
+    motion::Input in;
+    in.k = r.k;
+    in.m = r.m;
+    const bool applied = s.has_command;
+    in.has_command = applied;
+    in.command = s.command;
+    s.has_command = false;
+    s.out = motion::step(s.params, s.state, in);
+    const motion::Output& o = s.out;
+    if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
+    answer_command(applied, o);
+    r.t_s = o.law_t_s;
+    if (o.quick_stop) return true;
+    control_.step_law(r.m, *o.law_params, o.arm, o.law_t_s, s.state.reference, r);
+    return false;
+  }
+
+  // The waiting answer to 0x2000:1 once the cycle decided (service.hpp).
+  void answer_command(bool applied, const motion::Output& o) {
+    Service& s = svc_;
+    const uint32_t refused = o.refusal == motion::CommandRefusal::kNone
+                                 ? 0u
+                                 : command_abort(o.refusal, o.move_refusal, o.move_detail);
+    if (applied && s.answer_queued) {
+      s.answer_queued = false;
+      if (refused == 0 && o.check_pending) {
+        s.answer_checking = true;
+        return;
+      }
+      sdo_answer(kMotionCommandIndex, 1, refused);
+    } else if (s.answer_checking && (refused != 0 || !o.check_pending)) {
+      s.answer_checking = false;
+      sdo_answer(kMotionCommandIndex, 1, refused);
+    }
+  }
+
+  static constexpr uint16_t kMotionCommandIndex = 0x2000;
+
+  // Best effort, like telemetry: a lost answer is the client's timeout.
+  void sdo_answer(uint16_t index, uint8_t sub, uint32_t abort) {
+    const uint8_t own = cfg_.own_node_id;
+    (void)tx_.push(abort == 0 ? canopen::encode_sdo_download_response(own, index, sub)
+                              : canopen::encode_sdo_abort(own, canopen::kCobSdoTx, index, sub, abort));
+  }
+
+  // An SDO request to the task's own node: expedited upload and download
+  // over the controller's table (task/controller_od.hpp). A frame that is
+  // no valid request (length, command specifier, segmented or block
+  // transfer) is answered 0x05040001 with whatever index and sub-index it
+  // carries; an RTR or error frame is not answered.
+  __attribute__((noinline)) void on_sdo_request(const hal::CanFrame& f) {
+    const uint8_t own = cfg_.own_node_id;
+    canopen::SdoMessage m;
+    const canopen::DecodeStatus ds = canopen::decode_sdo_request(f, own, m);
+    if (ds == canopen::DecodeStatus::kBadFlags) return;
+    svc_.answer_queued = false;  // a new request supersedes a waiting answer
+    svc_.answer_checking = false;
+    if (ds != canopen::DecodeStatus::kOk) {
+      const uint16_t index = f.dlc >= 3 ? canopen::get_u16(&f.data[1]) : uint16_t{0};
+      const uint8_t sub = f.dlc >= 4 ? f.data[3] : uint8_t{0};
+      sdo_answer(index, sub, canopen::kSdoAbortCommand);
+      return;
+    }
+    if (m.kind == canopen::SdoKind::kAbort) return;
+    ServiceObjects ctx{&svc_};
+    if (m.kind == canopen::SdoKind::kDownload) {
+      const uint32_t code = canopen::od::download(od::kDictionary, ctx, cfg_, m.index, m.subindex, m.value, m.size);
+      if (code != kSdoAnswerDeferred) sdo_answer(m.index, m.subindex, code);
+      return;
+    }
+    const canopen::od::UploadResult u = canopen::od::upload(od::kDictionary, ctx, cfg_, own, m.index, m.subindex);
+    (void)tx_.push(u.abort != 0 ? canopen::encode_sdo_abort(own, canopen::kCobSdoTx, m.index, m.subindex, u.abort)
+                                : canopen::encode_sdo_upload_response(own, m.index, m.subindex, u.value, u.size));
+  }
+
+  // The run ended: the supervisor stops, a waiting answer is refused.
+  void end_service() {
+    if (svc_.answer_queued || svc_.answer_checking) sdo_answer(kMotionCommandIndex, 1, canopen::kSdoAbortState);
+    svc_.answer_queued = false;
+    svc_.answer_checking = false;
+    svc_.has_command = false;
+    svc_.stepping = false;
+  }
+
   const Ref& ref_;
+  std::conditional_t<kService, Service, NoService> svc_;
   PacingT pacing_;
   CyclicExchange cyc_;
   uint32_t tel_phase_ = 0;  // cycles since the last telemetry TPDO1, mod divider

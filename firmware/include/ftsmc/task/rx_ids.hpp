@@ -4,8 +4,10 @@
 // every cycle). ControlTask::on_frame dispatches exactly these function
 // codes; every receive filter is built from this list (the SocketCAN
 // filters of ftsmc-controller, the FDCAN acceptance list of a board), so a
-// filter cannot drop a frame the task needs. SYNC, RPDO1, SDO requests and
-// NMT are sent only.
+// filter cannot drop a frame the task needs. A task with service mode
+// (control_task.hpp, kService) also receives the SDO requests to its own
+// node (0x600 + own node id): rx_ids(node_id, own_node_id). SYNC, RPDO1,
+// SDO requests to the drives and NMT are sent only.
 #pragma once
 
 #include <cstddef>
@@ -21,7 +23,7 @@ constexpr uint32_t kRxFunctionCodes[] = {canopen::kCobTpdo1, canopen::kCobSdoTx,
 constexpr size_t kRxFunctionCodeCount = sizeof kRxFunctionCodes / sizeof kRxFunctionCodes[0];
 
 struct RxIds {
-  uint32_t id[kDrives * kRxFunctionCodeCount] = {};
+  uint32_t id[kDrives * kRxFunctionCodeCount + 1] = {};
   size_t count = 0;
 };
 
@@ -34,6 +36,15 @@ constexpr RxIds rx_ids(const uint8_t (&node_id)[N]) {
     if (!canopen::node_id_valid(node_id[i])) return RxIds{};
     for (uint32_t fc : kRxFunctionCodes) l.id[l.count++] = canopen::cob_id(fc, node_id[i]);
   }
+  return l;
+}
+
+// The same and the SDO requests to own_node_id (service mode's SDO server).
+template <size_t N>
+constexpr RxIds rx_ids(const uint8_t (&node_id)[N], uint8_t own_node_id) {
+  RxIds l = rx_ids(node_id);
+  if (l.count == 0 || !canopen::node_id_valid(own_node_id)) return RxIds{};
+  l.id[l.count++] = canopen::cob_id(canopen::kCobSdoRx, own_node_id);
   return l;
 }
 

@@ -8,6 +8,7 @@
 
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/law.hpp"
+#include "ftsmc/motion/supervisor.hpp"
 #include "ftsmc/reference.hpp"
 #include "ftsmc/wire_units.hpp"
 
@@ -62,6 +63,9 @@ enum class ConfigStatus : uint8_t {
   kTooManyCycles = 6,        // cycles <= 2^24: float(k) stays exact
   kTelemetryDividerTooSmall = 7,  // telemetry_divider 0 (off) or >= kTelemetryMinDivider
   kPacingNotBuiltIn = 8,     // lockstep asked of a task built with periodic pacing only (task/pacing.hpp)
+  kServiceNotBuiltIn = 9,    // service asked of a task built without it (control_task.hpp)
+  kServiceWithCycleCount = 10,  // service runs until stopped: cycles must be 0
+  kInvalidMotionParams = 11,    // service: motion::validate(motion_params(c)) fails
 };
 
 // Telemetry (task/telemetry.hpp): 2 frames of 135 bit per divider cycles. At
@@ -119,7 +123,27 @@ struct ControlConfig {
   // Telemetry TPDOs of own_node_id every this many cycles (task/telemetry.hpp);
   // 0 = off. Default 20: 50 Hz at 1 kHz, 13.5 bit per cycle.
   uint32_t telemetry_divider = 20;
+  // Service mode: after the CiA 402 walk the motion supervisor
+  // (motion/supervisor.hpp) holds the measured pose and takes commands over
+  // SDO (task/service.hpp); the run ends on stop() or a fault only. Off:
+  // the law runs `law` on its reference from cycle 0 for `cycles` cycles.
+  bool service = false;
+  // Service mode: what a move may ask for (0x2101).
+  motion::Limits motion_limits = motion::kDefaultLimits;
+  // Service mode: samples of a move's torque check per cycle
+  // (motion::Params::check_samples_per_cycle).
+  int32_t motion_check_samples_per_cycle = 8;
 };
+
+// The supervisor's Params of a configuration: its law, its limits, its period.
+inline motion::Params motion_params(const ControlConfig& c) {
+  motion::Params p;
+  p.law = c.law;
+  p.limits = c.motion_limits;
+  p.period_s = c.rate_hz == 0 ? 0.0f : 1.0f / static_cast<float>(c.rate_hz);
+  p.check_samples_per_cycle = c.motion_check_samples_per_cycle;
+  return p;
+}
 
 inline ConfigStatus validate(const ControlConfig& c) {
   if (law::validate(c.law) != law::ParamStatus::kOk) return ConfigStatus::kInvalidLawParams;
@@ -143,6 +167,10 @@ inline ConfigStatus validate(const ControlConfig& c) {
   if (c.cycles > (1u << 24)) return ConfigStatus::kTooManyCycles;
   if (c.telemetry_divider != 0 && c.telemetry_divider < kTelemetryMinDivider) {
     return ConfigStatus::kTelemetryDividerTooSmall;
+  }
+  if (c.service) {
+    if (c.cycles != 0) return ConfigStatus::kServiceWithCycleCount;
+    if (motion::validate(motion_params(c)) != motion::ParamsStatus::kOk) return ConfigStatus::kInvalidMotionParams;
   }
   return ConfigStatus::kOk;
 }

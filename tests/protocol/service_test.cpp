@@ -1,0 +1,529 @@
+// Service mode of the control task (ControlConfig::service, kService built
+// in) against the simulated drives over the in-memory bus with a manual
+// clock, lockstep: the hold on the measured pose at enable, moves commanded
+// over SDO to node 127, the abort codes of every refusal, configuration
+// writes, malformed requests, and the abort table against docs/motion.md.
+// Each test names the wrong behaviour it catches.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <memory>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "drive_core.hpp"
+#include "ftsmc/control_task.hpp"
+#include "ftsmc/task/motion_aborts.hpp"
+#include "ftsmc/task/rx_ids.hpp"
+#include "task_rig.hpp"
+
+using namespace ftsmc;
+using namespace ftsmc::canopen;
+
+namespace {
+
+using Bus = task_rig::RigBus;
+
+struct Recorder {
+  std::vector<CycleRecord> cycles;
+  std::vector<FaultReport> faults;
+  void on_cycle(const CycleRecord& r) { cycles.push_back(r); }
+  void on_state(TaskState) {}
+  void on_fault(const FaultReport& f) { faults.push_back(f); }
+  void on_note(const char*, uint8_t, uint32_t) {}
+};
+
+using Task = ControlTask<Bus::Port, hal::ManualClock, Recorder, Reference, task::Pacing, true>;
+
+constexpr uint8_t kOwn = 127;
+
+uint32_t bits(float f) {
+  uint32_t b = 0;
+  std::memcpy(&b, &f, sizeof b);
+  return b;
+}
+float real(uint32_t b) {
+  float f = 0.0f;
+  std::memcpy(&f, &b, sizeof f);
+  return f;
+}
+
+ControlConfig service_config() {
+  ControlConfig c;
+  c.lockstep = true;
+  c.cycles = 0;
+  c.service = true;
+  c.law = law::kBusTuning;
+  return c;
+}
+
+struct SdoReply {
+  bool answered = false;
+  bool abort = false;
+  uint32_t value = 0;  // upload data or abort code
+  uint8_t size = 0;
+};
+
+struct Rig {
+  explicit Rig(ControlConfig c = service_config(), bool start_at_rest = true) : cfg(c) {
+    drive::DriveConfig d;
+    if (start_at_rest) d.x0.dq_radps = {0.0, 0.0};
+    d.lockstep = c.lockstep;
+    d.rate_hz = c.rate_hz;
+    task = std::make_unique<Task>(bus.port(0), clock, cfg, ref, obs);
+    drive_port = std::make_unique<task_rig::DropPort>(bus.port(1));
+    drives = std::make_unique<drive::DriveSim>(*drive_port, d);
+    drives->power_on(clock.now_us());
+    task->start();
+  }
+  void step() {
+    task->poll();
+    hal::CanFrame f;
+    while (bus.port(2).receive(f) == hal::CanStatus::kOk) tapped.push_back(f);
+    drives->poll(clock.now_us());
+    clock.advance_us(10);
+  }
+  bool run_until(const std::function<bool()>& pred, uint64_t max_us) {
+    return task_rig::run_until(clock, [this] { step(); }, pred, max_us);
+  }
+  // Runs until n more cycles completed.
+  void run_cycles(size_t n) {
+    const size_t want = obs.cycles.size() + n;
+    ASSERT_TRUE(run_until([&] { return obs.cycles.size() >= want || task->done(); }, 60'000'000));
+    ASSERT_FALSE(task->done());
+  }
+  bool running() {
+    return run_until([&] { return task->state() == TaskState::kRunning && obs.cycles.size() >= 2; }, 5'000'000);
+  }
+  // One request to node 127 and its answer (the first 0x5FF frame after it).
+  SdoReply request(const hal::CanFrame& f, uint64_t max_us = 2'000'000) {
+    const size_t from = tapped.size();
+    bus.port(2).send(f);
+    SdoReply r;
+    run_until(
+        [&] {
+          for (size_t k = from; k < tapped.size(); ++k) {
+            if (tapped[k].id != cob_id(kCobSdoTx, kOwn)) continue;
+            SdoMessage m;
+            EXPECT_EQ(decode_sdo_response(tapped[k], kOwn, m), DecodeStatus::kOk);
+            r.answered = true;
+            r.abort = m.kind == SdoKind::kAbort;
+            r.value = m.value;
+            r.size = m.size;
+            return true;
+          }
+          return false;
+        },
+        max_us);
+    return r;
+  }
+  // 0 or the abort code; ~0u when unanswered.
+  uint32_t write(uint16_t index, uint8_t sub, uint32_t value, uint8_t size) {
+    const SdoReply r = request(encode_sdo_download(kOwn, index, sub, value, size));
+    if (!r.answered) return ~0u;
+    return r.abort ? r.value : 0u;
+  }
+  uint32_t write_real(uint16_t index, uint8_t sub, float v) { return write(index, sub, bits(v), 4); }
+  uint32_t read(uint16_t index, uint8_t sub) {
+    const SdoReply r = request(encode_sdo_upload_request(kOwn, index, sub));
+    EXPECT_TRUE(r.answered && !r.abort) << std::hex << index << ":" << int(sub) << " abort " << r.value;
+    return r.value;
+  }
+  float read_real(uint16_t index, uint8_t sub) { return real(read(index, sub)); }
+  uint32_t state() { return read(0x2001, 1); }
+  // Writes the move's arguments, then the controlword.
+  uint32_t move(float q1, float q2, float D) {
+    EXPECT_EQ(write_real(0x2000, 2, q1), 0u);
+    EXPECT_EQ(write_real(0x2000, 3, q2), 0u);
+    EXPECT_EQ(write_real(0x2000, 4, D), 0u);
+    return write(0x2000, 1, static_cast<uint32_t>(motion::Command::kMove), 2);
+  }
+
+  ControlConfig cfg;
+  Bus bus;
+  hal::ManualClock clock;
+  PaperReference ref;  // what a run without service follows; service mode must not
+  Recorder obs;
+  std::unique_ptr<Task> task;
+  std::unique_ptr<task_rig::DropPort> drive_port;
+  std::unique_ptr<drive::DriveSim> drives;
+  std::vector<hal::CanFrame> tapped;
+};
+
+constexpr uint32_t kMoving = static_cast<uint32_t>(motion::MotionState::kMoving);
+constexpr uint32_t kHolding = static_cast<uint32_t>(motion::MotionState::kHolding);
+constexpr uint32_t kArrived = static_cast<uint32_t>(motion::MotionState::kArrived);
+
+}  // namespace
+
+// Catches: the law armed on a reference other than the measured pose (the
+// paper's trajectory, a stale pose), a velocity reference at enable, a
+// switching torque at enable, a run that ends after a cycle count.
+// Bound: the hold arms with e = q - q_ref = 0, so alpha makes S1(0) = 0 and
+// the first torque has no switching term: it is the nominal model's
+// u0 = M0(q0) a0 + C0(q0, dq0) dq0 + G0(q0) with a0 = -dq0 ((n - 1)/tf + 2/T)
+// (docs/motion.md, fault reset). So |u0 - G0(q0)| is at most what the
+// measured speed requires, and zero at rest. The test computes u0 from the
+// measured q0, dq0 with law::nominal_torque and requires the commanded
+// torque to equal it within 1e-3 N m: at rest (G0(q0), what gravity needs)
+// and from the paper's moving start (20 deg/s per joint).
+void expect_hold_from_measured_pose(bool at_rest) {
+  Rig r(service_config(), at_rest);
+  ASSERT_TRUE(r.running());
+  r.run_cycles(6000);  // past the configured tf (5 s): the run goes on
+  ASSERT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.task->state(), TaskState::kRunning);
+  const CycleRecord& c0 = r.obs.cycles[0];
+  const law::Params& p = r.cfg.law;
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(c0.ref.q_rad[i], c0.m.q_rad[i]) << "joint " << i;
+  Vec2 a0;
+  for (int i = 0; i < 2; ++i) a0[i] = -c0.m.dq_radps[i] * ((p.n - 1.0f) / p.tf_s + 2.0f / p.T_s);
+  const law::NominalConstants k = law::nominal_constants(p.nominal);
+  const Vec2 u0 = law::nominal_torque(k, c0.m.q_rad, c0.m.dq_radps, a0);
+  const Vec2 g0 = law::nominal_torque(k, c0.m.q_rad, Vec2{}, Vec2{});
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_NEAR(c0.torque_Nm[i], u0[i], 1e-3f) << "joint " << i;
+    if (at_rest) {
+      EXPECT_NEAR(c0.torque_Nm[i], g0[i], 1e-3f) << "joint " << i;
+    }
+  }
+  float max_err = 0.0f;
+  for (const CycleRecord& c : r.obs.cycles) {
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_EQ(c.ref.q_rad[i], c0.m.q_rad[i]) << "k=" << c.k;
+      ASSERT_EQ(c.ref.dq_radps[i], 0.0f) << "k=" << c.k;
+      ASSERT_EQ(c.ref.ddq_radps2[i], 0.0f) << "k=" << c.k;
+      max_err = std::fmax(max_err, std::fabs(c.m.q_rad[i] - c0.m.q_rad[i]));
+    }
+  }
+  const float last_err = max_abs(r.obs.cycles.back().m.q_rad - c0.m.q_rad);
+  std::printf("hold from %s: max |q - q0| %.4f rad, at %.1f s %.2e rad; u0 %.3f %.3f N m, G0 %.3f %.3f N m\n",
+              at_rest ? "rest" : "moving", static_cast<double>(max_err),
+              static_cast<double>(r.obs.cycles.size()) / 1000.0, static_cast<double>(last_err),
+              static_cast<double>(c0.torque_Nm[0]), static_cast<double>(c0.torque_Nm[1]),
+              static_cast<double>(g0[0]), static_cast<double>(g0[1]));
+  EXPECT_LT(last_err, 0.01f) << "the hold does not return to the pose";
+  EXPECT_EQ(r.state(), kHolding);
+}
+
+TEST(ServiceMode, HoldsTheMeasuredPoseAtRestWithZeroVelocityAndGravityTorqueAtEnable) {
+  expect_hold_from_measured_pose(true);
+}
+
+TEST(ServiceMode, HoldsTheMeasuredPoseFromAMovingStartWithTheModelTorqueAtEnable) {
+  expect_hold_from_measured_pose(false);
+}
+
+// Catches: a move not started by the write of 0x2000:1, an answer before
+// the admission check accepted it, a move that does not arrive by tf, a
+// wrong statusword, the supervisor's time-to-tf not reported.
+TEST(ServiceMode, AMoveOverSdoIsMovingThenArrivesByTf) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  const Vec2 q0 = r.obs.cycles.back().m.q_rad;
+  const float D = 1.0f;
+  const size_t before = r.obs.cycles.size();
+  ASSERT_EQ(r.move(q0[0] + 0.2f, q0[1] - 0.1f, D), 0u);
+  // The answer waited for the torque check (8 samples per cycle: 257 samples).
+  EXPECT_GE(r.obs.cycles.size() - before, 32u);
+  EXPECT_EQ(r.state(), kMoving);
+  EXPECT_GT(r.read_real(0x2001, 5), 0.5f * D);
+  const size_t armed = r.obs.cycles.size();
+  r.run_cycles(static_cast<size_t>(D * 1000.0f) + 5);
+  EXPECT_EQ(r.state(), kArrived);
+  const float e1 = r.read_real(0x2001, 6), e2 = r.read_real(0x2001, 7);
+  EXPECT_LE(std::fabs(e1), r.cfg.motion_limits.arrival_tolerance_rad);
+  EXPECT_LE(std::fabs(e2), r.cfg.motion_limits.arrival_tolerance_rad);
+  // The reference is the target at rest from the move's arming on.
+  const CycleRecord& last = r.obs.cycles.back();
+  EXPECT_FLOAT_EQ(last.ref.q_rad[0], q0[0] + 0.2f);
+  EXPECT_FLOAT_EQ(last.ref.q_rad[1], q0[1] - 0.1f);
+  EXPECT_GT(r.obs.cycles.size(), armed);
+  std::printf("move: answered after %zu cycles, %zu cycles in all, e(tf) %.2e %.2e rad\n", armed - before,
+              r.obs.cycles.size(), static_cast<double>(e1), static_cast<double>(e2));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a refusal answered with another abort code than docs/motion.md's,
+// a refused move that changes the state, re-arms the law or moves the
+// reference, and refusals not reported in 0x2001:2..4.
+TEST(ServiceMode, EachAdmissionRefusalGivesItsAbortCodeAndChangesNothing) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().m.q_rad;
+  const Vec2 ref0 = r.obs.cycles.back().ref.q_rad;
+  struct Case {
+    const char* what;
+    float q1, q2, D;
+    uint32_t abort;
+    motion::MoveRefusal refusal;
+    uint32_t detail;
+  };
+  const Case cases[] = {
+      {"q1 above its range", 4.0f, q0[1], 1.0f, 0x06090031u, motion::MoveRefusal::kTargetOutsideJointLimits, 0x100u},
+      {"q2 below its range", q0[0], -4.0f, 1.0f, 0x06090032u, motion::MoveRefusal::kTargetOutsideJointLimits, 1u},
+      {"D below D_min", q0[0], q0[1], 0.1f, 0x06090032u, motion::MoveRefusal::kDurationOutOfRange, 0u},
+      {"D above D_max", q0[0], q0[1], 100.0f, 0x06090031u, motion::MoveRefusal::kDurationOutOfRange, 0x100u},
+      {"torque above the limit", q0[0] + 3.0f > 3.4f ? q0[0] - 3.0f : q0[0] + 3.0f, q0[1], 0.5f, 0x06040043u,
+       motion::MoveRefusal::kTorqueLimitExceeded, 0u},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const size_t k_before = r.obs.cycles.size();
+    EXPECT_EQ(r.move(c.q1, c.q2, c.D), c.abort);
+    EXPECT_EQ(r.state(), kHolding);
+    EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kMoveRefused));
+    EXPECT_EQ(r.read(0x2001, 3), static_cast<uint32_t>(c.refusal));
+    if (c.refusal != motion::MoveRefusal::kTorqueLimitExceeded) {
+      EXPECT_EQ(r.read(0x2001, 4), c.detail);
+    }
+    EXPECT_EQ(r.read(0x2001, 10), 0u);
+    for (size_t k = k_before; k < r.obs.cycles.size(); ++k) {
+      ASSERT_EQ(r.obs.cycles[k].ref.q_rad[0], ref0[0]);
+      ASSERT_EQ(r.obs.cycles[k].ref.q_rad[1], ref0[1]);
+      // Not re-armed: the law's time goes on (a re-arming restarts it at 0).
+      ASSERT_GT(r.obs.cycles[k].t_s, r.obs.cycles[k_before - 1].t_s);
+    }
+  }
+  // Start state: an error limit below the move's error (a configuration write).
+  ASSERT_EQ(r.write_real(0x2100, 20, 0.5f), 0u);
+  r.run_cycles(5);
+  EXPECT_EQ(r.move(q0[0] + (q0[0] > 0.0f ? -1.0f : 1.0f), q0[1], 2.0f), 0x08000022u);
+  EXPECT_EQ(r.read(0x2001, 3), static_cast<uint32_t>(motion::MoveRefusal::kStartStateInvalid));
+  EXPECT_EQ(r.read(0x2001, 4), static_cast<uint32_t>(law::Fault::kErrorOutOfRange));
+  EXPECT_EQ(r.state(), kHolding);
+  // Command refusals: an unknown controlword, a fault reset while not faulted.
+  EXPECT_EQ(r.write(0x2000, 1, 6, 2), 0x06090030u);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kUnknownCommand));
+  EXPECT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kFaultReset), 2), 0x08000022u);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNotAllowedInState));
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: configuration accepted while moving (the law would fault with
+// kParamsChangedSinceArming or the move change under way), a refused write
+// that keeps the new value.
+TEST(ServiceMode, AConfigurationWriteWhileMovingIsRefusedAndChangesNothing) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().m.q_rad;
+  ASSERT_EQ(r.move(q0[0] + 0.2f, q0[1], 2.0f), 0u);
+  ASSERT_EQ(r.state(), kMoving);
+  const uint32_t tol = r.read(0x2101, 8);
+  EXPECT_EQ(r.write_real(0x2101, 8, 0.02f), 0x08000022u);
+  EXPECT_EQ(r.write_real(0x2100, 8, 20.0f), 0x08000022u);
+  EXPECT_EQ(r.read(0x2101, 8), tol);
+  EXPECT_EQ(r.read_real(0x2100, 8), r.cfg.law.v);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kBusyMoving));
+  EXPECT_EQ(r.state(), kMoving);
+  r.run_cycles(2100);
+  EXPECT_EQ(r.state(), kArrived);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  // Once arrived the write is taken and the hold re-armed with it.
+  EXPECT_EQ(r.write_real(0x2101, 8, 0.02f), 0u);
+  EXPECT_EQ(r.read_real(0x2101, 8), 0.02f);
+  r.run_cycles(50);
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a configuration value that validate() refuses being stored, a
+// status answered with the wrong abort code or direction.
+TEST(ServiceMode, ConfigurationWritesAreValidatedByTheSameValidateAndMapped) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(5);
+  struct Case {
+    const char* what;
+    uint16_t index;
+    uint8_t sub;
+    float v;
+    uint32_t abort;
+  };
+  const Case cases[] = {
+      {"T not before tf (5)", 0x2100, 2, 6.0f, 0x06040043u},
+      {"n not above 1 (2)", 0x2100, 1, 0.5f, 0x06090032u},
+      {"tf above 1000 s (18)", 0x2100, 3, 2000.0f, 0x06090031u},
+      {"error limit above (14)", 0x2100, 20, 30.0f, 0x06090031u},
+      {"error limit below (14)", 0x2100, 20, -1.0f, 0x06090032u},
+      {"period below (20)", 0x2100, 13, -1.0f, 0x06090032u},
+      {"joint range empty (2)", 0x2101, 1, 3.6f, 0x06090036u},
+      {"joint bound above 10 (3)", 0x2101, 2, 11.0f, 0x06090031u},
+      {"joint bound below -10 (3)", 0x2101, 1, -11.0f, 0x06090032u},
+      {"D_max above 1000 s (6)", 0x2101, 6, 2000.0f, 0x06090031u},
+      {"torque limit not positive (7)", 0x2101, 7, 0.0f, 0x06090032u},
+      {"non-finite (1)", 0x2101, 8, NAN, 0x06090030u},
+      {"non-finite law (1)", 0x2100, 2, INFINITY, 0x06090030u},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const uint32_t old = r.read(c.index, c.sub);
+    EXPECT_EQ(r.write_real(c.index, c.sub, c.v), c.abort);
+    EXPECT_EQ(r.read(c.index, c.sub), old);
+  }
+  // An integer field: beta_p1 even (6).
+  EXPECT_EQ(r.write(0x2100, 4, 4, 4), 0x06090030u);
+  EXPECT_EQ(r.read(0x2100, 4), static_cast<uint32_t>(r.cfg.law.beta_p1));
+  r.run_cycles(5);
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a malformed request that changes a value or the state, a wrong
+// CiA 301 abort code, a request left unanswered.
+TEST(ServiceMode, MalformedRequestsGiveTheCia301AbortAndChangeNothing) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(5);
+  const uint32_t q1 = r.read(0x2000, 2);
+  hal::CanFrame shortf = encode_sdo_download(kOwn, 0x2000, 2, bits(1.0f), 4);
+  shortf.dlc = 6;
+  SdoReply a = r.request(shortf);
+  ASSERT_TRUE(a.answered);
+  EXPECT_TRUE(a.abort);
+  EXPECT_EQ(a.value, kSdoAbortCommand);
+  EXPECT_EQ(r.read(0x2000, 2), q1);
+  hal::CanFrame bad = encode_sdo_upload_request(kOwn, 0x2000, 2);
+  bad.data[0] = 0xE0;  // ccs 7: no such command specifier
+  a = r.request(bad);
+  EXPECT_TRUE(a.answered && a.abort && a.value == kSdoAbortCommand);
+  EXPECT_EQ(r.write(0x2002, 1, 0, 4), kSdoAbortNoObject);
+  EXPECT_EQ(r.write(0x2000, 5, 0, 4), kSdoAbortNoSubindex);
+  EXPECT_EQ(r.request(encode_sdo_upload_request(kOwn, 0x2000, 5)).value, kSdoAbortNoSubindex);
+  EXPECT_EQ(r.write_real(0x2000, 2, NAN), 0x06090030u);
+  EXPECT_EQ(r.write_real(0x2000, 4, -INFINITY), 0x06090030u);
+  EXPECT_EQ(r.read(0x2000, 2), q1);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNonFiniteValue));
+  EXPECT_EQ(r.write(0x2000, 2, 0, 2), kSdoAbortLength);
+  EXPECT_EQ(r.write(0x2001, 1, 2, 1), kSdoAbortReadOnly);
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: the SDO server's id missing from the receive list (the SocketCAN
+// and FDCAN filters would drop every request), a task without service mode
+// accepting the option, service mode with a cycle count.
+TEST(ServiceMode, ReceiveListConfigurationAndBuildChecks) {
+  const uint8_t nodes[2] = {1, 2};
+  const task::RxIds l = task::rx_ids(nodes, kOwn);
+  ASSERT_EQ(l.count, task::rx_ids(nodes).count + 1);
+  EXPECT_EQ(l.id[l.count - 1], 0x67Fu);
+  EXPECT_EQ(task::rx_ids(nodes, 0).count, 0u);
+  ControlConfig c = service_config();
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  c.cycles = 10;
+  EXPECT_EQ(validate(c), ConfigStatus::kServiceWithCycleCount);
+  c = service_config();
+  c.motion_limits.torque_limit_Nm = -1.0f;
+  EXPECT_EQ(validate(c), ConfigStatus::kInvalidMotionParams);
+  Bus bus;
+  hal::ManualClock clock;
+  PaperReference ref;
+  Recorder obs;
+  const ControlConfig sc = service_config();
+  ControlTask<Bus::Port, hal::ManualClock, Recorder> plain(bus.port(0), clock, sc, ref, obs);
+  plain.start();
+  EXPECT_EQ(plain.fault().fault, TaskFault::kInvalidConfig);
+  EXPECT_EQ(plain.fault().detail, static_cast<uint32_t>(ConfigStatus::kServiceNotBuiltIn));
+}
+
+// Catches: the code's abort table and docs/motion.md's tables disagreeing
+// (a row missing on either side, another code, the above/below order).
+TEST(ServiceMode, AbortTableIsTheDocsTable) {
+  std::ifstream in(FTSMC_DOCS_MOTION);
+  ASSERT_TRUE(in) << FTSMC_DOCS_MOTION;
+  std::string line;
+  bool in_section = false;
+  task::RefusalKind table_kind = task::RefusalKind::kCommand;
+  bool status_table = false;
+  // (kind, code) -> the abort codes of its docs rows, in row order.
+  std::map<std::pair<int, int>, std::vector<std::vector<uint32_t>>> docs;
+  std::map<std::pair<int, int>, bool> zero_row;  // the row names "0 with" (ParamStatus 20)
+  const std::regex code_re("0x[0-9A-Fa-f]{8}");
+  const std::regex lead_re("^\\s*(\\d+)(?:/(\\d+))?\\b");
+  while (std::getline(in, line)) {
+    if (line.rfind("### SDO abort codes", 0) == 0) in_section = true;
+    if (!in_section || line.size() < 2 || line[0] != '|' || line.find("---") != std::string::npos) continue;
+    const size_t bar = line.find('|', 1);
+    std::string left = line.substr(1, bar - 1), right = line.substr(bar + 1);
+    if (left.find("ParamStatus") != std::string::npos && right.find("abort") != std::string::npos) {
+      status_table = true;
+      table_kind = task::RefusalKind::kParam;
+      continue;
+    }
+    if (left.find("LimitsStatus") != std::string::npos && right.find("abort") != std::string::npos) {
+      status_table = true;
+      table_kind = task::RefusalKind::kLimits;
+      continue;
+    }
+    if (left.find("refusal") != std::string::npos && right.find("abort code") != std::string::npos) continue;
+    task::RefusalKind kind = table_kind;
+    if (!status_table) {
+      static const std::pair<const char*, task::RefusalKind> prefixes[] = {
+          {"CommandRefusal", task::RefusalKind::kCommand},
+          {"MoveRefusal", task::RefusalKind::kMove},
+          {"WaypointRefusal", task::RefusalKind::kWaypoint}};
+      bool found = false;
+      for (const auto& p : prefixes) {
+        const size_t at = left.find(p.first);
+        if (at != std::string::npos) {
+          kind = p.second;
+          left = left.substr(at + std::strlen(p.first));
+          found = true;
+        }
+      }
+      if (!found) continue;  // 0x1010 / 0x1011: not a refusal enum
+    }
+    std::vector<uint32_t> codes;
+    for (std::sregex_iterator it(right.begin(), right.end(), code_re), end; it != end; ++it) {
+      codes.push_back(static_cast<uint32_t>(std::stoul(it->str(), nullptr, 16)));
+    }
+    ASSERT_FALSE(codes.empty()) << line;
+    left = std::regex_replace(left, std::regex("\\([^)]*\\)"), "");
+    std::stringstream items(left);
+    std::string item;
+    while (std::getline(items, item, ',')) {
+      std::smatch m;
+      if (!std::regex_search(item, m, lead_re)) continue;
+      for (int g = 1; g <= 2; ++g) {
+        if (!m[g].matched) continue;
+        const std::pair<int, int> key{static_cast<int>(kind), std::stoi(m[g].str())};
+        docs[key].push_back(codes);
+        if (item.find("0 with") != std::string::npos) zero_row[key] = true;
+      }
+    }
+  }
+  ASSERT_GT(docs.size(), 40u);
+  std::set<std::pair<int, int>> in_code;
+  for (const task::RefusalAbort& r : task::kRefusalAborts) {
+    const std::pair<int, int> key{static_cast<int>(r.kind), r.code};
+    in_code.insert(key);
+    SCOPED_TRACE(testing::Message() << "kind " << key.first << " code " << key.second);
+    ASSERT_TRUE(docs.count(key)) << "not in docs/motion.md";
+    for (const std::vector<uint32_t>& codes : docs[key]) {
+      if (codes.size() == 2) {
+        EXPECT_EQ(r.above, codes[0]);
+        EXPECT_EQ(r.below, codes[1]);
+      } else if (zero_row[key] && docs[key].size() > 1) {
+        EXPECT_EQ(r.at_zero, codes[0]);
+      } else {
+        EXPECT_EQ(r.above, codes[0]);
+        EXPECT_EQ(r.below, codes[0]);
+        EXPECT_EQ(r.at_zero, codes[0]);
+      }
+    }
+  }
+  for (const auto& d : docs) EXPECT_TRUE(in_code.count(d.first)) << d.first.first << "/" << d.first.second;
+}
