@@ -87,9 +87,25 @@ class Cycle {
   template <class Ref>
   __attribute__((always_inline)) void step(const CycleInput& in, const Ref& ref, CycleOutput& out) {
     if (!check(in, out)) return;
-    const bool arm = !started_;
-    started_ = true;
-    step_law(in.m, law_, arm, in.t_s, ref, out);
+    // The law part as step_law() has it, but arming on started_ directly: a
+    // run-time arm flag costs complete_cycle's frame a stack slot on the
+    // MCU (the cycle's stack budget).
+    out.ref = ref.sample(in.t_s);
+    law::Fault arm_fault = law::Fault::kNone;
+    if (!started_) {
+      started_ = true;
+      arm_fault = law::arm(law_, law_state_, in.m, out.ref);
+    }
+    out.cmd = law::step(law_, law_state_, in.t_s, in.m, out.ref);
+    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
+      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
+      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
+      return;
+    }
+    out.fault = TaskFault::kNone;
+    out.drive = -1;
+    out.detail = 0;
+    for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
   }
 
   // The two halves of step() for a caller that decides between them when

@@ -177,22 +177,18 @@ class Running : public TaskCore<Port, Clock, Observer> {
       r.m.dq_radps[i] = canopen::velocity_radps(cyc_.feedback(i).velocity_raw, cfg_.wire);
       r.statusword[i] = cyc_.statusword(i);
     }
-    bool stop = false;
     if constexpr (kService) {
-      if (cfg_.service) {
-        stop = service_cycle(r);
-      } else {
+      if (!cfg_.service) {
         control_.step(r, ref_, r);
+      } else if (service_cycle(r)) {
+        this->finish(now);  // a stop command: the drives quick-stopped, the run ends
+        return;
       }
     } else {
       control_.step(r, ref_, r);
     }
     if (r.fault != TaskFault::kNone) {
       latch(r.fault, r.drive < 0 ? uint8_t{0} : cfg_.node_id[r.drive], r.detail);
-      return;
-    }
-    if (stop) {
-      this->finish(now);
       return;
     }
     for (int i = 0; i < kDrives; ++i) {
@@ -283,7 +279,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
   // ---- service mode
   // The cycle's checks, the supervisor, the law on the supervisor's
   // reference at its law time. True: the supervisor stopped (quick stop,
-  // the run ends).
+  // the run ends); r.fault is then kNone (the checks passed).
   bool service_cycle(CycleRecord& r) {
     if (!control_.check(r, r)) return false;
     Service& s = svc_;
