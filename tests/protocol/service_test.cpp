@@ -339,6 +339,43 @@ TEST(ServiceMode, AConfigurationWriteWhileMovingIsRefusedAndChangesNothing) {
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
 }
 
+// Catches: a hold during a move that keeps the move's target (docs/motion.md:
+// a hold stops at the measured pose), a stop command that leaves torque on
+// or the run going.
+TEST(ServiceMode, AHoldDuringAMoveHoldsTheMeasuredPoseAndAStopEndsTheRun) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().m.q_rad;
+  ASSERT_EQ(r.move(q0[0] + 0.3f, q0[1], 2.0f), 0u);
+  r.run_cycles(500);
+  ASSERT_EQ(r.state(), kMoving);
+  const size_t from = r.obs.cycles.size();
+  ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kHold), 2), 0u);
+  EXPECT_EQ(r.state(), kHolding);
+  // The cycle that applied the hold re-armed on its own measurement.
+  size_t k = from;
+  while (k < r.obs.cycles.size() && r.obs.cycles[k].t_s != 0.0f) ++k;
+  ASSERT_LT(k, r.obs.cycles.size()) << "no re-arming after the hold";
+  EXPECT_EQ(r.obs.cycles[k].ref.q_rad[0], r.obs.cycles[k].m.q_rad[0]);
+  EXPECT_EQ(r.obs.cycles[k].ref.q_rad[1], r.obs.cycles[k].m.q_rad[1]);
+  EXPECT_LT(r.obs.cycles[k].ref.q_rad[0], q0[0] + 0.3f - 0.01f);
+  ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kStop), 2), 0u);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  for (uint8_t node : r.cfg.node_id) {
+    CommandPdo p;
+    bool found = false;
+    for (auto it = r.tapped.rbegin(); it != r.tapped.rend() && !found; ++it) {
+      found = decode_rpdo1(*it, node, p) == DecodeStatus::kOk;
+    }
+    ASSERT_TRUE(found);
+    EXPECT_EQ(p.torque_raw, 0);
+    EXPECT_EQ(p.controlword, kCwQuickStop);
+  }
+}
+
 // Catches: a configuration value that validate() refuses being stored, a
 // status answered with the wrong abort code or direction.
 TEST(ServiceMode, ConfigurationWritesAreValidatedByTheSameValidateAndMapped) {
