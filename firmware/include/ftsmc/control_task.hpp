@@ -26,6 +26,8 @@
 //   cycle.hpp           one control cycle: checks, law, guard
 //   pacing.hpp          when SYNC goes out; the cycle count
 //   telemetry.hpp       the controller's own TPDOs (phase, S, time to tf, fault, ages)
+//   service.hpp         service mode (kService): the motion supervisor's state and
+//                       the own node's SDO server over controller_od.hpp
 //
 // Call graph: acyclic (task/task_core.hpp), so the worst-case stack of a
 // cycle is bounded by static analysis (-fstack-usage over the graph, rooted
