@@ -107,7 +107,7 @@ struct Table {
       if (e.lowest() > e.highest() || e.lowest() < type_min(e.type) || e.highest() > type_max(e.type)) {
         return false;
       }
-      if (e.at.kind != decltype(e.at)::Kind::kNone && e.at.write == nullptr && writable(e.access) &&
+      if (e.at.kind != decltype(e.at)::Kind::kNone && !e.at.writes && writable(e.access) &&
           (e.lowest() < e.at.holds_min() || e.highest() > e.at.holds_max())) {
         return false;
       }
@@ -134,7 +134,7 @@ template <class E>
 constexpr uint32_t read(const E& e, const typename E::CtxType& c, const typename E::StateType& s,
                         uint8_t node) {
   uint32_t v = default_for(e, node);
-  if (e.at.read != nullptr) v = e.at.read(c, s);
+  if (e.at.reads) v = e.at.read(c, s);
   else if (e.at.kind != decltype(e.at)::Kind::kNone) v = e.at.load(s);
   return v & mask_of(e.type);
 }
@@ -147,7 +147,7 @@ constexpr uint32_t write(const E& e, typename E::CtxType& c, typename E::StateTy
   const uint32_t bits = raw & mask_of(e.type);
   const int64_t v = value_of(e.type, bits);
   if (v < e.lowest() || v > e.highest()) return kSdoAbortRange;
-  if (e.at.write != nullptr) return e.at.write(c, s, bits);
+  if (e.at.writes) return e.at.write(c, s, bits);
   e.at.store(s, v);
   return 0;
 }

@@ -101,18 +101,30 @@ struct Storage {
   Field field{};
   ReadFn read = nullptr;
   WriteFn write = nullptr;
+  // Whether read / write are set, as flags: a constant expression compiled
+  // with -fsanitize=null (the asan preset) cannot compare a function
+  // pointer with nullptr.
+  bool reads = false;
+  bool writes = false;
 
   constexpr Storage() = default;
-  constexpr Storage(uint8_t State::*p, WriteFn w = nullptr) : kind(Kind::kU8), field(p), write(w) {}
-  constexpr Storage(uint16_t State::*p, WriteFn w = nullptr) : kind(Kind::kU16), field(p), write(w) {}
-  constexpr Storage(uint32_t State::*p, WriteFn w = nullptr) : kind(Kind::kU32), field(p), write(w) {}
-  constexpr Storage(int8_t State::*p, WriteFn w = nullptr) : kind(Kind::kI8), field(p), write(w) {}
-  constexpr Storage(int16_t State::*p, WriteFn w = nullptr) : kind(Kind::kI16), field(p), write(w) {}
-  constexpr Storage(int32_t State::*p, WriteFn w = nullptr) : kind(Kind::kI32), field(p), write(w) {}
-  constexpr Storage(ReadFn r, WriteFn w = nullptr) : read(r), write(w) {}
+  constexpr Storage(uint8_t State::*p) : kind(Kind::kU8), field(p) {}
+  constexpr Storage(uint16_t State::*p) : kind(Kind::kU16), field(p) {}
+  constexpr Storage(uint32_t State::*p) : kind(Kind::kU32), field(p) {}
+  constexpr Storage(int8_t State::*p) : kind(Kind::kI8), field(p) {}
+  constexpr Storage(int16_t State::*p) : kind(Kind::kI16), field(p) {}
+  constexpr Storage(int32_t State::*p) : kind(Kind::kI32), field(p) {}
+  constexpr Storage(uint8_t State::*p, WriteFn w) : kind(Kind::kU8), field(p), write(w), writes(true) {}
+  constexpr Storage(uint16_t State::*p, WriteFn w) : kind(Kind::kU16), field(p), write(w), writes(true) {}
+  constexpr Storage(uint32_t State::*p, WriteFn w) : kind(Kind::kU32), field(p), write(w), writes(true) {}
+  constexpr Storage(int8_t State::*p, WriteFn w) : kind(Kind::kI8), field(p), write(w), writes(true) {}
+  constexpr Storage(int16_t State::*p, WriteFn w) : kind(Kind::kI16), field(p), write(w), writes(true) {}
+  constexpr Storage(int32_t State::*p, WriteFn w) : kind(Kind::kI32), field(p), write(w), writes(true) {}
+  constexpr Storage(ReadFn r) : read(r), reads(true) {}
+  constexpr Storage(ReadFn r, WriteFn w) : read(r), write(w), reads(true), writes(true) {}
 
-  constexpr bool has_value() const { return read != nullptr || kind != Kind::kNone; }
-  constexpr bool stores() const { return write != nullptr || kind != Kind::kNone; }
+  constexpr bool has_value() const { return reads || kind != Kind::kNone; }
+  constexpr bool stores() const { return writes || kind != Kind::kNone; }
 
   // The member's value as raw bits (two's complement for the signed kinds).
   constexpr uint32_t load(const State& s) const {
