@@ -86,19 +86,10 @@ class Cycle {
   // above law::step, within the MCU's 512 B stack budget for a poll().
   template <class Ref>
   __attribute__((always_inline)) void step(const CycleInput& in, const Ref& ref, CycleOutput& out) {
-    for (int i = 0; i < kDrives; ++i) {
-      if (!canopen::statusword_operation_enabled(in.statusword[i])) {
-        report(out, TaskFault::kDriveLeftOperationEnabled, i, in.statusword[i]);
-        return;
-      }
-    }
-    const FeedbackCheck fc = check_feedback(in.m, last_q_, armed(), in.k - last_k_, lim_.feedback);
-    if (fc.verdict != FeedbackVerdict::kOk) {
-      report(out, TaskFault::kImplausibleFeedback, fc.drive, static_cast<uint32_t>(fc.verdict));
-      return;
-    }
-    last_q_ = in.m.q_rad;
-    last_k_ = in.k;
+    if (!check(in, out)) return;
+    // The law part as step_law() has it, but arming on started_ directly: a
+    // run-time arm flag costs complete_cycle's frame a stack slot on the
+    // MCU (the cycle's stack budget).
     out.ref = ref.sample(in.t_s);
     law::Fault arm_fault = law::Fault::kNone;
     if (!started_) {
@@ -106,6 +97,45 @@ class Cycle {
       arm_fault = law::arm(law_, law_state_, in.m, out.ref);
     }
     out.cmd = law::step(law_, law_state_, in.t_s, in.m, out.ref);
+    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
+      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
+      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
+      return;
+    }
+    out.fault = TaskFault::kNone;
+    out.drive = -1;
+    out.detail = 0;
+    for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
+  }
+
+  // The two halves of step() for a caller that decides between them when
+  // and with what the law is armed (service mode: the motion supervisor).
+  // check(): statuswords and plausibility; false with the fault in `out`.
+  __attribute__((always_inline)) bool check(const CycleInput& in, CycleOutput& out) {
+    for (int i = 0; i < kDrives; ++i) {
+      if (!canopen::statusword_operation_enabled(in.statusword[i])) {
+        report(out, TaskFault::kDriveLeftOperationEnabled, i, in.statusword[i]);
+        return false;
+      }
+    }
+    const FeedbackCheck fc = check_feedback(in.m, last_q_, armed(), in.k - last_k_, lim_.feedback);
+    if (fc.verdict != FeedbackVerdict::kOk) {
+      report(out, TaskFault::kImplausibleFeedback, fc.drive, static_cast<uint32_t>(fc.verdict));
+      return false;
+    }
+    last_q_ = in.m.q_rad;
+    last_k_ = in.k;
+    return true;
+  }
+  // step_law(): law::arm with `p` on the reference's sample at t_s when
+  // `arm` (t_s is then the arming time), law::step at t_s, the guard.
+  template <class Ref>
+  __attribute__((always_inline)) void step_law(const law::Measurement& m, const law::Params& p, bool arm,
+                                               float t_s, const Ref& ref, CycleOutput& out) {
+    out.ref = ref.sample(t_s);
+    law::Fault arm_fault = law::Fault::kNone;
+    if (arm) arm_fault = law::arm(p, law_state_, m, out.ref);
+    out.cmd = law::step(p, law_state_, t_s, m, out.ref);
     if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
       const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
       report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
