@@ -97,15 +97,7 @@ class Cycle {
       arm_fault = law::arm(law_, law_state_, in.m, out.ref);
     }
     out.cmd = law::step(law_, law_state_, in.t_s, in.m, out.ref);
-    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
-      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
-      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
-      return;
-    }
-    out.fault = TaskFault::kNone;
-    out.drive = -1;
-    out.detail = 0;
-    for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
+    guard(arm_fault, out);
   }
 
   // The two halves of step() for a caller that decides between them when
@@ -136,15 +128,7 @@ class Cycle {
     law::Fault arm_fault = law::Fault::kNone;
     if (arm) arm_fault = law::arm(p, law_state_, m, out.ref);
     out.cmd = law::step(p, law_state_, t_s, m, out.ref);
-    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
-      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
-      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
-      return;
-    }
-    out.fault = TaskFault::kNone;
-    out.drive = -1;
-    out.detail = 0;
-    for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
+    guard(arm_fault, out);
   }
 
   // A feedback frame of drive i that is not part of a complete cycle (late,
@@ -164,6 +148,20 @@ class Cycle {
   const CycleLimits& limits() const { return lim_; }
 
  private:
+  // After law::step: a fault of the arming or of the step is the cycle's
+  // (zero torque), otherwise the command goes through the output guard.
+  __attribute__((always_inline)) void guard(law::Fault arm_fault, CycleOutput& out) {
+    if (arm_fault != law::Fault::kNone || out.cmd.fault != law::Fault::kNone) {
+      const law::Fault f = arm_fault != law::Fault::kNone ? arm_fault : out.cmd.fault;
+      report(out, TaskFault::kLawFault, -1, static_cast<uint32_t>(f));
+      return;
+    }
+    out.fault = TaskFault::kNone;
+    out.drive = -1;
+    out.detail = 0;
+    for (int i = 0; i < kDrives; ++i) out.torque_Nm[i] = guard_torque(out.cmd.torque_Nm[i], lim_.torque_limit_Nm);
+  }
+
   static void report(CycleOutput& out, TaskFault f, int drive, uint32_t detail) {
     out.torque_Nm = Vec2{};
     out.fault = f;
