@@ -171,6 +171,46 @@ class Move(unittest.TestCase):
         self.assertEqual((r["accepted"], r["arrived"], r["state"], r["e_at_tf"]),
                          (True, False, "deadline_missed", [0.25, -0.5]))
 
+    def slow_move(self, steps, arrive):
+        """move --wait of D = 0.3 s against a controller whose clock runs
+        slower than the host's: its time left to tf goes down by 0.3 / steps
+        every 0.25 s of host time, and after `steps` of them it reports
+        arrived (arrive) or stays moving with the time left frozen at 0.1 s."""
+        with Cli() as c:
+            def on_command(cw):
+                c.resp.set(motion.STATUSWORD, ST["moving"])
+                c.resp.set(motion.TIME_LEFT, 0.3)
+
+                def tick(i=1):
+                    if i >= steps:
+                        if arrive:
+                            c.resp.set(motion.STATUSWORD, ST["arrived"])
+                        return
+                    c.resp.set(motion.TIME_LEFT, 0.3 - 0.3 * i / steps)
+                    t = threading.Timer(0.25, tick, (i + 1,))
+                    t.daemon = True
+                    t.start()
+                threading.Timer(0.25, tick).start()
+                return 0
+            c.resp.on_write = controlword_hook(c.resp, on_command)
+            t0 = time.monotonic()
+            rc, lines, err = c.run("move", "0.5", "-0.25", "--in", "0.3", "--wait")
+            return rc, json.loads(lines[0]), time.monotonic() - t0
+
+    # Catches: a host-clock deadline (D + 1 s + 0.1 D = 1.33 s here) giving
+    # up on a lockstep controller that is still getting to tf (2.25 s).
+    def test_move_wait_follows_the_controllers_time_left_past_the_host_deadline(self):
+        rc, r, dt = self.slow_move(9, arrive=True)
+        self.assertEqual((rc, r["arrived"], r["state"]), (0, True, "arrived"))
+        self.assertGreater(dt, 2.0)
+
+    # Catches: waiting forever on a controller whose time left stands still.
+    def test_move_wait_gives_up_when_the_time_left_stands_still(self):
+        rc, r, dt = self.slow_move(3, arrive=False)
+        self.assertEqual((rc, r["arrived"], r["state"], r["e_at_tf"]), (3, False, "moving", None))
+        # The last decrease at 0.5 s, then grace (1.03 s) without one.
+        self.assertLess(dt, 3.0)
+
     # Catches: a refusal of the admission check (after the frame's answer) taken as accepted.
     def test_a_move_refused_by_the_admission_check_exits_4_with_the_refusal(self):
         with Cli() as c:

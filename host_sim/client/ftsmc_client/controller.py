@@ -119,8 +119,9 @@ class Controller:
         Returns {"accepted": True, "state": ...}; with wait=True also
         "arrived", "e_at_tf" ([rad, rad], the controller's error at tf) and
         "t_tf" (seconds from the accepted command to the end state seen by
-        this client, to within one poll), polling until the move ends or
-        duration_s + grace_s (default 1 s + 10 % of D) have passed."""
+        this client, to within one poll), polling until the move ends, or until
+        duration_s + grace_s (default 1 s + 10 % of D) have passed and the
+        controller's time left to tf has not decreased for grace_s."""
         for name, v in zip(motion.TARGET, q_rad):
             self.set(name, float(v))
         self.set(motion.DURATION, float(duration_s))
@@ -140,12 +141,26 @@ class Controller:
         if not wait:
             return result
         t_accept = time.monotonic()
-        deadline = t_accept + duration_s + (1.0 + 0.1 * duration_s if grace_s is None else grace_s)
+        grace = 1.0 + 0.1 * duration_s if grace_s is None else grace_s
+        deadline = t_accept + duration_s + grace
         ends = (motion.STATE["arrived"], motion.STATE["deadline_missed"], motion.STATE["faulted"],
                 motion.STATE["stopped"], motion.STATE["holding"])
+        # The controller's clock says when tf comes, not the host's: in
+        # lockstep (and under an emulator) its cycles run slower than real
+        # time (the HIL rig under TCG: about 350 cycles/s at 1 kHz). So the
+        # deadline moves on while the controller's time left to tf keeps
+        # decreasing; a controller whose time left stands still for grace
+        # seconds (or one that is not moving) is given up on.
+        left = None
         while state not in ends and time.monotonic() < deadline:
             time.sleep(self.poll_s)
             state = self._state()
+            if state != motion.STATE["moving"]:
+                continue
+            now_left = self.get(motion.TIME_LEFT)
+            if left is None or now_left < left:
+                left = now_left
+                deadline = max(deadline, time.monotonic() + grace)
         t_end = time.monotonic() - t_accept
         result.update(state=motion.STATE_NAME.get(state, "unknown"),
                       arrived=state == motion.STATE["arrived"],
