@@ -22,7 +22,8 @@ foreach(t
     realtime:HilRealTimeRunReportsLatencyAndDeadlineMisses:200
     conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
     docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300
-    bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200)
+    bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200
+    client:HilClientCommandsTheServiceModeControllerOverSdo:600)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 script)
   list(GET parts 1 name)
