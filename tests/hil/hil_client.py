@@ -151,11 +151,13 @@ def main():
         print(f"arrival tolerance {tol} rad ({tol / kCountRad:.1f} counts)")
 
         # 2. Moves.
+        e_at_tf = []
         for q1, q2, D in MOVES:
             rc, r, err, _ = client("move", repr(q1), repr(q2), "--in", repr(D), "--wait")
             h.check(rc == 0, f"move {q1} {q2} in {D}: exit {rc} {err}")
             h.check(r["arrived"] is True and r["state"] == "arrived", f"move {q1} {q2} in {D}: {r}")
             h.check(all(abs(e) <= tol for e in r["e_at_tf"]), f"e_at_tf {r['e_at_tf']} beyond {tol} rad")
+            e_at_tf.append(r["e_at_tf"])
 
         # 3. Refused: q1 above joint[0].max_rad (3.5 rad): 0x06090031.
         rc, before, err, _ = client("status")
@@ -213,7 +215,7 @@ def main():
     # The accepted controlword writes, in order: the three moves, the long
     # move, the hold, the stop (the refused move answered with an abort).
     h.check(len(answers) == len(MOVES) + 3, f"{len(answers)} accepted answers to 0x2000:1, expected {len(MOVES) + 3}")
-    for (q1, q2, D), a in zip(MOVES, answers):
+    for (q1, q2, D), a, e_ctrl in zip(MOVES, answers, e_at_tf):
         k_arm = max(i for i, s in enumerate(syncs) if s < a)
         k_tf = k_arm + tf_cycles(D)
         h.check(k_tf < len(syncs), f"the capture ends before the SYNC of tf of the move to {q1} {q2}")
@@ -224,6 +226,12 @@ def main():
               f"(+{tf_cycles(D)}), error at tf from the drives' TPDO1 {e[0]:+.6f} {e[1]:+.6f} rad")
         h.check(all(abs(x) <= tol + kFloatSlackRad for x in e),
                 f"move to ({q1}, {q2}): at the SYNC of tf the drives are at {q}, error {e} beyond {tol} rad")
+        # The controller's e_at_tf is the error it measured at that SYNC:
+        # the same counts, so equal to the float rounding (an identification
+        # off by a cycle differs by the joint's motion in 1 ms, one count
+        # and more while it still moves).
+        h.check(all(abs(x - y) <= kFloatSlackRad for x, y in zip(e, e_ctrl)),
+                f"move to ({q1}, {q2}): the error at SYNC {k_tf} {e} is not the controller's e_at_tf {e_ctrl}")
     # The stop quick-stops the drives: the controller's last RPDO1 to each
     # carries zero torque and the CiA 402 quick stop command (0x6040 with
     # bit 1 set and bit 2 clear: 0x0002), and each drive ended in quick
