@@ -227,9 +227,10 @@ def main():
         h.check(all(abs(x) <= tol + kFloatSlackRad for x in e),
                 f"move to ({q1}, {q2}): at the SYNC of tf the drives are at {q}, error {e} beyond {tol} rad")
         # The controller's e_at_tf is the error it measured at that SYNC:
-        # the same counts, so equal to the float rounding (an identification
-        # off by a cycle differs by the joint's motion in 1 ms, one count
-        # and more while it still moves).
+        # the same counts, so equal to the float rounding. Near tf the joints
+        # creep by one count (9.6e-5 rad) every few cycles, so this pins the
+        # cycle to within a few SYNCs only (on a passing run's capture: the
+        # SYNC 5 before or after fails it, the one next to it does not).
         h.check(all(abs(x - y) <= kFloatSlackRad for x, y in zip(e, e_ctrl)),
                 f"move to ({q1}, {q2}): the error at SYNC {k_tf} {e} is not the controller's e_at_tf {e_ctrl}")
     # The stop quick-stops the drives: the controller's last RPDO1 to each
