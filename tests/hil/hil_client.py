@@ -9,7 +9,7 @@ controller: ftsmc-drive-sim --lockstep and ftsmc-controller --service
    arrival tolerance (read with `get limits.arrival-tolerance-rad`); the
    drives' own TPDO1 position counts in a candump capture put both joints
    within that tolerance of the target at the SYNC of tf (the same SYNC for
-   both joints, see tf_sync()).
+   both joints, see syncs_and_move_answers()).
 3. A move to a target outside the joint limits: exit 4, the abort decoded
    to its sentence on stderr, the state unchanged.
 4. `set law-parameters.v` while the arm rests is accepted and reads back
@@ -47,9 +47,10 @@ kRateHz = 1000
 # one count outside the tolerance still fails.
 kFloatSlackRad = 1e-6
 # SDO timeout of each client call: the deferred answer to a move comes once
-# its torque check ended (51 samples at 8 per cycle: 7 cycles, a few ms in
-# lockstep even under TCG), and python3 under TCG answers a poll in tens of
-# ms; 2 s is far above both and still fails a lost answer quickly.
+# its torque check ended (51 samples at 8 per cycle: 7 cycles), measured
+# 0.2 s after the write under TCG with the client polling (the default
+# 0.5 s is close to that); 2 s is well above it and still fails a lost
+# answer quickly.
 kSdoTimeoutS = "2.0"
 
 # (q1, q2, D): different amplitudes (0.2 .. 0.8 rad from the previous pose)
@@ -59,7 +60,8 @@ MOVES = ((0.3, -0.2, 1.0), (-0.5, 0.4, 2.0), (0.1, 0.15, 1.5))
 
 
 def client(*args):
-    """Runs ftsmc-client; returns (exit status, parsed stdout or None, stderr)."""
+    """Runs ftsmc-client; returns (exit status, its JSON line parsed or None,
+    stderr, the number of stdout lines)."""
     p = subprocess.run(["/usr/bin/python3", CLIENT, "--iface", h.iface(), "--timeout", kSdoTimeoutS, *args],
                        capture_output=True, text=True, timeout=120)
     lines = p.stdout.splitlines()
@@ -85,23 +87,22 @@ def tf_cycles(D):
     return n
 
 
-def tf_sync(frames, n_move):
-    """The TPDO1 positions (rad) of both drives at the SYNC of tf of the
-    n_move-th accepted move.
+def syncs_and_move_answers(frames):
+    """Indices into frames of every SYNC and of every accepted answer of the
+    controller to a write of 0x2000:1 (the download response 60 00 20 01).
 
     How the cycle of tf is found: the controller answers the write of
-    0x2000:1 (the download response 60 00 20 01) in the cycle whose step
-    accepted the move (the torque check ended: the law is armed that cycle,
-    running.hpp answer_command), after that cycle's SYNC and TPDOs and
-    before its RPDOs and the next SYNC. That cycle is the last SYNC before
-    the answer (k_arm); the supervisor's tf is the cycle k_arm +
-    tf_cycles(D), one SYNC per cycle in lockstep, and it judges arrival on
-    the TPDO1s that answer that SYNC."""
+    0x2000:1 in the cycle whose step accepted the move (its torque check
+    ended and the law is armed that cycle: answer_command in running.hpp),
+    after that cycle's SYNC and TPDOs and before its RPDOs and the next
+    SYNC. So the arming cycle k_arm is the last SYNC before the answer; the
+    supervisor's tf is the cycle k_arm + tf_cycles(D), one SYNC per cycle
+    in lockstep, and it judges arrival on the TPDO1s that answer that
+    SYNC."""
     sync, sdo_tx = h.cob("sync"), h.cob("sdo_tx", h.CONTROLLER_NODE)
-    tpdo = {h.cob("tpdo1", n): i for i, n in enumerate(h.DRIVE_NODES)}
     syncs = [i for i, f in enumerate(frames) if f[2] == sync]
     answers = [i for i, f in enumerate(frames) if f[2] == sdo_tx and f[3].upper().startswith("60002001")]
-    return syncs, answers, tpdo
+    return syncs, answers
 
 
 def positions_after(frames, syncs, k):
@@ -211,7 +212,7 @@ def main():
         dump.stop()
 
     frames = h.parse_candump(os.path.join(out, "client-candump.log"))
-    syncs, answers, _ = tf_sync(frames, 0)
+    syncs, answers = syncs_and_move_answers(frames)
     # The accepted controlword writes, in order: the three moves, the long
     # move, the hold, the stop (the refused move answered with an abort).
     h.check(len(answers) == len(MOVES) + 3, f"{len(answers)} accepted answers to 0x2000:1, expected {len(MOVES) + 3}")
