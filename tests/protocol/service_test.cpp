@@ -21,6 +21,8 @@
 
 #include "drive_core.hpp"
 #include "ftsmc/control_task.hpp"
+#include "ftsmc/hal/storage.hpp"
+#include "ftsmc/motion/config.hpp"
 #include "ftsmc/task/motion_aborts.hpp"
 #include "ftsmc/task/rx_ids.hpp"
 #include "task_rig.hpp"
@@ -73,7 +75,9 @@ struct SdoReply {
 };
 
 struct Rig {
-  explicit Rig(ControlConfig c = service_config(), bool start_at_rest = true) : cfg(c) {
+  explicit Rig(ControlConfig c = service_config(), bool start_at_rest = true,
+               const task::ConfigStorage* storage = nullptr)
+      : cfg(c) {
     drive::DriveConfig d;
     if (start_at_rest) d.x0.dq_radps = {0.0, 0.0};
     d.lockstep = c.lockstep;
@@ -82,7 +86,7 @@ struct Rig {
     drive_port = std::make_unique<task_rig::DropPort>(bus.port(1));
     drives = std::make_unique<drive::DriveSim>(*drive_port, d);
     drives->power_on(clock.now_us());
-    task->start();
+    task->start(storage);
   }
   void step() {
     task->poll();
@@ -563,4 +567,171 @@ TEST(ServiceMode, AbortTableIsTheDocsTable) {
     }
   }
   for (const auto& d : docs) EXPECT_TRUE(in_code.count(d.first)) << d.first.first << "/" << d.first.second;
+}
+
+// ---- the configuration record: 0x1010 store, 0x1011 restore defaults,
+// 0x2102 the source at start. A restart is a new task on the same storage.
+namespace {
+
+constexpr uint32_t kSave = 0x65766173;  // "save"
+constexpr uint32_t kLoad = 0x64616F6C;  // "load"
+constexpr uint32_t kSource = static_cast<uint32_t>(motion::ConfigSource::kStored);
+
+struct Storage {
+  using Slots = hal::MemorySlots<256>;
+  Slots slots;
+  hal::RecordStore<Slots> records{slots, motion::kConfigVersion};
+  task::ConfigStorage storage = task::config_storage(records);
+  bool same_bytes(const Slots& other) const { return std::memcmp(slots.bytes, other.bytes, sizeof slots.bytes) == 0; }
+};
+
+uint32_t source(motion::ConfigSource s) { return static_cast<uint32_t>(s); }
+
+// v of the bus tuning plus one: valid, and not the default.
+float changed_v() { return service_config().law.v + 1.0f; }
+
+}  // namespace
+
+// Catches: a store that does not write the configuration in use (the
+// written v), a start that ignores the stored record (v back to
+// ControlConfig's) or reports another source in 0x2102, reads of
+// 0x1010:1 / 0x1011:1 other than CiA 301's 1.
+TEST(ServiceStore, AStoredVIsInUseAfterARestartAndReportedAsStored) {
+  Storage st;
+  {
+    Rig r(service_config(), true, &st.storage);
+    EXPECT_EQ(r.read(0x2102, 1), source(motion::ConfigSource::kDefaultsEmpty));
+    EXPECT_EQ(r.read(0x1010, 1), 1u);
+    EXPECT_EQ(r.read(0x1011, 1), 1u);
+    ASSERT_TRUE(r.running());
+    ASSERT_EQ(r.write_real(0x2100, 8, changed_v()), 0u);
+    EXPECT_EQ(r.write(0x1010, 1, kSave, 4), 0u);
+  }
+  Rig r(service_config(), true, &st.storage);
+  EXPECT_EQ(r.read(0x2102, 1), kSource);
+  EXPECT_EQ(r.read(0x2102, 2), 0u);
+  EXPECT_EQ(r.read_real(0x2100, 8), changed_v());
+  ASSERT_TRUE(r.running());
+  EXPECT_EQ(r.read_real(0x2100, 8), changed_v());
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: 0x1011 that changes the configuration in use at once (CiA 301:
+// after the next reset), that stores anything but the defaults, or that
+// leaves the stored record in place.
+TEST(ServiceStore, RestoreDefaultsThenARestartGivesTheDefaults) {
+  Storage st;
+  {
+    Rig r(service_config(), true, &st.storage);
+    ASSERT_TRUE(r.running());
+    ASSERT_EQ(r.write_real(0x2100, 8, changed_v()), 0u);
+    ASSERT_EQ(r.write(0x1010, 1, kSave, 4), 0u);
+    EXPECT_EQ(r.write(0x1011, 1, kLoad, 4), 0u);
+    EXPECT_EQ(r.read_real(0x2100, 8), changed_v());  // in use until the restart
+  }
+  Rig r(service_config(), true, &st.storage);
+  EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);
+  EXPECT_EQ(r.read(0x2102, 1), kSource);  // the defaults, as the stored record
+}
+
+// Catches: a record with a changed byte used (or half used) instead of the
+// defaults, a corrupt record reported as empty or stored.
+TEST(ServiceStore, ACorruptedRecordGivesTheDefaultsWithDefaultsCorrupt) {
+  Storage st;
+  {
+    Rig r(service_config(), true, &st.storage);
+    ASSERT_EQ(r.write_real(0x2100, 8, changed_v()), 0u);
+    ASSERT_EQ(r.write(0x1010, 1, kSave, 4), 0u);
+  }
+  int flipped = 0;
+  for (auto& slot : st.slots.bytes) {
+    if (slot[0] == 0xFFu) continue;  // erased: no record
+    slot[hal::kRecordHeaderBytes + 28] ^= 0x01u;  // inside v's bits
+    ++flipped;
+  }
+  ASSERT_EQ(flipped, 1);
+  Rig r(service_config(), true, &st.storage);
+  EXPECT_EQ(r.read(0x2102, 1), source(motion::ConfigSource::kDefaultsCorrupt));
+  EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);
+}
+
+// Catches: a store or restore under another signature, a store while a
+// move is under way, a backend failure answered as success or that loses
+// the previous record; each refusal with its docs/motion.md abort code.
+TEST(ServiceStore, WrongSignatureStoreWhileMovingAndBackendFailureAreRefusedAndChangeNothing) {
+  Storage st;
+  {
+    Rig r(service_config(), true, &st.storage);
+    ASSERT_TRUE(r.running());
+    r.run_cycles(20);
+    ASSERT_EQ(r.write(0x1010, 1, kSave, 4), 0u);  // the bus tuning's v, stored
+    ASSERT_EQ(r.write_real(0x2100, 8, changed_v()), 0u);
+    const Storage::Slots before = st.slots;
+    EXPECT_EQ(r.write(0x1010, 1, kLoad, 4), 0x08000020u);
+    EXPECT_EQ(r.write(0x1011, 1, kSave, 4), 0x08000020u);
+    EXPECT_EQ(r.write(0x1010, 1, 0, 4), 0x08000020u);
+    EXPECT_TRUE(st.same_bytes(before));
+    const Vec2 q0 = r.obs.cycles.back().m.q_rad;
+    ASSERT_EQ(r.move(q0[0] + 0.2f, q0[1], 2.0f), 0u);
+    ASSERT_EQ(r.state(), kMoving);
+    EXPECT_EQ(r.write(0x1010, 1, kSave, 4), 0x08000022u);
+    EXPECT_TRUE(st.same_bytes(before));
+    EXPECT_EQ(r.state(), kMoving);
+    r.run_cycles(2100);
+    ASSERT_EQ(r.state(), kArrived);
+    st.slots.fail_after = 40;  // the power fails inside the payload
+    EXPECT_EQ(r.write(0x1010, 1, kSave, 4), 0x06060000u);
+    EXPECT_EQ(r.write(0x1011, 1, kLoad, 4), 0x06060000u);
+    EXPECT_EQ(r.read_real(0x2100, 8), changed_v());
+    EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  }
+  st.slots.fail_after = -1;
+  Rig r(service_config(), true, &st.storage);
+  EXPECT_EQ(r.read(0x2102, 1), kSource);
+  EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);  // the record stored before the failures
+}
+
+// Catches: a task without storage that claims to store (or crashes), and
+// one that reports a source it never loaded.
+TEST(ServiceStore, ATaskWithoutStorageRefusesStoreAndRestoreWithBackendFailed) {
+  Rig r;
+  EXPECT_EQ(r.read(0x2102, 1), source(motion::ConfigSource::kDefaultsBackendFailed));
+  EXPECT_EQ(r.write(0x1010, 1, kSave, 4), 0x06060000u);
+  EXPECT_EQ(r.write(0x1011, 1, kLoad, 4), 0x06060000u);
+  EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);
+}
+
+// Catches: the store's abort codes and docs/motion.md's 0x1010 / 0x1011
+// rows disagreeing.
+TEST(ServiceStore, StoreAbortCodesAreTheDocsRows) {
+  std::ifstream in(FTSMC_DOCS_MOTION);
+  ASSERT_TRUE(in) << FTSMC_DOCS_MOTION;
+  std::map<std::string, uint32_t> rows;
+  std::string line;
+  const std::regex row_re("^\\| 0x1010 (?:/ 0x1011 )?([a-z ]+?) \\| (0x[0-9A-Fa-f]{8})");
+  while (std::getline(in, line)) {
+    std::smatch m;
+    if (std::regex_search(line, m, row_re)) rows[m[1].str()] = static_cast<uint32_t>(std::stoul(m[2].str(), nullptr, 16));
+  }
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows["wrong signature"], task::kStoreAbortSignature);
+  EXPECT_EQ(rows["storage backend failed"], task::kStoreAbortBackend);
+  EXPECT_EQ(rows["while moving"], task::kStoreAbortMoving);
+}
+
+// Catches: a stored record whose content fails validate() put in use, and
+// 0x2102:2 not naming why it was rejected (status << 5 | detail).
+TEST(ServiceStore, AnInvalidStoredRecordGivesTheDefaultsAndItsCheckIn0x2102) {
+  Storage st;
+  motion::Config bad{service_config().law, service_config().motion_limits};
+  bad.law.v = changed_v();
+  bad.limits.arrival_tolerance_rad = 0.0f;
+  uint8_t buf[motion::kConfigBytes];
+  motion::encode(bad, buf);
+  ASSERT_EQ(st.records.save(buf, sizeof buf), hal::StorageStatus::kOk);
+  Rig r(service_config(), true, &st.storage);
+  EXPECT_EQ(r.read(0x2102, 1), source(motion::ConfigSource::kDefaultsInvalid));
+  EXPECT_EQ(r.read(0x2102, 2), (static_cast<uint32_t>(motion::ConfigStatus::kLimitsInvalid) << 5) |
+                                   static_cast<uint32_t>(motion::LimitsStatus::kToleranceNotPositive));
+  EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);
 }

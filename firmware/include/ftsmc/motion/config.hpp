@@ -85,14 +85,14 @@ struct LoadReport {
   ConfigCheck check;  // kDefaultsInvalid: why the stored content was rejected
 };
 
-// At boot: the stored configuration if valid, else the defaults, and why.
+// At boot: the stored configuration if valid, else `defaults`, and why.
 template <class Slots>
-LoadReport load(hal::RecordStore<Slots>& store, Config& out) {
+LoadReport load(hal::RecordStore<Slots>& store, Config& out, const Config& defaults = kDefaultConfig) {
   LoadReport r;
   uint8_t buf[kConfigBytes] = {};
   size_t len = 0;
   r.storage = store.load(buf, sizeof buf, len);
-  out = kDefaultConfig;
+  out = defaults;
   switch (r.storage) {
     case hal::StorageStatus::kOk: break;
     case hal::StorageStatus::kEmpty: r.source = ConfigSource::kDefaultsEmpty; return r;
@@ -138,8 +138,8 @@ StoreReport store(hal::RecordStore<Slots>& st, const Config& c) {
 // 0x1011 restore defaults: the defaults become the stored record, in use
 // from the next load() (CiA 301: after the next reset).
 template <class Slots>
-StoreReport restore_defaults(hal::RecordStore<Slots>& st) {
-  return store(st, kDefaultConfig);
+StoreReport restore_defaults(hal::RecordStore<Slots>& st, const Config& defaults = kDefaultConfig) {
+  return store(st, defaults);
 }
 
 }  // namespace ftsmc::motion

@@ -4,7 +4,8 @@
 // accessor of Objects) and take their defaults from ControlConfig{} (kTable
 // = with_defaults(kRows, ControlConfig{})), so the struct's initialisers are
 // the one statement of those values. The motion objects (0x2000, 0x2001,
-// 0x2100, 0x2101: task/service_objects.hpp) are served by the SDO server
+// 0x2100, 0x2101, 0x2102, and 0x1010 / 0x1011 store and restore:
+// task/service_objects.hpp) are served by the SDO server
 // of service mode (task/service.hpp); the process-data objects (0x2010..
 // 0x2014, 0x2111, 0x2112) carry no storage yet. The EDS host_sim/controller/ftsmc-controller.eds and the controller's
 // table in docs/object-dictionary.md are generated from this table
@@ -81,6 +82,10 @@ constexpr Entry kRows[] = {
   {0x1001, 0, OC::kVar, DT::kUnsigned8, AC::kRo, false, 0, false, "Error register", "Error register"},
   {0x1005, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kSyncProducer, false, "COB-ID SYNC", "COB-ID SYNC"},
   {0x1006, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Communication cycle period", "Communication cycle period", "us", R{&Objects::cycle_period_us}},
+  {0x1010, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 1, false, "Store parameters", "Highest sub-index supported"},
+  {0x1010, 1, OC::kArray, DT::kUnsigned32, AC::kRw, false, 1, false, "Store parameters", "Save all parameters", "", R{&M::saves_on_command, &M::write_store}},
+  {0x1011, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 1, false, "Restore default parameters", "Highest sub-index supported"},
+  {0x1011, 1, OC::kArray, DT::kUnsigned32, AC::kRw, false, 1, false, "Restore default parameters", "Restore all default parameters", "", R{&M::saves_on_command, &M::write_restore}},
   {0x1016, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Consumer heartbeat time", "Highest sub-index supported"},
   {0x1016, 1, OC::kArray, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Consumer heartbeat time", "Consumer heartbeat time 1", "node << 16 | ms", R{&Objects::consumer_heartbeat<0>}},
   {0x1016, 2, OC::kArray, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Consumer heartbeat time", "Consumer heartbeat time 2", "node << 16 | ms", R{&Objects::consumer_heartbeat<1>}},
@@ -209,6 +214,9 @@ constexpr Entry kRows[] = {
   {0x2101, 6, OC::kRecord, DT::kReal32, AC::kRw, false, kFromConfig, false, "Limits", "duration_max_s", "s", R{&M::config_read<26>, &M::config_write<26>}},
   {0x2101, 7, OC::kRecord, DT::kReal32, AC::kRw, false, kFromConfig, false, "Limits", "torque_limit_Nm", "N m", R{&M::config_read<27>, &M::config_write<27>}},
   {0x2101, 8, OC::kRecord, DT::kReal32, AC::kRw, false, kFromConfig, false, "Limits", "arrival_tolerance_rad", "rad", R{&M::config_read<28>, &M::config_write<28>}},
+  {0x2102, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "Configuration source", "Highest sub-index supported"},
+  {0x2102, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Configuration source", "Source at start (ConfigSource)", "", R{&M::config_source}},
+  {0x2102, 2, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Configuration source", "Detail (ConfigCheck status << 5 | detail)", "", R{&M::config_detail}},
   {0x2110, 0, OC::kVar, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "Telemetry divider", "Telemetry divider", "cycles", &ControlConfig::telemetry_divider},
   {0x2111, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "Telemetry cycle", "Highest sub-index supported"},
   {0x2111, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry cycle", "Phase (1 TVSMC+alpha, 2 TVSMC, 3 NTSMC)"},

@@ -25,6 +25,14 @@ constexpr uint32_t kSdoAbortTooLow = 0x06090032;        // value of parameter wr
 constexpr uint32_t kSdoAbortMaxBelowMin = 0x06090036;   // maximum value is less than minimum value
 constexpr uint32_t kSdoAbortNotStored = 0x08000020;     // data cannot be transferred or stored
 constexpr uint32_t kSdoAbortGeneral = 0x08000000;       // general error
+constexpr uint32_t kSdoAbortHardware = 0x06060000;      // access failed due to a hardware error
+
+// 0x1010 / 0x1011 (docs/motion.md, the last rows of "SDO abort codes"): a
+// wrong signature, the storage backend failed (or the task has none), a
+// store while moving.
+constexpr uint32_t kStoreAbortSignature = kSdoAbortNotStored;
+constexpr uint32_t kStoreAbortBackend = kSdoAbortHardware;
+constexpr uint32_t kStoreAbortMoving = canopen::kSdoAbortState;
 
 // Which numbered enum a row's code belongs to. Numbered.
 enum class RefusalKind : uint8_t {

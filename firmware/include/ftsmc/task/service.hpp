@@ -10,11 +10,18 @@
 // ends (the check's refusal, or the move active), any other command at
 // once. A new request to the server drops a waiting answer (the client has
 // given up on it); the command itself goes on.
+//
+// The configuration record (motion/config.hpp) reaches the task through
+// ConfigStorage, passed to start(): loaded there, stored by 0x1010:1 and
+// 0x1011:1. It is called at start and from the SDO server only, never on
+// the cycle path.
 #pragma once
 
 #include <cstdint>
 
+#include "ftsmc/hal/storage.hpp"
 #include "ftsmc/math.hpp"
+#include "ftsmc/motion/config.hpp"
 #include "ftsmc/motion/supervisor.hpp"
 
 namespace ftsmc::task {
@@ -23,7 +30,37 @@ namespace ftsmc::task {
 // cycle (no CiA 301 abort code is 1).
 constexpr uint32_t kSdoAnswerDeferred = 1;
 
+// A hal::RecordStore of any backend behind three plain function pointers
+// (no virtual call; the store's type stays out of the task's type). The
+// defaults are the caller's: the task passes its ControlConfig's law and
+// limits.
+struct ConfigStorage {
+  void* store = nullptr;
+  motion::LoadReport (*load)(void*, motion::Config& out, const motion::Config& defaults) = nullptr;
+  motion::StoreReport (*save)(void*, const motion::Config&) = nullptr;
+  motion::StoreReport (*restore_defaults)(void*, const motion::Config& defaults) = nullptr;
+};
+
+// The ConfigStorage of `store`, which must outlive every task given it.
+template <class Slots>
+ConfigStorage config_storage(hal::RecordStore<Slots>& store) {
+  using S = hal::RecordStore<Slots>;
+  ConfigStorage c;
+  c.store = &store;
+  c.load = [](void* s, motion::Config& out, const motion::Config& d) { return motion::load(*static_cast<S*>(s), out, d); };
+  c.save = [](void* s, const motion::Config& in) { return motion::store(*static_cast<S*>(s), in); };
+  c.restore_defaults = [](void* s, const motion::Config& d) { return motion::restore_defaults(*static_cast<S*>(s), d); };
+  return c;
+}
+
 struct Service {
+  // The configuration record's storage (nullptr: none; 0x1010 and 0x1011
+  // are then refused) and what start() loaded from it (0x2102).
+  const ConfigStorage* storage = nullptr;
+  motion::LoadReport boot{motion::ConfigSource::kDefaultsBackendFailed, hal::StorageStatus::kBackendFailed, {}};
+  // ControlConfig's law and limits as start() found them: what a missing or
+  // unusable record falls back to and what 0x1011 stores.
+  motion::Config defaults;
   motion::Params params;  // the supervisor's, copied from ControlConfig at start and on each configuration write
   motion::State state;
   // The supervisor is stepped: service mode, the task running.

@@ -9,6 +9,12 @@
 // whole law (or the whole Limits) checked by the same validate() the
 // motion core uses; a refused value is put back and answered with the
 // abort code of its status (task/motion_aborts.hpp).
+//
+// 0x1010:1 / 0x1011:1 (CiA 301): a write of the signature "save" stores the
+// configuration in use (not while moving), of "load" stores the defaults,
+// in use from the next start (the defaults: ControlConfig's law and limits
+// as given to the task); a read gives 1 (the device saves on
+// command). 0x2102: where the configuration in use came from at start.
 #pragma once
 
 #include <cstdint>
@@ -108,6 +114,44 @@ struct MotionObjects {
     motion::configuration_changed(s.state);
     return 0;
   }
+
+  // ---- 0x1010 / 0x1011: store, restore defaults; 0x2102: the source at start
+  static constexpr uint32_t kSignatureSave = 0x65766173;  // "save", little-endian
+  static constexpr uint32_t kSignatureLoad = 0x64616F6C;  // "load"
+  static constexpr uint32_t saves_on_command(const Ctx&, const ControlConfig&) { return 1u; }
+  static uint32_t store_abort(const motion::StoreReport& r) {
+    if (r.check.status != motion::ConfigStatus::kOk) return kStoreAbortSignature;  // never written
+    return r.storage == hal::StorageStatus::kOk ? 0u : kStoreAbortBackend;
+  }
+  static uint32_t write_store(Ctx& o, ControlConfig& c, uint32_t raw) {
+    if (raw != kSignatureSave) return kStoreAbortSignature;
+    if (o.service == nullptr) return kStoreAbortBackend;
+    const Service& s = *o.service;
+    if (motion::may_configure(s.state) != motion::CommandRefusal::kNone) return kStoreAbortMoving;
+    if (s.storage == nullptr) return kStoreAbortBackend;
+    return store_abort(s.storage->save(s.storage->store, motion::Config{c.law, c.motion_limits}));
+  }
+  static uint32_t write_restore(Ctx& o, ControlConfig&, uint32_t raw) {
+    if (raw != kSignatureLoad) return kStoreAbortSignature;
+    if (o.service == nullptr || o.service->storage == nullptr) return kStoreAbortBackend;
+    const ConfigStorage& st = *o.service->storage;
+    return store_abort(st.restore_defaults(st.store, o.service->defaults));
+  }
+  static constexpr uint32_t config_source(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? static_cast<uint32_t>(motion::ConfigSource::kDefaultsBackendFailed)
+                                : static_cast<uint32_t>(o.service->boot.source);
+  }
+  // The ConfigCheck in one UNSIGNED8: status << 5 | detail (kDefaultsInvalid:
+  // why the stored record was rejected; otherwise 0). Every ParamStatus and
+  // LimitsStatus is below 32.
+  static constexpr uint32_t config_detail(const Ctx& o, const ControlConfig&) {
+    if (o.service == nullptr) return 0u;
+    const motion::ConfigCheck& k = o.service->boot.check;
+    return ((static_cast<uint32_t>(k.status) << 5) | (k.detail & 0x1Fu)) & 0xFFu;
+  }
+  static_assert(static_cast<uint32_t>(law::ParamStatus::kDisturbanceGainInvalid) < 32u &&
+                    static_cast<uint32_t>(motion::LimitsStatus::kToleranceNotPositive) < 32u,
+                "0x2102:2 packs a ParamStatus or LimitsStatus into 5 bits");
 
   // ---- 0x2000: the command
   static constexpr uint32_t controlword(const Ctx& o, const ControlConfig&) {
