@@ -19,7 +19,10 @@
 #include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/control_task.hpp"
+#include "ftsmc/hal/posix/file_slots.hpp"
 #include "ftsmc/hal/socketcan_port.hpp"
+#include "ftsmc/hal/storage.hpp"
+#include "ftsmc/motion/config.hpp"
 
 namespace {
 
@@ -37,6 +40,10 @@ const char* kUsage =
     "  --service               service mode: hold the measured pose after the CiA 402 walk and take\n"
     "                          motion commands and configuration over SDO (node 127, docs/motion.md);\n"
     "                          runs until SIGINT or a fault (--duration is ignored)\n"
+    "  --store FILE            with --service: the configuration record (0x1010 store, 0x1011 restore\n"
+    "                          defaults, 0x2102) in FILE, loaded at start; a stored law and limits\n"
+    "                          replace the flags' (the flags' are the defaults) [in memory, for the\n"
+    "                          process: every start begins from the flags]\n"
     "  --torque-limit NM       output clamp before the wire [%g]\n"
     "  --boot-timeout-ms N     wait for boot-up/heartbeat of the drives [%u]\n"
     "  --hb-timeout-ms N       drive heartbeat consumer timeout [%u]\n"
@@ -193,7 +200,7 @@ int main(int argc, char** argv) {
   }
   const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
-  std::string csv_path, json_path;
+  std::string csv_path, json_path, store_path;
   double duration_s = 10.0;
   int fifo_prio = 0;
   bool want_mlockall = false;
@@ -296,6 +303,9 @@ int main(int argc, char** argv) {
       csv_path = value;
     } else if (flag == "--summary-json") {
       json_path = value;
+    } else if (flag == "--store") {
+      if (*value == '\0') return fail("--store: a file path");
+      store_path = value;
     } else {
       return fail("unknown flag '" + flag + "' (see --help)");
     }
@@ -306,6 +316,7 @@ int main(int argc, char** argv) {
   const law::ParamStatus ps = law::validate(cfg.law);
   if (ps != law::ParamStatus::kOk) return fail(std::string(cli::flag_for(ps)) + ": " + law::to_string(ps));
   cfg.cycles = cfg.service ? 0u : static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;
+  if (!store_path.empty() && !cfg.service) return fail("--store: only with --service (the record is service mode's)");
   const ConfigStatus cs = validate(cfg);
   if (cs != ConfigStatus::kOk) return fail(std::string("configuration: ") + to_string(cs));
 
@@ -365,7 +376,18 @@ int main(int argc, char** argv) {
           load > 70.0f ? " -- ABOVE the 70 % budget" : "");
   obs.port = &port;
   obs.rx_lost_at_start = port.rx_lost();  // what task.start() reads as its origin
-  task.start();
+  // The configuration record: in FILE (--store) or in RAM for this process.
+  // 256-byte slots hold the record's header and its payload.
+  using FileStore = hal::RecordStore<hal::posix::FileSlots<256>>;
+  using RamStore = hal::RecordStore<hal::MemorySlots<256>>;
+  hal::posix::FileSlots<256> file_slots(store_path);
+  hal::MemorySlots<256> ram_slots;
+  FileStore file_store(file_slots, motion::kConfigVersion);
+  RamStore ram_store(ram_slots, motion::kConfigVersion);
+  const task::ConfigStorage storage =
+      store_path.empty() ? task::config_storage(ram_store) : task::config_storage(file_store);
+  if (cfg.service) obs.log("configuration record: %s", store_path.empty() ? "in memory" : store_path.c_str());
+  task.start(&storage);
   bool by_signal = false;
   // Waits for a frame, those that had to sleep (the spin, if any, saw
   // nothing), and those ended by a frame.

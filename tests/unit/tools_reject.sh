@@ -26,7 +26,7 @@ for a in "--rate-hz 5" "--rate-hz 1e3" "--duration 0" "--duration nan" "--torque
          "--torque-limit -1" "--nodes 1,1" "--nodes 1,200" "--nodes 1" "--miss-limit 0" \
          "--miss-limit x" "--hb-timeout-ms 0" "--sdo-timeout-ms -5" "--feedback-timeout-ms 1e9" \
          "--boot-timeout-ms 700000" "--v 0" "--eps nan" "--ntsmc-layer odd" "--layer-dt 2" \
-         "--frames-lost-limit -1" "--frames-lost-limit 2000000" "--bogus 1" "--v"; do
+         "--frames-lost-limit -1" "--frames-lost-limit 2000000" "--store cfg.rec" "--bogus 1" "--v"; do
   set -- $a
   expect_reject "$ctrl" "$1" $a
 done
@@ -43,6 +43,8 @@ for a in "--nodes 1,1" "--nodes 0,2" "--rate-hz 0" "--heartbeat-ms 70000" "--wat
 done
 # Valid command lines get past parsing (exit 1: no CAN interface here).
 "$ctrl" --iface nosuchcan0 --paper-params --v 20 --frames-lost-limit 5 --csv "$d/x.csv" 2>/dev/null; rc=$?
+[ $rc -eq 1 ] || { echo "FAIL: valid controller flags: exit $rc, want 1 (no interface)" >&2; fail=1; }
+"$ctrl" --iface nosuchcan0 --service --store "$d/cfg.rec" 2>/dev/null; rc=$?
 [ $rc -eq 1 ] || { echo "FAIL: valid controller flags: exit $rc, want 1 (no interface)" >&2; fail=1; }
 "$drive" --iface nosuchcan0 --inject 1:10:drop:3 --inject 2:0:sdo-silent --seed 7 2>/dev/null; rc=$?
 [ $rc -eq 1 ] || { echo "FAIL: valid drive-sim flags: exit $rc, want 1 (no interface)" >&2; fail=1; }
