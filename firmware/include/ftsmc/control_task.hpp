@@ -78,26 +78,29 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
   ControlTask(Port& port, const Clock& clock, const ControlConfig& cfg, const Ref& ref, Observer& obs)
       : Base(port, clock, cfg, ref, obs) {}
 
-  // Validates the configuration and starts the boot sequence. Service
-  // mode with `storage`: the configuration record is loaded first, and its
-  // law and limits replace ControlConfig's, which are the defaults (used,
-  // with the reason in 0x2102, when no valid record is stored); 0x1010 and
-  // 0x1011 store into it. Without storage ControlConfig's are used,
-  // 0x2102:1 reads 5 (backend failed) and 0x1010 / 0x1011 are refused with
-  // 0x06060000. A task without service mode ignores `storage`.
-  void start(const task::ConfigStorage* storage = nullptr) {
-    if constexpr (kService) {
-      if (cfg_.service && storage != nullptr) {
-        this->svc_.defaults = motion::Config{cfg_.law, cfg_.motion_limits};
-        motion::Config c;
-        this->svc_.boot = storage->load(storage->store, c, this->svc_.defaults);
-        cfg_.law = c.law;
-        cfg_.motion_limits = c.limits;
-        this->svc_.storage = storage;
-      }
-    } else {
-      (void)storage;
+  // Service mode with the configuration record (built with kService only):
+  // the record is loaded first, and its law and limits replace
+  // ControlConfig's, which are the defaults (used, with the reason in
+  // 0x2102, when no valid record is stored); 0x1010 and 0x1011 store into
+  // it; then start(). A separate overload, so that start() of a task
+  // without service mode is unchanged. Without storage (start() alone)
+  // ControlConfig's are used, 0x2102:1 reads 5 (backend failed) and
+  // 0x1010 / 0x1011 are refused with 0x06060000.
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  void start(const task::ConfigStorage* storage) {
+    if (cfg_.service && storage != nullptr) {
+      this->svc_.defaults = motion::Config{cfg_.law, cfg_.motion_limits};
+      motion::Config c;
+      this->svc_.boot = storage->load(storage->store, c, this->svc_.defaults);
+      cfg_.law = c.law;
+      cfg_.motion_limits = c.limits;
+      this->svc_.storage = storage;
     }
+    start();
+  }
+
+  // Validates the configuration and starts the boot sequence.
+  void start() {
     ConfigStatus cs = Pacing::can_run(this->pacing_mode()) ? validate(cfg_) : ConfigStatus::kPacingNotBuiltIn;
     if (!kService && cfg_.service) cs = ConfigStatus::kServiceNotBuiltIn;
     if (cs != ConfigStatus::kOk) {
