@@ -2,7 +2,9 @@
 // in) against the simulated drives over the in-memory bus with a manual
 // clock, lockstep: the hold on the measured pose at enable, moves commanded
 // over SDO to node 127, the abort codes of every refusal, configuration
-// writes, malformed requests, and the abort table against docs/motion.md.
+// writes, malformed requests, and the abort table against docs/motion.md;
+// the configuration record over SDO (ServiceStore: 0x1010, 0x1011, 0x2102,
+// a restart as a new task on the same hal::MemorySlots).
 // Each test names the wrong behaviour it catches.
 #include <gtest/gtest.h>
 
