@@ -28,6 +28,11 @@
 
 namespace ftsmc::task::od {
 
+// The motion command record: a write of sub 1 executes the command, and the
+// task answers that write itself once the cycle has decided (running.hpp).
+constexpr uint16_t kMotionCommandIndex = 0x2000;
+constexpr uint8_t kMotionControlwordSub = 1;
+
 using canopen::od::Access;
 using canopen::od::DataType;
 using canopen::od::map;
@@ -152,11 +157,11 @@ constexpr Entry kRows[] = {
   {0x1A03, 4, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2112, 4, 16), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 4"},
   {0x1A03, 5, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2112, 5, 16), false, "TPDO4 mapping parameter (telemetry)", "Mapped object 5"},
   // ---- manufacturer objects: motion (docs/motion.md; service mode), what the PDOs carry (sub-index = joint), telemetry
-  {0x2000, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 4, false, "Command", "Highest sub-index supported"},
-  {0x2000, 1, OC::kRecord, DT::kUnsigned16, AC::kRw, false, 0, false, "Command", "Controlword", "", R{&M::controlword, &M::write_controlword}},
-  {0x2000, 2, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Target q1 [rad]", "rad", R{&M::argument<0>, &M::write_argument<0>}},
-  {0x2000, 3, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Target q2 [rad]", "rad", R{&M::argument<1>, &M::write_argument<1>}},
-  {0x2000, 4, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Duration [s]", "s", R{&M::argument<2>, &M::write_argument<2>}},
+  {kMotionCommandIndex, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 4, false, "Command", "Highest sub-index supported"},
+  {kMotionCommandIndex, kMotionControlwordSub, OC::kRecord, DT::kUnsigned16, AC::kRw, false, 0, false, "Command", "Controlword", "", R{&M::controlword, &M::write_controlword}},
+  {kMotionCommandIndex, 2, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Target q1 [rad]", "rad", R{&M::argument<0>, &M::write_argument<0>}},
+  {kMotionCommandIndex, 3, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Target q2 [rad]", "rad", R{&M::argument<1>, &M::write_argument<1>}},
+  {kMotionCommandIndex, 4, OC::kRecord, DT::kReal32, AC::kRw, false, 0, false, "Command", "Duration [s]", "s", R{&M::argument<2>, &M::write_argument<2>}},
   {0x2001, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 10, false, "Motion status", "Highest sub-index supported"},
   {0x2001, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Motion status", "Statusword", "", R{&M::state}},
   {0x2001, 2, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Motion status", "Last command refusal", "", R{&M::last_refusal}},

@@ -312,14 +312,12 @@ class Running : public TaskCore<Port, Clock, Observer> {
         s.answer_checking = true;
         return;
       }
-      sdo_answer(kMotionCommandIndex, 1, refused);
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
     } else if (s.answer_checking && (refused != 0 || !o.check_pending)) {
       s.answer_checking = false;
-      sdo_answer(kMotionCommandIndex, 1, refused);
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
     }
   }
-
-  static constexpr uint16_t kMotionCommandIndex = 0x2000;
 
   // Best effort, like telemetry: a lost answer is the client's timeout.
   void sdo_answer(uint16_t index, uint8_t sub, uint32_t abort) {
@@ -360,7 +358,9 @@ class Running : public TaskCore<Port, Clock, Observer> {
 
   // The run ended: the supervisor stops, a waiting answer is refused.
   void end_service() {
-    if (svc_.answer_queued || svc_.answer_checking) sdo_answer(kMotionCommandIndex, 1, canopen::kSdoAbortState);
+    if (svc_.answer_queued || svc_.answer_checking) {
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, canopen::kSdoAbortState);
+    }
     svc_.answer_queued = false;
     svc_.answer_checking = false;
     svc_.has_command = false;
