@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,13 @@ constexpr size_t kSlot = 256;
 static_assert(kSlot >= hal::kRecordHeaderBytes + motion::kConfigBytes, "the record fits a slot");
 using Slots = hal::posix::FileSlots<kSlot>;
 using Store = hal::RecordStore<Slots>;
+
+motion::Config edited(float v) {
+  motion::Config c = motion::kDefaultConfig;
+  c.law.v = v;
+  c.limits.torque_limit_Nm = 20.0f;
+  return c;
+}
 
 class FileSlotsTest : public ::testing::Test {
  protected:
@@ -54,15 +62,16 @@ class FileSlotsTest : public ::testing::Test {
     return motion::load(store, out);
   }
 
+  // One process storing configurations with these v in turn, each saved.
+  void store_in_turn(std::initializer_list<float> vs) const {
+    Slots slots(path_);
+    Store store(slots, motion::kConfigVersion);
+    for (float v : vs) ASSERT_EQ(motion::store(store, edited(v)).storage, hal::StorageStatus::kOk) << v;
+  }
+
   std::string dir_, path_;
 };
 
-motion::Config edited(float v) {
-  motion::Config c = motion::kDefaultConfig;
-  c.law.v = v;
-  c.limits.torque_limit_Nm = 20.0f;
-  return c;
-}
 
 // Catches: a backend that keeps the record in memory only, or writes it at
 // the wrong offset (the restarted store would read the defaults).
@@ -94,11 +103,7 @@ TEST_F(FileSlotsTest, AMissingFileIsEmptyStorageAndGivesTheDefaults) {
 
 // Catches: a payload byte changed on disk accepted as configuration.
 TEST_F(FileSlotsTest, AByteChangedInTheOnlyRecordIsCorruptAndGivesTheDefaults) {
-  {
-    Slots slots(path_);
-    Store store(slots, motion::kConfigVersion);
-    ASSERT_EQ(motion::store(store, edited(23.0f)).storage, hal::StorageStatus::kOk);
-  }
+  ASSERT_NO_FATAL_FAILURE(store_in_turn({23.0f}));
   std::vector<uint8_t> b = file();
   b[hal::kRecordHeaderBytes + 5] ^= 0x01u;
   write_file(b);
@@ -112,12 +117,7 @@ TEST_F(FileSlotsTest, AByteChangedInTheOnlyRecordIsCorruptAndGivesTheDefaults) {
 // (a damaged newest record would then leave nothing), or a load that does
 // not fall back to the older valid slot.
 TEST_F(FileSlotsTest, ADamagedNewestRecordFallsBackToThePreviousOne) {
-  {
-    Slots slots(path_);
-    Store store(slots, motion::kConfigVersion);
-    ASSERT_EQ(motion::store(store, edited(23.0f)).storage, hal::StorageStatus::kOk);
-    ASSERT_EQ(motion::store(store, edited(25.0f)).storage, hal::StorageStatus::kOk);
-  }
+  ASSERT_NO_FATAL_FAILURE(store_in_turn({23.0f, 25.0f}));
   std::vector<uint8_t> b = file();
   ASSERT_EQ(b.size(), 2 * kSlot);
   motion::Config got;
@@ -134,12 +134,7 @@ TEST_F(FileSlotsTest, ADamagedNewestRecordFallsBackToThePreviousOne) {
 // store, kDefaultsBackendFailed, not as a damaged record), and a load that
 // gives up on the older record when the newer one was cut.
 TEST_F(FileSlotsTest, AFileCutShortReadsAsErasedPastItsEnd) {
-  {
-    Slots slots(path_);
-    Store store(slots, motion::kConfigVersion);
-    ASSERT_EQ(motion::store(store, edited(23.0f)).storage, hal::StorageStatus::kOk);
-    ASSERT_EQ(motion::store(store, edited(25.0f)).storage, hal::StorageStatus::kOk);
-  }
+  ASSERT_NO_FATAL_FAILURE(store_in_turn({23.0f, 25.0f}));
   ASSERT_EQ(::truncate(path_.c_str(), static_cast<off_t>(kSlot + 8)), 0);  // half of slot 1's header
   motion::Config got;
   EXPECT_EQ(load_after_restart(got).source, motion::ConfigSource::kStored);
