@@ -1,6 +1,7 @@
 // ftsmc-drive-sim: two simulated CiA 402 joint drives (CST mode) and the true
 // coupled two-link plant on one SocketCAN interface. See docs/hil.md.
 #include <signal.h>
+#include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
@@ -27,6 +28,9 @@ const char* kUsage =
     "  --controller-node N       controller heartbeat id watched [127]\n"
     "  --lockstep                advance the plant exactly 1/rate per SYNC (deterministic)\n"
     "  --rate-hz R               control rate of lockstep mode [1000]\n"
+    "  --lockstep-max-rate-hz R  lockstep: answer at most R SYNCs per second of wall time, so that\n"
+    "                            other processes (a client under emulation) get the CPU; 0 = as fast\n"
+    "                            as the controller goes [0]\n"
     "  --heartbeat-ms N          heartbeat producer period [100]\n"
     "  --hb-timeout-ms N         controller heartbeat timeout, 0 = off [1000]\n"
     "  --watchdog-syncs N        SYNCs without RPDO before quick stop [10]\n"
@@ -74,6 +78,7 @@ int main(int argc, char** argv) {
   const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   double max_runtime_s = 0.0;
+  uint32_t lockstep_max_rate_hz = 0;
   bool exit_on_stop = false;
   bool batching = true;
   uint32_t spin_us = 0;
@@ -178,6 +183,10 @@ int main(int argc, char** argv) {
       const char* v = need("s");
       if (!parse_pos_double(v, d)) bad(v);
       max_runtime_s = d;
+    } else if (f == "--lockstep-max-rate-hz") {
+      const char* v = need("hz");
+      if (!parse_u32(v, u) || u > 100000) bad(v);
+      lockstep_max_rate_hz = u;
     } else if (f == "--exit-on-stop") {
       exit_on_stop = true;
     } else if (f == "--no-batch") {
@@ -244,11 +253,21 @@ int main(int argc, char** argv) {
   sim.power_on(clock.now_us());
   bool was_running = false;
   int rc = 0;
+  // --lockstep-max-rate-hz: after a SYNC, the next is read no earlier than
+  // one wall-clock period later (the controller waits for the TPDOs it
+  // answers, so the whole loop slows down; the plant's dt is unchanged).
+  const uint64_t min_sync_gap_us =
+      cfg.lockstep && lockstep_max_rate_hz > 0 ? 1000000u / lockstep_max_rate_hz : 0u;
+  uint64_t syncs_seen = 0, hold_until_us = 0;
   while (!g_stop) {
-    const uint64_t now = clock.now_us();
+    uint64_t now = clock.now_us();
     if (max_runtime_s > 0.0 && static_cast<double>(now - t0) * 1e-6 > max_runtime_s) {
       log("max runtime reached");
       break;
+    }
+    if (now < hold_until_us) {
+      ::usleep(static_cast<useconds_t>(hold_until_us - now));
+      now = clock.now_us();
     }
     sim.poll(now);
     inj.service(now);
@@ -258,6 +277,10 @@ int main(int argc, char** argv) {
       std::_Exit(4);
     }
     port.flush();
+    if (min_sync_gap_us > 0 && sim.syncs() != syncs_seen) {
+      syncs_seen = sim.syncs();
+      hold_until_us = now + min_sync_gap_us;
+    }
     // Lockstep: the next period's RK4 now, while the controller works on
     // the TPDO1s just sent (DriveSim::speculate); its RPDO1s and SYNC queue
     // meanwhile and are read in one go.

@@ -57,6 +57,8 @@ kSdoTimeoutS = "2.0"
 # and durations, within the joint limits (+-3.5 rad) and the bus tuning's
 # torque limit (the admission check accepts them).
 MOVES = ((0.3, -0.2, 1.0), (-0.5, 0.4, 2.0), (0.1, 0.15, 1.5))
+# SYNCs per second of wall time the drive sim answers at most (see main()).
+kLockstepMaxRateHz = 250
 
 
 def client(*args):
@@ -122,8 +124,17 @@ def main():
     dump = h.candump("client-candump", out, ifname)
     # Wide drive-side limits: the drives' own position/velocity clamps are
     # not what this test is about; the controller's joint limits are.
-    drive = h.Proc("client-drive", [drive_bin, "--iface", h.peer_iface(), "--lockstep", "--position-limit",
-                                    "1000", "--velocity-limit", "1000", "--max-runtime", "400"], out)
+    # --lockstep-max-rate-hz: unthrottled, the lockstep pair keeps both
+    # guest CPUs busy and every ftsmc-client start (Python reading its
+    # modules over 9p) took 3 to 78 s, so the test ran 400 s in the
+    # sanitized build. At 250 SYNCs/s the pair leaves the CPUs idle most of
+    # the time; law time is still one period per SYNC (lockstep), so what
+    # is checked does not change, only how fast it runs.
+    # --max-runtime 900: the stage's per-test timeout (tests/run-all), so
+    # the drives never leave before ctest would end the test.
+    drive = h.Proc("client-drive", [drive_bin, "--iface", h.peer_iface(), "--lockstep", "--lockstep-max-rate-hz",
+                                    str(kLockstepMaxRateHz), "--position-limit", "1000", "--velocity-limit", "1000",
+                                    "--max-runtime", "900"], out)
     ctrl = None
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
@@ -179,9 +190,9 @@ def main():
         h.check(rc == 0 and r["value"] == 18.0, f"set v at rest: exit {rc} {r} {err}")
         rc, r, err, _ = client("get", "law-parameters.v")
         h.check(rc == 0 and r["value"] == 18.0, f"get v: exit {rc} {r} {err}")
-        # 60 s (duration_max_s): lockstep runs a few thousand cycles/s while
-        # no client polls, and each ftsmc-client start under TCG takes
-        # seconds, so a shorter move can arrive before the set lands.
+        # 60 s (duration_max_s): lockstep runs up to kLockstepMaxRateHz
+        # cycles/s, and each ftsmc-client start under TCG takes seconds, so
+        # a shorter move could arrive before the set lands.
         rc, r, err, _ = client("move", "0.2", "0.2", "--in", "60")
         h.check(rc == 0 and r["state"] == "moving", f"long move: exit {rc} {r} {err}")
         rc, r, err, _ = client("set", "law-parameters.v", "17.0")
@@ -205,6 +216,13 @@ def main():
         h.check(rc == 0 and r == {"done": "stop"}, f"stop: exit {rc} {r} {err}")
         crc = ctrl.wait(60)
         h.check(crc == 0, f"controller after stop: exit {crc}, expected 0\n{ctrl.text()[-2000:]}")
+    except h.Fail:
+        # What both processes said last: a failure names its cause (a fault,
+        # an exit, the drives' runtime bound) without the logs of the stage.
+        if ctrl is not None:
+            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
+        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+        raise
     finally:
         if ctrl is not None:
             ctrl.stop()
