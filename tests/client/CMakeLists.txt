@@ -1,4 +1,4 @@
-# host_sim/client (ftsmc-client, docs/client.md): the EDS parser, the SDO
+# host_sim/client (ftsmc-client, docs/client.md): the CAN transport, the EDS parser, the SDO
 # client against an in-test CiA 301 responder on python-can's virtual bus,
 # the command's exit statuses and JSON lines, and the motion constants
 # against the firmware headers. Needs Debian's python3-can
@@ -7,7 +7,8 @@ foreach(t
     "ClientEdsParserReadsTheCommittedEdsFilesAndTheMotionFixture:test_eds"
     "ClientSdoTransfersAreFramedAsCiA301AgainstAnInTestResponder:test_sdo"
     "ClientCommandExitsWithItsStatusAndPrintsOneJsonLine:test_cli"
-    "ClientMotionConstantsAreTheFirmwareEnumsAndTheDocsEncoding:test_motion_constants")
+    "ClientMotionConstantsAreTheFirmwareEnumsAndTheDocsEncoding:test_motion_constants"
+    "ClientBusFramesAreSocketCanRecordsAndPythonCanLoadsOnlyWhenAsked:test_bus")
   string(REPLACE ":" ";" parts "${t}")
   list(GET parts 0 name)
   list(GET parts 1 file)

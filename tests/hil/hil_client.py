@@ -130,8 +130,9 @@ def main():
     # sanitized build. At 250 SYNCs/s the pair leaves the CPUs idle most of
     # the time; law time is still one period per SYNC (lockstep), so what
     # is checked does not change, only how fast it runs.
-    # --max-runtime 900: the stage's per-test timeout (tests/run-all), so
-    # the drives never leave before ctest would end the test.
+    # --max-runtime 900: above the test's ctest TIMEOUT (600 s,
+    # tests/hil/CMakeLists.txt), so the drives never leave before ctest
+    # would end the test.
     drive = h.Proc("client-drive", [drive_bin, "--iface", h.peer_iface(), "--lockstep", "--lockstep-max-rate-hz",
                                     str(kLockstepMaxRateHz), "--position-limit", "1000", "--velocity-limit", "1000",
                                     "--max-runtime", "900"], out)

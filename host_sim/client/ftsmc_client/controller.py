@@ -3,9 +3,8 @@ with every object taken from the controller's EDS by name (eds.py)."""
 import os
 import time
 
-import can
-
 from . import motion
+from . import bus as canbus
 from .eds import Eds, EdsError, pack, unpack
 from .sdo import SdoClient, SdoError
 
@@ -26,18 +25,19 @@ class Refused(Exception):
 
 def open_bus(iface):
     """"vcan0" (SocketCAN) or "INTERFACE:CHANNEL" ("virtual:test", "socketcan:can1")."""
-    interface, _, channel = iface.partition(":") if ":" in iface else ("socketcan", "", iface)
     try:
-        return can.Bus(interface=interface, channel=channel, receive_own_messages=False)
-    except (can.CanError, OSError, ValueError, ImportError) as e:
-        raise SdoError("cannot open %s: %s" % (iface, e)) from None
+        return canbus.open_bus(iface)
+    except canbus.BusError as e:
+        raise SdoError(str(e)) from None
 
 
 class Controller:
     def __init__(self, iface, node=127, eds=DEFAULT_EDS, timeout_s=0.5, poll_s=0.02):
         self.eds = eds if isinstance(eds, Eds) else Eds.load(eds)
-        self._own_bus = not isinstance(iface, can.BusABC)
-        self.bus = open_bus(iface) if self._own_bus else iface
+        # A name opens a bus of our own; a bus object (python-can's, or one
+        # of bus.py) is the caller's to close.
+        self._own_bus = isinstance(iface, str)
+        self.bus = open_bus(iface) if self._own_bus else canbus.wrap(iface)
         self.sdo = SdoClient(self.bus, node, timeout_s)
         self.poll_s = poll_s
 

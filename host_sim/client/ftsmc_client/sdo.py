@@ -1,4 +1,4 @@
-"""A CiA 301 SDO client over python-can: expedited and segmented upload and
+"""A CiA 301 SDO client over a CAN bus of bus.py (SocketCAN or python-can): expedited and segmented upload and
 download, a timeout per frame, abort frames decoded to SdoAbort.
 
 Frames (client -> server on 0x600 + node, server -> client on 0x580 + node),
@@ -16,7 +16,7 @@ answered with the wrong toggle is aborted with 0x05030000.
 import struct
 import time
 
-import can
+from .bus import BusError, Frame, wrap
 
 # CiA 301 abort codes and their sentences: the codes the controller's
 # refusals use (docs/motion.md) and those of the transfer itself.
@@ -78,7 +78,7 @@ class SdoClient:
     def __init__(self, bus, node, timeout_s=0.5):
         if not 1 <= node <= 127:
             raise ValueError("node id %d is not in 1..127" % node)
-        self.bus = bus
+        self.bus = wrap(bus)
         self.node = node
         self.timeout_s = timeout_s
         self.tx_id = 0x600 + node
@@ -86,10 +86,9 @@ class SdoClient:
 
     # -- framing ------------------------------------------------------------
     def _send(self, data):
-        msg = can.Message(arbitration_id=self.tx_id, data=bytes(data).ljust(8, b"\0"), is_extended_id=False)
         try:
-            self.bus.send(msg)
-        except can.CanError as e:
+            self.bus.send(Frame(self.tx_id, bytes(data).ljust(8, b"\0")))
+        except BusError as e:
             raise SdoError("bus error on send: %s" % e) from None
 
     def _abort(self, index, sub, code):
@@ -105,7 +104,7 @@ class SdoClient:
                     self.node, index, sub, self.timeout_s))
             try:
                 msg = self.bus.recv(left)
-            except can.CanError as e:
+            except BusError as e:
                 raise SdoError("bus error on receive: %s" % e) from None
             if msg is None or msg.arbitration_id != self.rx_id or msg.is_extended_id or msg.is_remote_frame:
                 continue
@@ -129,7 +128,7 @@ class SdoClient:
             try:
                 if self.bus.recv(0) is None:
                     return
-            except can.CanError:
+            except BusError:
                 return
 
     # -- transfers ----------------------------------------------------------
