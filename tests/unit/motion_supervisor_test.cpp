@@ -26,7 +26,7 @@ TEST(MotionSupervisorTest, ValidateNamesTheLawTheLimitsThePeriodAndTheSlice) {
   p = Params{};
   p.limits.torque_limit_Nm = kNaN;
   EXPECT_EQ(validate(p), ParamsStatus::kLimitsInvalid);
-  for (float T : {0.0f, -1e-3f, 0.2f, kNaN}) {
+  for (float T : {0.0f, -1e-3f, 0.5f * kMinPeriod_s, 0.2f, kNaN}) {
     p = Params{};
     p.period_s = T;
     EXPECT_EQ(validate(p), ParamsStatus::kPeriodInvalid) << T;
@@ -50,6 +50,37 @@ TEST(MotionSupervisorTest, TheFirstStepArmsOnTheMeasuredPoseAndHoldsIt) {
   EXPECT_EQ(r.s.reference.pose_rad[0], 0.2f);
   EXPECT_EQ(r.s.reference.pose_rad[1], -0.3f);
   EXPECT_FALSE(r.cycle().arm);
+}
+
+// The law time since arming saturates at kMaxLawCycles periods instead of
+// wrapping with the 32-bit cycle index (49.7 days at 1 kHz): without the
+// saturation the step after the wrap would see t = 5 periods, the TVSMC
+// of an arming made days before. Short differences across the wrap stay
+// exact (an arming 3 cycles before the wrap is 5 periods old 2 cycles
+// after it).
+TEST(MotionSupervisorTest, TheLawTimeOfALongHoldSaturatesAndNeverWrapsBackBeforeTf) {
+  Params p;
+  State s;
+  Input in;
+  in.m.q_rad = {0.2f, -0.3f};
+  in.k = 0;
+  ASSERT_TRUE(step(p, s, in).arm);
+  float last = 0.0f;
+  for (uint32_t k : {kMaxLawCycles - 1u, kMaxLawCycles, kMaxLawCycles + 10u, 0xFFFFFFFFu, 5u, 6u}) {
+    in.k = k;
+    const Output o = step(p, s, in);
+    EXPECT_EQ(o.state, MotionState::kHolding) << k;
+    EXPECT_FALSE(o.arm) << k;
+    EXPECT_GE(o.law_t_s, last) << k;
+    EXPECT_LE(o.law_t_s, static_cast<float>(kMaxLawCycles) * p.period_s) << k;
+    EXPECT_GT(o.law_t_s, p.law.tf_s) << k;
+    last = o.law_t_s;
+  }
+  State w;
+  in.k = 0xFFFFFFFDu;
+  ASSERT_TRUE(step(p, w, in).arm);
+  in.k = 2u;
+  EXPECT_EQ(step(p, w, in).law_t_s, 5.0f * p.period_s);
 }
 
 // Admission runs over check_cycles() cycles while the hold goes on; the

@@ -42,6 +42,18 @@ void arm_hold(const Params& p, State& s, const Vec2& pose, uint32_t k, Output& o
   out.arm = true;
 }
 
+// Time since arming, from the cycles since s.k_arm saturated at
+// kMaxLawCycles (supervisor.hpp): k_arm slides so that k - k_arm never
+// wraps, and the time never decreases.
+float law_time(const Params& p, State& s, uint32_t k) {
+  uint32_t n = k - s.k_arm;
+  if (n > kMaxLawCycles) {
+    s.k_arm = k - kMaxLawCycles;
+    n = kMaxLawCycles;
+  }
+  return static_cast<float>(n) * p.period_s;
+}
+
 bool torque_on(MotionState st) {
   return st != MotionState::kIdle && st != MotionState::kStopped && st != MotionState::kFaulted;
 }
@@ -51,7 +63,7 @@ CommandRefusal apply(const Params& p, State& s, const Input& in, Output& out) {
   const CommandFrame& c = in.command;
   if (c.controlword >= kCommandCount) return CommandRefusal::kUnknownCommand;
   const MotionState st = s.state;
-  const float law_t = static_cast<float>(in.k - s.k_arm) * p.period_s;
+  const float law_t = law_time(p, s, in.k);
   switch (static_cast<Command>(c.controlword)) {
     case Command::kNone:
       return CommandRefusal::kNone;
@@ -164,7 +176,7 @@ Output step(const Params& p, State& s, const Input& in) {
       out.move_detail = s.checker.detail();
     }
   }
-  const float law_t = static_cast<float>(in.k - s.k_arm) * p.period_s;
+  const float law_t = law_time(p, s, in.k);
   if (s.state == MotionState::kMoving && law_t >= s.active.tf_s) {
     s.e_at_tf_rad = in.m.q_rad - s.move.q_target_rad;
     s.tf_reached = true;

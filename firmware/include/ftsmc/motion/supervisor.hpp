@@ -86,20 +86,30 @@ struct Params {
   int32_t check_samples_per_cycle = 8;
 };
 
+// The law's time since arming counts cycles, saturated at kMaxLawCycles
+// (step() slides State::k_arm forward): after tf the law needs t only to
+// tell the phases apart, and an unsaturated 32-bit count would wrap after
+// 2^32 cycles (49.7 days at 1 kHz) to t near 0, the TVSMC of an old arming.
+// kMinPeriod_s keeps the saturated time past every valid tf.
+constexpr uint32_t kMaxLawCycles = 1u << 31;
+constexpr float kMinPeriod_s = 1e-6f;
+static_assert(static_cast<float>(kMaxLawCycles) * kMinPeriod_s > law::kMaxTf_s,
+              "the saturated law time is past every tf");
+
 // Why a supervisor Params is rejected. Numbered, never renumbered. The
 // caller validates once before the first step(); step() assumes it.
 enum class ParamsStatus : uint8_t {
   kOk = 0,
   kLawInvalid = 1,      // law::validate(law) fails
   kLimitsInvalid = 2,   // validate(limits) fails
-  kPeriodInvalid = 3,   // period_s not finite in (0, law::kMaxPeriod_s]
+  kPeriodInvalid = 3,   // period_s not finite in [kMinPeriod_s, law::kMaxPeriod_s]
   kSliceInvalid = 4,    // check_samples_per_cycle outside [0, AdmissionChecker::kSamples + 1]
 };
 
 constexpr ParamsStatus validate(const Params& p) {
   if (law::validate(p.law) != law::ParamStatus::kOk) return ParamsStatus::kLawInvalid;
   if (validate(p.limits) != LimitsStatus::kOk) return ParamsStatus::kLimitsInvalid;
-  if (!(p.period_s > 0.0f && p.period_s <= law::kMaxPeriod_s)) return ParamsStatus::kPeriodInvalid;
+  if (!(p.period_s >= kMinPeriod_s && p.period_s <= law::kMaxPeriod_s)) return ParamsStatus::kPeriodInvalid;
   if (p.check_samples_per_cycle < 0 || p.check_samples_per_cycle > AdmissionChecker::kSamples + 1) {
     return ParamsStatus::kSliceInvalid;
   }
