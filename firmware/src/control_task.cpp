@@ -52,6 +52,7 @@ const char* to_string(ConfigStatus s) {
     case ConfigStatus::kServiceNotBuiltIn: return "service_not_built_in";
     case ConfigStatus::kServiceWithCycleCount: return "service_with_cycle_count";
     case ConfigStatus::kInvalidMotionParams: return "invalid_motion_params";
+    case ConfigStatus::kLawPeriodNotTheRate: return "law_period_not_the_rate";
   }
   return "unknown";
 }

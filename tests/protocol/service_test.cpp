@@ -424,6 +424,35 @@ TEST(ServiceMode, ConfigurationWritesAreValidatedByTheSameValidateAndMapped) {
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
 }
 
+// With delay compensation the law predicts over law.period_s, so the
+// period must be the task's (1/rate_hz as a float). Catches: a write of
+// 0x2100:13 that leaves the predictor on another period, delay
+// compensation switched on over a stale period, a check that also refuses
+// the period while compensation is off (the law ignores it then), and a
+// start that accepts a configuration whose period is not the rate.
+TEST(ServiceMode, WithDelayCompensationThePeriodMustBeTheTasksAndAWriteOutsideItIsRefused) {
+  ControlConfig c = service_config();
+  c.law.delay_periods = 1;
+  c.law.period_s = task_period_s(c.rate_hz);
+  ControlConfig wrong = c;
+  wrong.law.period_s = 2.0f * c.law.period_s;
+  EXPECT_EQ(validate(wrong), ConfigStatus::kLawPeriodNotTheRate);
+  EXPECT_EQ(validate(c), ConfigStatus::kOk);
+  Rig r(c);
+  ASSERT_TRUE(r.running());
+  const float h = c.law.period_s;
+  EXPECT_EQ(r.write_real(0x2100, 13, 2.0f * h), 0x06090031u);
+  EXPECT_EQ(r.write_real(0x2100, 13, 0.5f * h), 0x06090032u);
+  EXPECT_EQ(r.read_real(0x2100, 13), h);
+  EXPECT_EQ(r.write_real(0x2100, 13, h), 0u);
+  ASSERT_EQ(r.write(0x2100, 12, 0, 4), 0u);  // compensation off: the period is free
+  EXPECT_EQ(r.write_real(0x2100, 13, 2.0f * h), 0u);
+  EXPECT_EQ(r.write(0x2100, 12, 1, 4), 0x06090031u);  // on again over a period above the task's
+  EXPECT_EQ(r.read(0x2100, 12), 0u);
+  r.run_cycles(5);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
 // Catches: a malformed request that changes a value or the state, a wrong
 // CiA 301 abort code, a request left unanswered.
 TEST(ServiceMode, MalformedRequestsGiveTheCia301AbortAndChangeNothing) {
@@ -616,6 +645,37 @@ TEST(ServiceStore, AStoredVIsInUseAfterARestartAndReportedAsStored) {
   ASSERT_TRUE(r.running());
   EXPECT_EQ(r.read_real(0x2100, 8), changed_v());
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// A record stored with delay compensation at 1 kHz, loaded by a task at
+// 500 Hz: its period would not elapse there. Catches: a start that uses it
+// (the predictor on 1 ms while 2 ms elapse) or reports it as stored; and,
+// from the other side, a check that rejects the record at its own rate.
+TEST(ServiceStore, ARecordWithDelayCompensationForAnotherRateGivesTheDefaultsWithOtherPeriod) {
+  Storage st;
+  ControlConfig c = service_config();
+  c.law.delay_periods = 1;
+  c.law.period_s = task_period_s(c.rate_hz);
+  {
+    Rig r(c, true, &st.storage);
+    ASSERT_TRUE(r.running());
+    ASSERT_EQ(r.write_real(0x2100, 8, changed_v()), 0u);
+    ASSERT_EQ(r.write(0x1010, 1, kSave, 4), 0u);
+  }
+  ControlConfig slow = c;
+  slow.rate_hz = 500;
+  slow.law.period_s = task_period_s(slow.rate_hz);
+  {
+    Rig r(slow, true, &st.storage);
+    EXPECT_EQ(r.read(0x2102, 1), source(motion::ConfigSource::kDefaultsOtherPeriod));
+    EXPECT_EQ(r.read_real(0x2100, 13), slow.law.period_s);
+    EXPECT_EQ(r.read_real(0x2100, 8), slow.law.v);
+    ASSERT_TRUE(r.running());
+    EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  }
+  Rig r(c, true, &st.storage);
+  EXPECT_EQ(r.read(0x2102, 1), kSource);
+  EXPECT_EQ(r.read_real(0x2100, 8), changed_v());
 }
 
 // Catches: 0x1011 that changes the configuration in use at once (CiA 301:

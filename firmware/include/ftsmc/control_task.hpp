@@ -92,6 +92,12 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
       this->svc_.defaults = motion::Config{cfg_.law, cfg_.motion_limits};
       motion::Config c;
       this->svc_.boot = storage->load(storage->store, c, this->svc_.defaults);
+      // A record tuned with delay compensation at another rate would
+      // predict over a period that does not elapse here.
+      if (this->svc_.boot.source == motion::ConfigSource::kStored && !period_fits(c.law, cfg_.rate_hz)) {
+        c = this->svc_.defaults;
+        this->svc_.boot.source = motion::ConfigSource::kDefaultsOtherPeriod;
+      }
       cfg_.law = c.law;
       cfg_.motion_limits = c.limits;
       this->svc_.storage = storage;

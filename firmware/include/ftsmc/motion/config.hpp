@@ -77,6 +77,7 @@ enum class ConfigSource : uint8_t {
   kDefaultsForeign = 3,   // another magic or another version: the defaults
   kDefaultsInvalid = 4,   // a record whose content fails validate(): the defaults
   kDefaultsBackendFailed = 5,  // storage unreadable: the defaults
+  kDefaultsOtherPeriod = 6,    // valid, but its delay compensation is for another rate (the task checks): the defaults
 };
 
 struct LoadReport {

@@ -95,15 +95,22 @@ struct MotionObjects {
     });
     uint8_t status = 0;
     RefusalKind kind = RefusalKind::kParam;
+    float side_value = written;
     if (kField < kLawFields) {
       status = static_cast<uint8_t>(law::validate(c.law));
+      if (status == 0 && !period_fits(c.law, c.rate_hz)) {
+        // The period's range is then the task's period alone: above or
+        // below it (0x2100:13 or a delay switched on over a stale period).
+        status = static_cast<uint8_t>(law::ParamStatus::kPeriodInvalid);
+        side_value = c.law.period_s - task_period_s(c.rate_hz);
+      }
     } else {
       kind = RefusalKind::kLimits;
       status = static_cast<uint8_t>(motion::validate(c.motion_limits));
     }
     if (status != 0) {
       n = 0;
-      const float w = written;
+      const float w = side_value;
       motion::visit_fields(v, [&](auto& x) {
         if (n++ == kField) put(x, old, false);
       });

@@ -66,6 +66,7 @@ enum class ConfigStatus : uint8_t {
   kServiceNotBuiltIn = 9,    // service asked of a task built without it (control_task.hpp)
   kServiceWithCycleCount = 10,  // service runs until stopped: cycles must be 0
   kInvalidMotionParams = 11,    // service: motion::validate(motion_params(c)) fails
+  kLawPeriodNotTheRate = 12,    // delay compensation with law.period_s other than 1/rate_hz (period_fits)
 };
 
 // Telemetry (task/telemetry.hpp): 2 frames of 135 bit per divider cycles. At
@@ -135,12 +136,22 @@ struct ControlConfig {
   int32_t motion_check_samples_per_cycle = 8;
 };
 
+// The period the task runs at, as the float the law and the supervisor use.
+constexpr float task_period_s(uint32_t rate_hz) { return rate_hz == 0 ? 0.0f : 1.0f / static_cast<float>(rate_hz); }
+
+// With delay compensation the law predicts over law.period_s, so it must be
+// the period that elapses between cycles: exactly the task's. Without it
+// the law ignores the period.
+constexpr bool period_fits(const law::Params& l, uint32_t rate_hz) {
+  return l.delay_periods == 0 || l.period_s == task_period_s(rate_hz);
+}
+
 // The supervisor's Params of a configuration: its law, its limits, its period.
 inline motion::Params motion_params(const ControlConfig& c) {
   motion::Params p;
   p.law = c.law;
   p.limits = c.motion_limits;
-  p.period_s = c.rate_hz == 0 ? 0.0f : 1.0f / static_cast<float>(c.rate_hz);
+  p.period_s = task_period_s(c.rate_hz);
   p.check_samples_per_cycle = c.motion_check_samples_per_cycle;
   return p;
 }
@@ -148,6 +159,7 @@ inline motion::Params motion_params(const ControlConfig& c) {
 inline ConfigStatus validate(const ControlConfig& c) {
   if (law::validate(c.law) != law::ParamStatus::kOk) return ConfigStatus::kInvalidLawParams;
   if (c.rate_hz < 1 || c.rate_hz > 10000) return ConfigStatus::kRateOutOfRange;
+  if (!period_fits(c.law, c.rate_hz)) return ConfigStatus::kLawPeriodNotTheRate;
   for (int i = 0; i < kDrives; ++i) {
     if (!canopen::node_id_valid(c.node_id[i]) || c.node_id[i] == c.own_node_id) {
       return ConfigStatus::kNodeIdInvalid;
