@@ -75,6 +75,29 @@ TEST(ObjectDictionary, AMissingObjectOrSubIndexAbortsWithItsOwnCode) {
   EXPECT_EQ(s.down(0x2000, 1, 1, 2), kSdoAbortNoSubindex);
 }
 
+// find() is a binary search over the (index, sub) order: every row of both
+// real tables is found at its own place, and a pair between two rows, before
+// the first or after the last is not. Catches a search that skips rows
+// (an off-by-one in the bounds) or relies on an order the tables lack.
+template <class T>
+void expect_find_exact(const T& t) {
+  for (size_t k = 0; k < t.size; ++k) {
+    const auto& e = t.rows[k];
+    EXPECT_EQ(t.find(e.index, e.sub), &t.rows[k]) << std::hex << e.index << ":" << int{e.sub};
+    if (e.sub < 0xFF && (k + 1 == t.size || t.rows[k + 1].index != e.index || t.rows[k + 1].sub != e.sub + 1)) {
+      EXPECT_EQ(t.find(e.index, static_cast<uint8_t>(e.sub + 1)), nullptr) << std::hex << e.index;
+    }
+  }
+  EXPECT_EQ(t.find(0x0000, 0), nullptr);
+  EXPECT_EQ(t.find(0xFFFF, 0xFF), nullptr);
+}
+
+TEST(ObjectDictionary, FindLocatesEveryRowOfTheRealTablesAndNothingBetweenThem) {
+  expect_find_exact(task::od::kDictionary);
+  expect_find_exact(drive::od::kDictionary);
+  expect_find_exact(kToy);
+}
+
 TEST(ObjectDictionary, AccessAndSizeAreCheckedBeforeTheValue) {
   Served s;
   EXPECT_EQ(s.down(0x1000, 0, 0xCAFEu, 4), kSdoAbortReadOnly);

@@ -63,10 +63,22 @@ struct Table {
 
   constexpr const E* begin() const { return rows; }
   constexpr const E* end() const { return rows + size; }
-  // nullptr when (index, sub) is not in the dictionary.
+  // nullptr when (index, sub) is not in the dictionary. A binary search
+  // over the (index, sub) order (well_formed() checks it): an SDO request
+  // costs a few comparisons, not a walk over the table, on the cycle's
+  // budget.
   constexpr const E* find(uint16_t index, uint8_t sub) const {
-    for (const E& e : *this) {
-      if (e.index == index && e.sub == sub) return &e;
+    const uint32_t key = (uint32_t{index} << 8) | sub;
+    size_t lo = 0, hi = size;  // the entry, if any, is in [lo, hi)
+    while (lo < hi) {
+      const size_t mid = lo + (hi - lo) / 2;
+      const uint32_t k = (uint32_t{rows[mid].index} << 8) | rows[mid].sub;
+      if (k == key) return &rows[mid];
+      if (k < key) {
+        lo = mid + 1;
+      } else {
+        hi = mid;
+      }
     }
     return nullptr;
   }
