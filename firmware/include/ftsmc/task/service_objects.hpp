@@ -45,13 +45,24 @@ struct MotionObjects {
   using Ctx = ServiceObjects;
 
   // ---- 0x2100 / 0x2101: configuration fields
+  // One accessor per field for the table, one function for the work: the
+  // field is a run-time argument of read_field() / write_field(), so the
+  // walk over the fields is compiled once, not once per field.
   template <int kField>
-  static constexpr uint32_t config_read(const Ctx&, const ControlConfig& c) {
+  static constexpr uint32_t config_read(const Ctx& o, const ControlConfig& c) {
+    return read_field(kField, o, c);
+  }
+  template <int kField>
+  static uint32_t config_write(Ctx& o, ControlConfig& c, uint32_t raw) {
+    return write_field(kField, o, c, raw);
+  }
+
+  __attribute__((noinline)) static constexpr uint32_t read_field(int field, const Ctx&, const ControlConfig& c) {
     ConfigView<const law::Params, const motion::Limits> v{c.law, c.motion_limits};
     uint32_t out = 0;
     int n = 0;
     motion::visit_fields(v, [&](const auto& x) {
-      if (n++ != kField) return;
+      if (n++ != field) return;
       using T = std::decay_t<decltype(x)>;
       if constexpr (std::is_same_v<T, float>) {
         out = bits_of(x);
@@ -62,8 +73,7 @@ struct MotionObjects {
     return out;
   }
 
-  template <int kField>
-  static uint32_t config_write(Ctx& o, ControlConfig& c, uint32_t raw) {
+  __attribute__((noinline)) static uint32_t write_field(int field, Ctx& o, ControlConfig& c, uint32_t raw) {
     if (o.service == nullptr || !c.service) return canopen::kSdoAbortState;
     Service& s = *o.service;
     const motion::CommandRefusal busy = motion::may_configure(s.state);
@@ -91,11 +101,11 @@ struct MotionObjects {
       }
     };
     motion::visit_fields(v, [&](auto& x) {
-      if (n++ == kField) put(x, raw, true);
+      if (n++ == field) put(x, raw, true);
     });
     uint8_t status = 0;
     RefusalKind kind = RefusalKind::kParam;
-    if (kField < kLawFields) {
+    if (field < kLawFields) {
       status = static_cast<uint8_t>(law::validate(c.law));
     } else {
       kind = RefusalKind::kLimits;
@@ -105,7 +115,7 @@ struct MotionObjects {
       n = 0;
       const float w = written;
       motion::visit_fields(v, [&](auto& x) {
-        if (n++ == kField) put(x, old, false);
+        if (n++ == field) put(x, old, false);
       });
       return refusal_abort(kind, status, side_of(w));
     }
