@@ -266,6 +266,37 @@ TEST(MotionMoveTest, AdvanceComputesAtMostItsSliceOfSamples) {
   EXPECT_EQ(c.status(), CheckStatus::kAccepted);
 }
 
+// defer() + advance() (the check run from the idle loop) is begin() +
+// advance(): the same verdict, detail, bound, first sample and move Params,
+// for an accepted move and for one the torque refuses. Catches a deferred
+// half that skips or repeats part of begin() (e.g. the move's Params not
+// derived, the joints started from the wrong state).
+TEST(MotionMoveTest, DeferredBeginGivesTheSameCheckAsBegin) {
+  const law::Measurement m{{-0.4f, 0.7f}, {0.5f, -1.0f}};
+  for (const float limit_Nm : {1000.0f, 20.0f}) {
+    Limits lim = wide_torque();
+    lim.torque_limit_Nm = limit_Nm;
+    const MoveRequest r{{1.0f, -0.5f}, 0.8f};
+    AdmissionChecker a, b;
+    ASSERT_EQ(a.begin(lim, law::kPaperParams, r, m), MoveRefusal::kNone);
+    b.defer(lim, law::kPaperParams, r, m);
+    EXPECT_EQ(b.status(), CheckStatus::kPending);
+    EXPECT_EQ(b.samples_done(), 0);
+    while (a.status() == CheckStatus::kPending) a.advance(7);
+    while (b.status() == CheckStatus::kPending) b.advance(7);
+    EXPECT_EQ(a.status(), b.status()) << limit_Nm;
+    EXPECT_EQ(a.refusal(), b.refusal()) << limit_Nm;
+    EXPECT_EQ(a.detail(), b.detail()) << limit_Nm;
+    EXPECT_EQ(a.samples_done(), b.samples_done()) << limit_Nm;
+    EXPECT_EQ(a.peak_bound_Nm(), b.peak_bound_Nm()) << limit_Nm;
+    EXPECT_EQ(a.first_sample_Nm()[0], b.first_sample_Nm()[0]) << limit_Nm;
+    EXPECT_EQ(a.first_sample_Nm()[1], b.first_sample_Nm()[1]) << limit_Nm;
+    EXPECT_EQ(a.params().tf_s, b.params().tf_s);
+    EXPECT_EQ(a.params().T_s, b.params().T_s);
+    EXPECT_EQ(a.params().tau_min_s, b.params().tau_min_s);
+  }
+}
+
 // The law armed for the move gives, at activation, the torque the checker
 // found at t = 0 (S1(0) = 0, so the switching term vanishes and the law's
 // bracket is the ideal motion's acceleration): the check is about the torque

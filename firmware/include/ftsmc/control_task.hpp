@@ -99,6 +99,37 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
     start();
   }
 
+  // Service mode, outside the cycle (built with kService only; call from the
+  // context that calls poll(), never from an interrupt):
+  //
+  // Advances a pending move's torque check by at most max_samples samples
+  // (motion::advance_admission). With ControlConfig::
+  // motion_check_samples_per_cycle = 0 the cycle never runs the check: the
+  // caller's idle loop does, and the next cycle activates the move or
+  // answers the refusal. The cost is max_samples times one sample at most
+  // (docs/motion.md). kIdle when the supervisor is not stepped.
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  motion::CheckStatus advance_admission(int32_t max_samples) {
+    if (!this->svc_.stepping) return motion::CheckStatus::kIdle;
+    return motion::advance_admission(this->svc_.state, max_samples);
+  }
+  // Queues a timed waypoint (motion::push_waypoint): the path a board
+  // without a waypoint PDO uses. kQueueFull etc. as the supervisor says.
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  motion::WaypointRefusal push_waypoint(const motion::Waypoint& w) {
+    return motion::push_waypoint(this->svc_.params, this->svc_.state, w);
+  }
+  // The supervisor's output of the last cycle (0x2001 reads it too).
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  const motion::Output& motion_output() const {
+    return this->svc_.out;
+  }
+  // Waypoints queued and not yet entered.
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  int32_t waypoints_queued() const {
+    return this->svc_.state.reference.waypoints.queued();
+  }
+
   // Validates the configuration and starts the boot sequence.
   void start() {
     ConfigStatus cs = Pacing::can_run(this->pacing_mode()) ? validate(cfg_) : ConfigStatus::kPacingNotBuiltIn;

@@ -37,12 +37,20 @@ const char* to_string(MoveRefusal r) {
   return "unknown";
 }
 
-law::Params move_params(const law::Params& configured, float D_s) {
-  law::Params p = configured;
+namespace {
+// move_params() in place: the checker's Params become the move's without a
+// second law::Params on the stack.
+void to_move_params(law::Params& p, float D_s) {
   p.tf_s = D_s;
   p.T_s = kSwitchFraction * D_s;
   const float tau_cap = kTauMinFraction * (D_s - p.T_s);
-  p.tau_min_s = configured.tau_min_s < tau_cap ? configured.tau_min_s : tau_cap;
+  p.tau_min_s = p.tau_min_s < tau_cap ? p.tau_min_s : tau_cap;
+}
+}  // namespace
+
+law::Params move_params(const law::Params& configured, float D_s) {
+  law::Params p = configured;
+  to_move_params(p, D_s);
   return p;
 }
 
@@ -206,13 +214,35 @@ MoveRefusal AdmissionChecker::begin(const Limits& lim, const law::Params& config
   const MoveRefusal r = screen(lim, configured, req, m, detail);
   if (r != MoveRefusal::kNone) return refuse(r, detail);
   detail_ = 0;
-  params_ = move_params(configured, req.D_s);
-  k_nom_ = law::nominal_constants(params_.nominal);
+  deferred_ = false;
+  params_ = configured;
   limit_Nm_ = lim.torque_limit_Nm;
-  const Vec2 e0 = m.q_rad - req.q_target_rad;
-  for (int i = 0; i < 2; ++i) joint_[i].begin(params_, e0[i], m.dq_radps[i]);
+  finish_begin(m);
   status_ = CheckStatus::kPending;
   return MoveRefusal::kNone;
+}
+
+void AdmissionChecker::finish_begin(const law::Measurement& m) {
+  to_move_params(params_, req_.D_s);
+  k_nom_ = law::nominal_constants(params_.nominal);
+  const Vec2 e0 = m.q_rad - req_.q_target_rad;
+  for (int i = 0; i < 2; ++i) joint_[i].begin(params_, e0[i], m.dq_radps[i]);
+}
+
+void AdmissionChecker::defer(const Limits& lim, const law::Params& configured, const MoveRequest& req,
+                             const law::Measurement& m) {
+  req_ = req;
+  n_ = kSamples;
+  k_ = 0;
+  peak_Nm_ = 0.0f;
+  d2_prev_[0] = d2_prev_[1] = 0.0f;
+  refusal_ = MoveRefusal::kNone;
+  detail_ = 0;
+  params_ = configured;
+  limit_Nm_ = lim.torque_limit_Nm;
+  m0_ = m;
+  deferred_ = true;
+  status_ = CheckStatus::kPending;
 }
 
 bool AdmissionChecker::torque_at(int32_t k, Vec2& u) {
@@ -226,6 +256,10 @@ bool AdmissionChecker::torque_at(int32_t k, Vec2& u) {
 }
 
 CheckStatus AdmissionChecker::advance(int32_t max_samples) {
+  if (deferred_ && status_ == CheckStatus::kPending && max_samples > 0) {
+    deferred_ = false;
+    finish_begin(m0_);
+  }
   for (int32_t j = 0; j < max_samples && status_ == CheckStatus::kPending; ++j) {
     u_[0] = u_[1];
     u_[1] = u_[2];

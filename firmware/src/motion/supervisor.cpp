@@ -68,7 +68,13 @@ CommandRefusal apply(const Params& p, State& s, const Input& in, Output& out) {
         out.move_detail = detail;
         return CommandRefusal::kMoveRefused;
       }
-      s.checker.begin(p.limits, p.law, req, in.m);
+      // Checked outside the cycle (check_samples_per_cycle = 0): the rest of
+      // begin() runs there too, with the first samples.
+      if (p.check_samples_per_cycle == 0) {
+        s.checker.defer(p.limits, p.law, req, in.m);
+      } else {
+        s.checker.begin(p.limits, p.law, req, in.m);
+      }
       s.check_pending = true;
       return CommandRefusal::kNone;
     }
@@ -126,8 +132,8 @@ CommandRefusal may_configure(const State& s) {
 
 void configuration_changed(State& s) { s.rearm_on_next_step = true; }
 
-Output step(const Params& p, State& s, const Input& in) {
-  Output out;
+void step(const Params& p, State& s, const Input& in, Output& out) {
+  out = Output{};
   if (s.state == MotionState::kIdle) {
     arm_hold(p, s, in.m.q_rad, in.k, out);
   } else if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
@@ -183,7 +189,6 @@ Output step(const Params& p, State& s, const Input& in) {
   out.fault_code = s.fault_code;
   out.fault_node = s.fault_node;
   out.waypoint_underflow = s.state == MotionState::kFollowing && s.reference.waypoints.underflow();
-  return out;
 }
 
 }  // namespace ftsmc::motion

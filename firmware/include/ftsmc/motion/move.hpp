@@ -135,6 +135,12 @@ class AdmissionChecker {
   MoveRefusal begin(const Limits& lim, const law::Params& configured, const MoveRequest& req,
                     const law::Measurement& m, int32_t samples = kSamples);
   CheckStatus advance(int32_t max_samples);
+  // begin() in two halves, for a caller that runs the check outside the
+  // cycle: defer() keeps the inputs (the caller has passed screen()) and
+  // makes the check pending; the first advance() then does the rest of
+  // begin() (the move's Params, the model constants, the joints' start)
+  // before its samples. The result is the same as begin()'s.
+  void defer(const Limits& lim, const law::Params& configured, const MoveRequest& req, const law::Measurement& m);
 
   CheckStatus status() const { return status_; }
   MoveRefusal refusal() const { return refusal_; }
@@ -147,6 +153,9 @@ class AdmissionChecker {
 
  private:
   bool torque_at(int32_t k, Vec2& u);  // false: refused (kMotionTooFast)
+  void finish_begin(const law::Measurement& m);  // begin() after screen(), params_ = the configured law
+  bool deferred_ = false;  // defer() ran, finish_begin() not yet
+  law::Measurement m0_;    // defer(): the measured start
   MoveRefusal refuse(MoveRefusal r, uint32_t detail);
   CheckStatus status_ = CheckStatus::kIdle;
   MoveRefusal refusal_ = MoveRefusal::kNone;

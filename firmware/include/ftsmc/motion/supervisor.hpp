@@ -164,7 +164,14 @@ struct State {
   bool rearm_on_next_step = false;  // a configuration write while holding
 };
 
-Output step(const Params& p, State& s, const Input& in);
+// One cycle: `out` is overwritten (the control task passes the Output it
+// keeps, so that no temporary sits on the cycle's stack).
+void step(const Params& p, State& s, const Input& in, Output& out);
+inline Output step(const Params& p, State& s, const Input& in) {
+  Output out;
+  step(p, s, in, out);
+  return out;
+}
 
 // Advances a pending admission check by at most max_samples samples,
 // outside the cycle (the idle loop): the next step() activates or reports

@@ -283,14 +283,16 @@ class Running : public TaskCore<Port, Clock, Observer> {
   bool service_cycle(CycleRecord& r) {
     if (!control_.check(r, r)) return false;
     Service& s = svc_;
-    motion::Input in;
+    // The Input and Output are the service state's, not locals: the cycle's
+    // stack (the law's step runs below this frame).
+    motion::Input& in = s.in;
     in.k = r.k;
     in.m = r.m;
     const bool applied = s.has_command;
     in.has_command = applied;
     in.command = s.command;
     s.has_command = false;
-    s.out = motion::step(s.params, s.state, in);
+    motion::step(s.params, s.state, in, s.out);
     const motion::Output& o = s.out;
     if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
     answer_command(applied, o);

@@ -76,7 +76,9 @@ struct Service {
   // command (queued), then for the end of a move's torque check (checking).
   bool answer_queued = false;
   bool answer_checking = false;
-  // 0x2001, from the last cycle.
+  // The supervisor's input of the cycle, and its output: 0x2001 reads the
+  // last cycle's.
+  motion::Input in;
   motion::Output out;
   motion::CommandRefusal last_refusal = motion::CommandRefusal::kNone;
   motion::MoveRefusal last_move_refusal = motion::MoveRefusal::kNone;
