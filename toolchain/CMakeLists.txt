@@ -71,12 +71,27 @@ target_include_directories(ftsmc_mcu_task_scenario PUBLIC ${_target_dir})
 target_link_libraries(ftsmc_mcu_task_scenario PUBLIC ftsmc::firmware ftsmc_mcu_scenario PRIVATE ftsmc::firmware_flags)
 ftsmc_mcu_image(ftsmc-mcu-task-image SOURCES ${_target_dir}/task_main.cpp LIBS ftsmc_mcu_task_scenario)
 
+# The same with service mode (ControlTask<..., kService = true>): the
+# master's scripted SDO commands over the same bus (service_scenario.hpp).
+add_library(ftsmc_mcu_service_scenario STATIC ${_target_dir}/service_scenario.cpp)
+target_include_directories(ftsmc_mcu_service_scenario PUBLIC ${_target_dir})
+target_link_libraries(ftsmc_mcu_service_scenario PUBLIC ftsmc::firmware ftsmc_mcu_scenario PRIVATE ftsmc::firmware_flags)
+ftsmc_mcu_image(ftsmc-mcu-service-image SOURCES ${_target_dir}/service_main.cpp LIBS ftsmc_mcu_service_scenario)
+
 # The whole firmware as a board links it (ControlTask + FDCAN driver +
 # SysTick clock, everything static): measured by mcu_checks.py footprint,
 # never run (QEMU's mps2 boards have no FDCAN).
 ftsmc_mcu_image(ftsmc-mcu-footprint SOURCES ${_target_dir}/footprint_main.cpp LIBS ftsmc::firmware ftsmc::fdcan)
 target_include_directories(ftsmc-mcu-footprint PRIVATE ${_target_dir})
 target_link_options(ftsmc-mcu-footprint PRIVATE -Wl,--undefined=FDCAN1_IT0_IRQHandler)
+
+# The same with service mode built in (the motion supervisor, the SDO
+# server of node 127, the configuration record's storage in RAM):
+# mcu.service_firmware_footprint.
+ftsmc_mcu_image(ftsmc-mcu-service-footprint SOURCES ${_target_dir}/footprint_main.cpp LIBS ftsmc::firmware ftsmc::fdcan
+  DEFINES FTSMC_FOOTPRINT_SERVICE=1)
+target_include_directories(ftsmc-mcu-service-footprint PRIVATE ${_target_dir})
+target_link_options(ftsmc-mcu-service-footprint PRIVATE -Wl,--undefined=FDCAN1_IT0_IRQHandler)
 
 # The NUCLEO-G474RE board image (docs/mcu.md, "The NUCLEO-G474RE image"):
 # its own startup, vector table and linker script (STM32G474RE flash and

@@ -43,6 +43,11 @@ target_compile_options(ftsmc_task_scenario_host PRIVATE -ffp-contract=off)
 add_executable(ftsmc-mcu-task-host task_host_main.cpp)
 target_link_libraries(ftsmc-mcu-task-host PRIVATE ftsmc_task_scenario_host ftsmc::firmware_flags)
 target_compile_options(ftsmc-mcu-task-host PRIVATE -ffp-contract=off)
+# The service-mode image's case on the host (same sources as the image).
+add_executable(ftsmc-mcu-service-host service_host_main.cpp ${_target}/service_scenario.cpp ${_target}/scenario.cpp)
+target_include_directories(ftsmc-mcu-service-host PRIVATE ${_target})
+target_link_libraries(ftsmc-mcu-service-host PRIVATE ftsmc::firmware ftsmc::float_plant ftsmc::firmware_flags)
+target_compile_options(ftsmc-mcu-service-host PRIVATE -ffp-contract=off)
 # ... and against ftsmc-sim's loop with the float plant (label unit).
 add_executable(ftsmc_task_equivalence_tests task_equivalence_test.cpp)
 target_link_libraries(ftsmc_task_equivalence_tests PRIVATE ftsmc_task_scenario_host ftsmc::simcore GTest::gtest_main)
@@ -81,6 +86,19 @@ add_test(NAME mcu.control_task_m7_host_vs_target COMMAND ${FTSMC_PYTHON3}
   --image ${FTSMC_MCU_M7_BUILD_DIR}/toolchain/ftsmc-mcu-task-image.elf --host $<TARGET_FILE:ftsmc-mcu-task-host>
   --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_M7_BUILD_DIR}/firmware ${_bit_identical})
+# Service mode (kService = true) commanded by the on-target master's SDO
+# frames: every line host vs target identical, the script's verdicts, the
+# cycle's cost with the command path active and the stack, against the
+# service_* budgets.
+add_test(NAME mcu.service_host_vs_target COMMAND ${_checks} service
+  --image ${_tc}/ftsmc-mcu-service-image.elf --host $<TARGET_FILE:ftsmc-mcu-service-host>
+  --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware)
+add_test(NAME mcu.service_firmware_footprint COMMAND ${_checks} footprint
+  --image ${_tc}/ftsmc-mcu-service-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
+  --prefix service_ --idle-root "_ZN5ftsmc6motion17advance_admission.*"
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
+  --ci-dir ${FTSMC_MCU_BUILD_DIR}/hal)
 add_test(NAME mcu.firmware_footprint COMMAND ${_checks} footprint
   --image ${_tc}/ftsmc-mcu-footprint.elf --budgets ${CMAKE_SOURCE_DIR}/toolchain/budgets.txt
   --ci-dir ${FTSMC_MCU_BUILD_DIR}/toolchain --ci-dir ${FTSMC_MCU_BUILD_DIR}/firmware
@@ -102,6 +120,7 @@ add_test(NAME mcu.exit_status_propagates COMMAND ${_checks} exitcode
 add_test(NAME mcu.symbols COMMAND ${_checks} symbols
   --image ${_tc}/ftsmc-mcu-image.elf --image ${_tc}/ftsmc-mcu-bench.elf
   --image ${_tc}/ftsmc-mcu-task-image.elf --image ${_tc}/ftsmc-mcu-footprint.elf
+  --image ${_tc}/ftsmc-mcu-service-image.elf --image ${_tc}/ftsmc-mcu-service-footprint.elf
   --image ${_tc}/ftsmc-nucleo-g474re.elf
   --lib ${_lib} --lib ${_fdcanlib}
   --lib ${_fwlib})
@@ -120,7 +139,7 @@ add_test(NAME mcu.m7_library_symbols COMMAND ${FTSMC_PYTHON3}
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/firmware/libftsmc_firmware.a
   --lib ${FTSMC_MCU_M7_BUILD_DIR}/hal/stm32g4/libftsmc_fdcan.a)
 set_tests_properties(mcu.scenario_host_vs_target mcu.control_task_host_vs_target
-  mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.exit_status_propagates mcu.symbols
+  mcu.control_task_m7_host_vs_target mcu.firmware_footprint mcu.service_host_vs_target mcu.service_firmware_footprint mcu.exit_status_propagates mcu.symbols
   mcu.budgets mcu.step_trace mcu.step_insns_closed_loop mcu.m7_library_symbols
   mcu.nucleo_vector_table mcu.nucleo_budgets
   PROPERTIES LABELS mcu SKIP_RETURN_CODE 77 TIMEOUT 600)

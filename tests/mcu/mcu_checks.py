@@ -10,6 +10,9 @@ Subcommands (each exits 0 = pass, 1 = fail, 77 = skipped with a message):
   vectors    a board image's vector table (ELF) against a hand-transcribed
              list of IRQ numbers: size, initial SP, reset, each named slot,
              every other slot the default handler, reserved slots zero
+  service    the service-mode image (scripted SDO commands) under QEMU against
+             its host build: every line identical, the script's verdicts,
+             the cycle's cost and stack against the service budgets
   trace      one step per phase under `-d exec,nochain -singlestep`:
              instruction counts, and no __errno / malloc executed
 Standard library only (Debian's /usr/bin/python3).
@@ -630,15 +633,44 @@ def cmd_cycles(args):
     return 0
 
 
+# Indirect calls whose targets are known: (caller regex, target regex). The
+# SDO server of service mode (Running::on_sdo_request, canopen::od's
+# download/upload inlined into it) calls the accessors of the controller's
+# table (task/controller_od.hpp: MotionObjects, Objects), and the
+# store/restore accessors call ConfigStorage's function pointers
+# (task/service.hpp: the lambdas of config_storage()). Every function of
+# those families is taken as a callee of every indirect call site there:
+# the bound is the deepest of them.
+KNOWN_INDIRECT = [
+    (r".*14on_sdo_request.*", r"_ZN5ftsmc4task2od(13MotionObjects|7Objects).*"),
+    # write_store / write_restore: save and restore_defaults, the two
+    # lambdas of (void*, const motion::Config&); load runs in start() only.
+    (r"_ZN5ftsmc4task2od13MotionObjects.*", r"_ZZN5ftsmc4task14config_storage.*UlPvRKNS_6motion6ConfigEE.*"),
+]
+
+
 def deepest_from(args, image, ci_dirs, root_rx):
     """The deepest stack path from the function(s) matching root_rx (every
     instantiation of a template: the worst one), the indirect calls and the
-    functions reachable from any of them."""
+    functions reachable from any of them. Indirect calls listed in
+    KNOWN_INDIRECT are followed to every possible target; any other is
+    returned as unresolved."""
     ci_frames, ci_edges = parse_ci(ci_dirs)
     od_frames, od_calls, indirect = objdump_graph(args.objdump, image)
     roots = sorted(f for f in od_frames if re.fullmatch(root_rx, f))
     if not roots:
         raise RuntimeError("no function matching %s in %s" % (root_rx, image))
+    resolved = set()
+    for f in sorted(indirect):
+        for caller_rx, target_rx in KNOWN_INDIRECT:
+            if re.fullmatch(caller_rx, f):
+                # No target linked: no pointer of that family can exist
+                # (config_storage() is the only maker of ConfigStorage), so
+                # the call is never taken.
+                targets = {g for g in od_frames if re.fullmatch(target_rx, g)}
+                od_calls[f] = set(od_calls.get(f, set())) | targets
+                resolved.add(f)
+    indirect = set(indirect) - resolved
 
     def frame(f):
         return ci_frames[f][0] if f in ci_frames else od_frames.get(f, 0)
@@ -735,6 +767,165 @@ def cmd_task(args):
     return 1 if fails else 0
 
 
+# ---------- service mode on the target ----------
+
+def parse_raw(text):
+    """key=value lines -> dict of the exact strings (no float conversion)."""
+    out = {}
+    for line in text.splitlines():
+        if "=" in line:
+            k, v = line.strip().split("=", 1)
+            out[k] = v
+    return out
+
+
+# The lines only the target prints: its own measurements.
+SERVICE_TARGET_ONLY = ("cycle_", "idle_check.", "meter.")
+# The cycle classes the budget applies to (service_main.cpp): the command
+# path active (moving, following, a torque check pending) per law phase,
+# the pose held per law phase, and per motion state. A class the script
+# must reach is listed in SERVICE_REQUIRED.
+SERVICE_CLASSES = ("cycle_cmd_tvsmc_alpha", "cycle_cmd_tvsmc", "cycle_cmd_ntsmc",
+                   "cycle_hold_tvsmc_alpha", "cycle_hold_tvsmc", "cycle_hold_ntsmc",
+                   "cycle_moving", "cycle_following")
+SERVICE_REQUIRED = ("cycle_cmd_tvsmc_alpha", "cycle_cmd_tvsmc", "cycle_hold_tvsmc_alpha",
+                    "cycle_hold_tvsmc", "cycle_hold_ntsmc", "cycle_moving", "cycle_following")
+# What the script (service_scenario.cpp) must produce, in this order: the
+# moves' verdicts as SDO answers of 0x2000:1, the motion states entered.
+# 0x06040043: a move whose nominal torque exceeds the limit
+# (task/motion_aborts.hpp, MoveRefusal 7 = kTorqueLimitExceeded, read back
+# from 0x2001:3).
+SERVICE_EXPECT = [
+    ("state", "holding"), ("state", "moving"), ("sdo", "0x00002000:1 abort 0x00000000"),
+    ("state", "arrived"), ("state", "following"), ("sdo", "0x00002000:1 abort 0x00000000"),
+    ("state", "holding"), ("sdo", "0x00002000:1 abort 0x00000000"),
+    ("sdo", "0x00002000:1 abort 0x06040043"), ("sdo", "0x00002001:3 abort 0x00000000 value 0x00000007"),
+    ("state", "moving"), ("sdo", "0x00002000:1 abort 0x00000000"),
+    ("sdo", "0x00002000:1 abort 0x00000000"), ("state", "arrived"),
+    ("sdo", "0x00002000:1 abort 0x00000000"),
+]
+
+
+def stat_insns(target, name, shift, overhead):
+    per_tick = 40.0 / (1 << shift)
+    n = int(target[name + ".n"])
+    tot = int(target[name + ".sum_ticks_lo"]) + (int(target[name + ".sum_ticks_hi"]) << 32)
+    conv = lambda t: max(0.0, (t - overhead) * per_tick)
+    return (n, conv(int(target[name + ".min_ticks"])) if n else 0.0, conv(tot / n) if n else 0.0,
+            conv(int(target[name + ".max_ticks"])))
+
+
+def cmd_service(args):
+    """The service-mode image under QEMU against its host build: every line
+    identical (the trace hash of every cycle among them), the script's
+    verdicts and states, the cycle's cost per class against
+    service_cycle_insns_mean_max / service_cycle_insns_peak_max, the idle
+    loop's torque-check slice against service_idle_check_insns_max, the
+    stack below poll() and below the slice."""
+    need_cross(args, args.image)
+    need_qemu(args)
+    extra = ["-icount", "shift=%d,sleep=off" % TASK_SHIFT]
+    rc_t, out_t = run_qemu(args, args.image, extra)
+    p = subprocess.run([args.host], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    rc_h, out_h = p.returncode, p.stdout.decode()
+    target_all, host = parse_raw(out_t), parse_raw(out_h)
+    target = {k: v for k, v in target_all.items() if not k.startswith(SERVICE_TARGET_ONLY)}
+    print("target exit status %d, host exit status %d" % (rc_t, rc_h))
+    fails = []
+    keys = sorted(set(host) | set(target))
+    differ = [k for k in keys if host.get(k) != target.get(k)]
+    print("lines: %d; identical on host and target: %d" % (len(keys), len(keys) - len(differ)))
+    for k in differ:
+        fails.append("%s: host %r target %r (host and target must agree bit for bit)" % (k, host.get(k), target.get(k)))
+    if len(keys) < 40 or "service.trace_hash" not in target:
+        fails.append("the image printed %d lines, no trace hash: the run did not complete" % len(keys))
+    if rc_t != 0 or rc_h != 0:
+        fails.append("exit status target %d host %d (expected 0: the script ran to its stop)" % (rc_t, rc_h))
+    events = [target[k] for k in sorted(k for k in target if k.startswith("service.event_"))]
+    got = []
+    for e in events:
+        f = e.split(" ", 2)
+        if f[1] == "state":
+            got.append(("state", f[2].split(" ")[0]))
+        elif f[2].startswith(("0x00002000:1", "0x00002001:3")):
+            got.append(("sdo", f[2] if f[2].startswith("0x00002001") else f[2].rsplit(" value", 1)[0]))
+    print("script: " + "; ".join("%s %s" % g for g in got))
+    if got != SERVICE_EXPECT:
+        fails.append("the script's states and verdicts %r, expected %r" % (got, SERVICE_EXPECT))
+    for k in ("service.cycles_following", "service.cycles_waypoint_underflow", "service.cycles_checking"):
+        if int(target.get(k, "0")) == 0:
+            fails.append("%s = 0: the script did not reach it" % k)
+    budgets = read_budgets(args.budgets)
+    overhead = 2 * int(target_all.get("meter.empty_bracket_ticks", "0"))
+    mean_b = budgets.get("service_cycle_insns_mean_max")
+    peak_b = budgets.get("service_cycle_insns_peak_max")
+    if mean_b is None or peak_b is None:
+        fails.append("no service_cycle_insns_mean_max / _peak_max in %s" % args.budgets)
+    print("\ninstructions per whole control cycle in service mode (SYNC; both TPDO1/TPDO2 decoded and")
+    print("checked; an SDO request when one came; the supervisor; law step; both RPDO1; telemetry and")
+    print("heartbeats when due), Cortex-M4F, QEMU -icount shift=%d:" % TASK_SHIFT)
+    print("%-28s %6s %8s %8s %8s %12s" % ("class", "cycles", "min", "mean", "max", "budget"))
+    for name in SERVICE_CLASSES:
+        if name + ".n" not in target_all:
+            fails.append("the image printed no %s" % name)
+            continue
+        n, mn, mean, mx = stat_insns(target_all, name, TASK_SHIFT, overhead)
+        print("%-28s %6d %8.0f %8.0f %8.0f %5s / %5s" % (name[6:], n, mn, mean, mx, mean_b, peak_b))
+        if n == 0:
+            if name in SERVICE_REQUIRED:
+                fails.append("no cycle of class %s: the script must reach it" % name)
+            continue
+        if mean_b is not None and mean > mean_b:
+            fails.append("%s: mean %.0f instructions per cycle exceeds the budget %d" % (name, mean, mean_b))
+        if peak_b is not None and mx > peak_b:
+            fails.append("%s: max %.0f instructions per cycle exceeds the budget %d" % (name, mx, peak_b))
+    # The cycles that take an SDO request or re-arm the law (a command
+    # applied, a move activated): their own ceiling.
+    n, mn, mean, mx = stat_insns(target_all, "cycle_command", TASK_SHIFT, overhead)
+    cb = budgets.get("service_command_cycle_insns_max")
+    print("%-28s %6d %8.0f %8.0f %8.0f %12s" % ("command (SDO in, re-arm)", n, mn, mean, mx, cb))
+    if n == 0:
+        fails.append("no command cycle measured")
+    if cb is None:
+        fails.append("no service_command_cycle_insns_max in %s" % args.budgets)
+    elif mx > cb:
+        fails.append("command cycle: max %.0f instructions exceeds the budget %d" % (mx, cb))
+    # The idle loop's slice: kIdleCheckSamples samples of a pending check per period.
+    n, mn, mean, mx = stat_insns(target_all, "idle_check", TASK_SHIFT, int(target_all.get("meter.empty_bracket_ticks", "0")))
+    ib = budgets.get("service_idle_check_insns_max")
+    print("idle-loop torque check slice (per period with a check pending): %d calls, min %.0f mean %.0f max %.0f"
+          " instructions (budget %s)" % (n, mn, mean, mx, ib))
+    print("idle_check %d %.0f %.0f %.0f" % (n, mn, mean, mx))
+    if n == 0:
+        fails.append("no torque check ran in the idle loop")
+    if ib is None:
+        fails.append("no service_idle_check_insns_max in %s" % args.budgets)
+    elif mx > ib:
+        fails.append("idle-loop check slice: max %.0f instructions exceeds the budget %d" % (mx, ib))
+    try:
+        for rx, key in ((r"_ZN5ftsmc11ControlTask.*4pollEv", "service_cycle_stack_max"),
+                        (r"_ZN5ftsmc6motion17advance_admission.*", "service_idle_check_stack_max")):
+            total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir, rx)
+            div64 = sorted(reach & set(SOFT_DIV64))
+            b = budgets.get(key)
+            print("\nworst-case stack below %s: %d B (budget %s)" % (path[0][0], total, b))
+            for f, fr in path:
+                print("  %5d  %s" % (fr, f))
+            if div64:
+                fails.append("%s reaches %s" % (path[0][0], ", ".join(div64)))
+            if indirect:
+                fails.append("indirect calls below %s: stack bound incomplete (%s)" % (path[0][0], ", ".join(indirect)))
+            if b is None:
+                fails.append("no %s in %s" % (key, args.budgets))
+            elif total > b:
+                fails.append("stack below %s: %d B exceeds the budget %d B" % (path[0][0], total, b))
+    except RuntimeError as e:
+        fails.append(str(e))
+    for f in fails:
+        print("FAIL: " + f)
+    return 1 if fails else 0
+
+
 def section_sizes(size_tool, image):
     p = subprocess.run([size_tool, "-A", image], stdout=subprocess.PIPE, check=True)
     out = {}
@@ -753,7 +944,10 @@ EXCEPTION_FRAME_FP_BYTES = 104
 def cmd_footprint(args):
     """The whole firmware as a board links it (footprint_main.cpp: ControlTask
     + FDCAN driver + SysTick clock): flash, RAM, stack of a cycle and of the
-    interrupts on top, against toolchain/budgets.txt."""
+    interrupts on top, against toolchain/budgets.txt (keys <prefix><figure>_max).
+    --idle-root: a function the main loop calls besides poll() (the service
+    image's torque-check slice); the main context's stack is the deeper of
+    the two."""
     need_cross(args, args.image)
     budgets = read_budgets(args.budgets)
     sec = section_sizes(args.size, args.image)
@@ -761,32 +955,40 @@ def cmd_footprint(args):
     ram = sec.get(".data", 0) + sec.get(".bss", 0)
     fails = []
     total, path, indirect, reach = deepest_from(args, args.image, args.ci_dir, r"_ZN5ftsmc11ControlTask.*4pollEv")
+    root = "ControlTask::poll()"
+    for rx in args.idle_root:
+        t2, p2, ind2, reach2 = deepest_from(args, args.image, args.ci_dir, rx)
+        print("deepest stack below %s: %d B (poll(): %d B)" % (p2[0][0], t2, total))
+        indirect, reach = sorted(set(indirect) | set(ind2)), reach | reach2
+        if t2 > total:
+            total, path, root = t2, p2, p2[0][0]
     isr = {}
     for name in ("FDCAN1_IT0_IRQHandler", "SysTick_Handler"):
         isr[name] = deepest_from(args, args.image, args.ci_dir, re.escape(name))[0]
     worst_isr = max(isr.values())
+    pre = args.prefix
     figures = [
-        ("firmware_flash", flash, "text+rodata+data of %s (vectors and startup included)" % os.path.basename(args.image)),
-        ("firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
-        ("cycle_stack", total, "deepest stack below ControlTask::poll() (one poll does a cycle's work)"),
-        ("cycle_stack_with_isr", total + EXCEPTION_FRAME_FP_BYTES + worst_isr,
+        (pre + "firmware_flash", flash, "text+rodata+data of %s (vectors and startup included)" % os.path.basename(args.image)),
+        (pre + "firmware_ram", ram, "data+bss: the static ControlTask, FdcanPort (32-frame RX ring), clock (stack excluded)"),
+        (pre + "cycle_stack", total, "deepest stack of the main loop (below %s)" % root),
+        (pre + "cycle_stack_with_isr", total + EXCEPTION_FRAME_FP_BYTES + worst_isr,
          "the same preempted by the deepest interrupt: + FP exception frame + that ISR's stack"),
     ]
     for key, _, _ in figures:
         if key + "_max" not in budgets:
             fails.append("no budget %s_max in %s" % (key, args.budgets))
-    fails += check_figures(figures, budgets, args.budgets, 20)
+    fails += check_figures(figures, budgets, args.budgets, 20 + len(pre))
     print("interrupts: " + ", ".join("%s %d B" % kv for kv in sorted(isr.items())) +
           "; a cycle preempted by the deepest: %d + %d (FP exception frame) + %d = %d B"
           % (total, EXCEPTION_FRAME_FP_BYTES, worst_isr, total + EXCEPTION_FRAME_FP_BYTES + worst_isr))
-    print("deepest path below poll():")
+    print("deepest path (%s):" % root)
     for f, fr in path:
         print("  %5d  %s" % (fr, f))
     if indirect:
-        fails.append("indirect calls below ControlTask::poll: %s" % ", ".join(indirect))
+        fails.append("indirect calls below the main loop's roots: %s" % ", ".join(indirect))
     div64 = sorted(reach & set(SOFT_DIV64))
     if div64:
-        fails.append("ControlTask::poll reaches %s" % ", ".join(div64))
+        fails.append("the main loop's roots reach %s" % ", ".join(div64))
     for f in fails:
         print("FAIL: " + f)
     return 1 if fails else 0
@@ -898,9 +1100,18 @@ def main():
     s.add_argument("--machine", default="", help="QEMU machine (default mps2-an386; mps2-an500 for Cortex-M7)")
     s.add_argument("--require-bit-identical", action="store_true",
                    help="fail unless every field is bit-identical (as for scenario)")
+    s = sub.add_parser("service")
+    s.add_argument("--image", required=True)
+    s.add_argument("--host", required=True)
+    s.add_argument("--budgets", required=True)
+    s.add_argument("--objdump", default="arm-none-eabi-objdump")
+    s.add_argument("--ci-dir", action="append", required=True)
     s = sub.add_parser("footprint")
     s.add_argument("--image", required=True)
     s.add_argument("--budgets", required=True)
+    s.add_argument("--prefix", default="", help="budget keys <prefix><figure>_max (service_ for the service image)")
+    s.add_argument("--idle-root", action="append", default=[],
+                   help="regex of a function the main loop calls besides poll() (its stack counts too)")
     s.add_argument("--size", default="arm-none-eabi-size")
     s.add_argument("--objdump", default="arm-none-eabi-objdump")
     s.add_argument("--ci-dir", action="append", required=True)
@@ -916,7 +1127,7 @@ def main():
     s = sub.add_parser("cycles")
     s.add_argument("--image", required=True)
     args = ap.parse_args()
-    return {"cycles": cmd_cycles, "footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
+    return {"service": cmd_service, "cycles": cmd_cycles, "footprint": cmd_footprint, "task": cmd_task, "scenario": cmd_scenario, "exitcode": cmd_exitcode, "symbols": cmd_symbols,
             "budgets": cmd_budgets, "trace": cmd_trace, "bench": cmd_bench, "vectors": cmd_vectors}[args.cmd](args)
 
 

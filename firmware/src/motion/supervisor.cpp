@@ -133,7 +133,12 @@ CommandRefusal may_configure(const State& s) {
 void configuration_changed(State& s) { s.rearm_on_next_step = true; }
 
 void step(const Params& p, State& s, const Input& in, Output& out) {
-  out = Output{};
+  // The fields set only on some paths; every other one is written below.
+  out.refusal = CommandRefusal::kNone;
+  out.move_refusal = MoveRefusal::kNone;
+  out.move_detail = 0;
+  out.arm = false;
+  out.time_to_tf_s = 0.0f;
   if (s.state == MotionState::kIdle) {
     arm_hold(p, s, in.m.q_rad, in.k, out);
   } else if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
