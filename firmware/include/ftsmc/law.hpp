@@ -171,7 +171,7 @@ constexpr float kFloatMaxForValidate = 3.40282347e38f;
 
 constexpr bool is_positive_odd(int32_t x) { return x > 0 && (x % 2) == 1; }
 
-constexpr ParamStatus validate(const Params& p) {
+__attribute__((noinline)) constexpr ParamStatus validate(const Params& p) {
   if (!is_finite(p.n) || !is_finite(p.T_s) || !is_finite(p.tf_s) || !is_finite(p.K) ||
       !is_finite(p.eps) || !is_finite(p.v) || !is_finite(p.tau_min_s) ||
       !is_finite(p.max_abs_error_rad) || !is_finite(p.max_abs_velocity_radps) ||

@@ -48,7 +48,7 @@ enum class LimitsStatus : uint8_t {
 
 const char* to_string(LimitsStatus s);
 
-constexpr LimitsStatus validate(const Limits& l) {
+__attribute__((noinline)) constexpr LimitsStatus validate(const Limits& l) {
   for (const JointRange& j : l.joint) {
     if (!is_finite(j.min_rad) || !is_finite(j.max_rad)) return LimitsStatus::kNonFinite;
   }

@@ -159,7 +159,6 @@ inline motion::Params motion_params(const ControlConfig& c) {
 inline ConfigStatus validate(const ControlConfig& c) {
   if (law::validate(c.law) != law::ParamStatus::kOk) return ConfigStatus::kInvalidLawParams;
   if (c.rate_hz < 1 || c.rate_hz > 10000) return ConfigStatus::kRateOutOfRange;
-  if (!period_fits(c.law, c.rate_hz)) return ConfigStatus::kLawPeriodNotTheRate;
   for (int i = 0; i < kDrives; ++i) {
     if (!canopen::node_id_valid(c.node_id[i]) || c.node_id[i] == c.own_node_id) {
       return ConfigStatus::kNodeIdInvalid;
@@ -183,6 +182,7 @@ inline ConfigStatus validate(const ControlConfig& c) {
   if (c.service) {
     if (c.cycles != 0) return ConfigStatus::kServiceWithCycleCount;
     if (motion::validate(motion_params(c)) != motion::ParamsStatus::kOk) return ConfigStatus::kInvalidMotionParams;
+    if (!period_fits(c.law, c.rate_hz)) return ConfigStatus::kLawPeriodNotTheRate;
   }
   return ConfigStatus::kOk;
 }
