@@ -34,6 +34,7 @@ const char* to_string(TaskState s) {
     case TaskState::kRunning: return "running";
     case TaskState::kStopped: return "stopped";
     case TaskState::kFaulted: return "faulted";
+    case TaskState::kParked: return "parked";
   }
   return "unknown";
 }

@@ -346,9 +346,10 @@ TEST(ServiceMode, AConfigurationWriteWhileMovingIsRefusedAndChangesNothing) {
 }
 
 // Catches: a hold during a move that keeps the move's target (docs/motion.md:
-// a hold stops at the measured pose), a stop command that leaves torque on
-// or the run going.
-TEST(ServiceMode, AHoldDuringAMoveHoldsTheMeasuredPoseAndAStopEndsTheRun) {
+// a hold stops at the measured pose), a stop command that leaves torque on,
+// ends the run or stops serving SDO, torque or SYNC sent while stopped, a
+// stop answered before its quick stop is on the bus.
+TEST(ServiceMode, AHoldDuringAMoveHoldsTheMeasuredPoseAndAStopParksTheTaskServingSdo) {
   Rig r;
   ASSERT_TRUE(r.running());
   r.run_cycles(20);
@@ -366,10 +367,37 @@ TEST(ServiceMode, AHoldDuringAMoveHoldsTheMeasuredPoseAndAStopEndsTheRun) {
   EXPECT_EQ(r.obs.cycles[k].ref.q_rad[0], r.obs.cycles[k].m.q_rad[0]);
   EXPECT_EQ(r.obs.cycles[k].ref.q_rad[1], r.obs.cycles[k].m.q_rad[1]);
   EXPECT_LT(r.obs.cycles[k].ref.q_rad[0], q0[0] + 0.3f - 0.01f);
+  const size_t before_stop = r.tapped.size();
   ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kStop), 2), 0u);
-  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
-  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+  // The answer follows both drives' quick-stop RPDO1s and their SYNC.
+  size_t answer = before_stop, qs = 0;
+  while (answer < r.tapped.size() && r.tapped[answer].id != cob_id(kCobSdoTx, kOwn)) {
+    CommandPdo p;
+    for (uint8_t node : r.cfg.node_id) {
+      if (decode_rpdo1(r.tapped[answer], node, p) == DecodeStatus::kOk && p.controlword == kCwQuickStop) ++qs;
+    }
+    ++answer;
+  }
+  ASSERT_LT(answer, r.tapped.size());
+  EXPECT_EQ(qs, 2u) << "the stop answered before its quick stop";
+  EXPECT_EQ(r.tapped[answer - 1].id, kCobSync);
+  // Two heartbeat timeouts later the task is alive, parked, serving SDO.
+  const size_t cycles_at_stop = r.obs.cycles.size();
+  const size_t after_stop = r.tapped.size();
+  ASSERT_FALSE(r.run_until([&] { return r.task->done(); }, 2'000'000 + 2'000'000));
+  EXPECT_EQ(r.task->state(), TaskState::kParked);
+  EXPECT_EQ(r.state(), static_cast<uint32_t>(motion::MotionState::kStopped));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.obs.cycles.size(), cycles_at_stop);
+  size_t heartbeats = 0;
+  for (size_t n = after_stop; n < r.tapped.size(); ++n) {
+    const hal::CanFrame& f = r.tapped[n];
+    EXPECT_NE(f.id, kCobSync) << "a SYNC while stopped";
+    for (uint8_t node : r.cfg.node_id) EXPECT_NE(f.id, cob_id(kCobRpdo1, node)) << "an RPDO1 while stopped";
+    if (f.id == cob_id(kCobHeartbeat, kOwn)) ++heartbeats;
+  }
+  EXPECT_GT(heartbeats, 10u) << "the producer heartbeat stopped";
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(r.drives->state(i), DriveState::kQuickStopActive) << "drive " << i;
   for (uint8_t node : r.cfg.node_id) {
     CommandPdo p;
     bool found = false;
@@ -380,6 +408,289 @@ TEST(ServiceMode, AHoldDuringAMoveHoldsTheMeasuredPoseAndAStopEndsTheRun) {
     EXPECT_EQ(p.torque_raw, 0);
     EXPECT_EQ(p.controlword, kCwQuickStop);
   }
+  // stop() (SIGINT) ends the parked run.
+  r.task->stop();
+  EXPECT_TRUE(r.task->done());
+  EXPECT_EQ(r.task->state(), TaskState::kStopped);
+}
+
+namespace {
+
+constexpr uint32_t kStopped = static_cast<uint32_t>(motion::MotionState::kStopped);
+constexpr uint32_t kFaultedState = static_cast<uint32_t>(motion::MotionState::kFaulted);
+constexpr uint32_t kIdleState = static_cast<uint32_t>(motion::MotionState::kIdle);
+
+uint32_t command(Rig& r, motion::Command c) { return r.write(0x2000, 1, static_cast<uint32_t>(c), 2); }
+
+// An EMCY of `node` on the bus (the task latches kEmcyReceived).
+void emcy_from(Rig& r, uint8_t node, uint16_t code) {
+  Emcy e;
+  e.error_code = code;
+  r.bus.port(2).send(encode_emcy(node, e));
+}
+
+// The task's SDO requests to `node` in tapped[from..]: (index, written
+// controlword or 0x10000 for a read / another object's write).
+struct WalkStep {
+  uint16_t index;
+  bool write;
+  uint32_t value;
+  size_t at;  // position in tapped
+};
+std::vector<WalkStep> requests_to(const Rig& r, uint8_t node, size_t from) {
+  std::vector<WalkStep> out;
+  for (size_t n = from; n < r.tapped.size(); ++n) {
+    const hal::CanFrame& f = r.tapped[n];
+    if (f.id != cob_id(kCobSdoRx, node) || f.dlc != 8) continue;
+    const uint8_t ccs = f.data[0] >> 5;
+    out.push_back({get_u16(&f.data[1]), ccs == 1, get_u32(&f.data[4]), n});
+  }
+  return out;
+}
+
+// The boot's walk of one drive from quick stop active, as task/drive_setup.hpp
+// runs it: CST mode, its read-back, then statusword reads and the
+// controlwords of transitions 12, 2, 3, 4 (disable voltage, shutdown,
+// switch on, enable operation).
+void expect_walk_from_quick_stop(const std::vector<WalkStep>& w, uint8_t node) {
+  const std::vector<std::pair<uint16_t, bool>> want = {
+      {kObjModesOfOperation, true}, {kObjModesDisplay, false}, {kObjStatusword, false},
+      {kObjControlword, true},      {kObjStatusword, false},  {kObjControlword, true},
+      {kObjStatusword, false},      {kObjControlword, true},  {kObjStatusword, false},
+      {kObjControlword, true},      {kObjStatusword, false}};
+  ASSERT_EQ(w.size(), want.size()) << "node " << int(node);
+  std::vector<uint32_t> cws;
+  for (size_t n = 0; n < w.size(); ++n) {
+    EXPECT_EQ(w[n].index, want[n].first) << "node " << int(node) << " request " << n;
+    EXPECT_EQ(w[n].write, want[n].second) << "node " << int(node) << " request " << n;
+    if (w[n].index == kObjControlword) cws.push_back(w[n].value & 0xFFFFu);
+  }
+  EXPECT_EQ(cws, (std::vector<uint32_t>{kCwDisableVoltage, kCwShutdown, kCwSwitchOn, kCwEnableOperation}))
+      << "node " << int(node);
+}
+
+// What the first cycle after an arming on the measured pose commands: the
+// nominal model's u0 = M0(q0) a0 + C0(q0, dq0) dq0 + G0(q0),
+// a0 = -dq0 ((n - 1)/tf + 2/T) (expect_hold_from_measured_pose).
+Vec2 hold_torque(const law::Params& p, const CycleRecord& c) {
+  Vec2 a0;
+  for (int i = 0; i < 2; ++i) a0[i] = -c.m.dq_radps[i] * ((p.n - 1.0f) / p.tf_s + 2.0f / p.T_s);
+  return law::nominal_torque(law::nominal_constants(p.nominal), c.m.q_rad, c.m.dq_radps, a0);
+}
+
+// The first cycle at or after `from` re-armed on its own measurement (law
+// time 0, reference = measured q at rest) and its torque the hold's u0
+// within 1e-3 N m (float rounding of the same formula in the law and here):
+// the step from the zero torque of the quick stop is u0, bounded from both
+// sides. Returns its index.
+size_t expect_fresh_hold(const Rig& r, size_t from) {
+  EXPECT_LT(from, r.obs.cycles.size());
+  if (from >= r.obs.cycles.size()) return from;
+  const CycleRecord& c = r.obs.cycles[from];
+  EXPECT_EQ(c.k, 0u);
+  EXPECT_EQ(c.t_s, 0.0f);
+  const Vec2 u0 = hold_torque(r.cfg.law, c);
+  for (int i = 0; i < 2; ++i) {
+    EXPECT_EQ(c.ref.q_rad[i], c.m.q_rad[i]) << "joint " << i;
+    EXPECT_EQ(c.ref.dq_radps[i], 0.0f) << "joint " << i;
+    EXPECT_NEAR(c.torque_Nm[i], u0[i], 1e-3f) << "joint " << i;
+  }
+  EXPECT_GT(max_abs(u0), 0.1f) << "a pose where gravity needs torque: a zero command would pass too";
+  return from;
+}
+
+}  // namespace
+
+// Catches: a fault that ends the run in service mode, a fault not reported
+// in 0x2001 (code, node), the SDO server stopping with it, torque or SYNC
+// after it, a command other than a fault reset taken while faulted (a stop
+// that would hide the fault).
+TEST(ServiceMode, AFaultParksTheTaskFaultedWithCodeAndNodeReadableBySdo) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  emcy_from(r, r.cfg.node_id[1], 0x3210);
+  ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
+  const size_t after = r.tapped.size();
+  ASSERT_FALSE(r.run_until([&] { return r.task->done(); }, 1'500'000));
+  EXPECT_EQ(r.task->state(), TaskState::kParked);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kEmcyReceived);
+  EXPECT_EQ(r.task->fault().node, r.cfg.node_id[1]);
+  EXPECT_EQ(r.state(), kFaultedState);
+  EXPECT_EQ(r.read(0x2001, 8), static_cast<uint32_t>(TaskFault::kEmcyReceived));
+  EXPECT_EQ(r.read(0x2001, 9), uint32_t{r.cfg.node_id[1]});
+  for (size_t n = after; n < r.tapped.size(); ++n) {
+    EXPECT_NE(r.tapped[n].id, kCobSync) << "a SYNC while faulted";
+    for (uint8_t node : r.cfg.node_id) EXPECT_NE(r.tapped[n].id, cob_id(kCobRpdo1, node));
+  }
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(r.drives->state(i), DriveState::kQuickStopActive) << "drive " << i;
+  const Vec2 q = r.obs.cycles.back().m.q_rad;
+  EXPECT_EQ(r.move(q[0] + 0.1f, q[1], 2.0f), 0x08000022u);
+  EXPECT_EQ(command(r, motion::Command::kHold), 0x08000022u);
+  EXPECT_EQ(command(r, motion::Command::kStop), 0x08000022u);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNotAllowedInState));
+  EXPECT_EQ(r.state(), kFaultedState);
+  EXPECT_EQ(r.read(0x2001, 8), static_cast<uint32_t>(TaskFault::kEmcyReceived));
+  EXPECT_EQ(r.obs.faults.size(), 1u);
+}
+
+// Catches: a fault reset that does not walk the drives (they stay in quick
+// stop active: the next cycle would fault kDriveLeftOperationEnabled), a
+// second copy of the walk that differs from the boot's, a re-armed run that
+// is not a fresh start (law time, reference, plausibility state: a fault at
+// the first cycle), the answer sent before the walk ended, a torque jump.
+TEST(ServiceMode, AFaultResetWalksTheDrivesAgainAndReArmsOnTheMeasuredPose) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  emcy_from(r, r.cfg.node_id[0], 0x3210);
+  ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
+  r.run_until([] { return false; }, 200'000);
+  const size_t cycles_before = r.obs.cycles.size();
+  const uint32_t done_before = r.task->cycles_done();
+  const size_t from = r.tapped.size();
+  ASSERT_EQ(command(r, motion::Command::kFaultReset), 0u);
+  EXPECT_EQ(r.task->state(), TaskState::kRunning);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  const std::vector<WalkStep> w1 = requests_to(r, r.cfg.node_id[0], from);
+  const std::vector<WalkStep> w2 = requests_to(r, r.cfg.node_id[1], from);
+  expect_walk_from_quick_stop(w1, r.cfg.node_id[0]);
+  expect_walk_from_quick_stop(w2, r.cfg.node_id[1]);
+  ASSERT_FALSE(w1.empty() || w2.empty());
+  EXPECT_LT(w1.back().at, w2.front().at) << "the drives walked one after the other, as at boot";
+  // No SYNC before the walk ended; the answer after the first cycle's SYNC.
+  size_t first_sync = from;
+  while (first_sync < r.tapped.size() && r.tapped[first_sync].id != kCobSync) ++first_sync;
+  EXPECT_GT(first_sync, w2.back().at);
+  size_t answer = from;
+  while (answer < r.tapped.size() && r.tapped[answer].id != cob_id(kCobSdoTx, kOwn)) ++answer;
+  EXPECT_GT(answer, first_sync) << "the reset answered before it took effect";
+  ASSERT_GT(r.obs.cycles.size(), cycles_before);
+  expect_fresh_hold(r, cycles_before);
+  r.run_cycles(2000);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.read(0x2001, 8), 0u);
+  EXPECT_EQ(r.task->cycles_done(), done_before + (r.obs.cycles.size() - cycles_before));
+  // And moves again.
+  const Vec2 q = r.obs.cycles.back().m.q_rad;
+  ASSERT_EQ(r.move(q[0] + 0.2f, q[1], 1.0f), 0u);
+  r.run_cycles(1100);
+  EXPECT_EQ(r.state(), kArrived);
+}
+
+// Catches: a fault reset taken while not faulted (a walk, a state change),
+// a move while stopped, a hold from stopped that re-enables without a walk
+// or does not re-arm on the measured pose, a heartbeat not watched while
+// stopped.
+TEST(ServiceMode, WhileStoppedAFaultResetIsRefusedAHoldWalksAndAMissingHeartbeatFaults) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  ASSERT_EQ(command(r, motion::Command::kStop), 0u);
+  ASSERT_EQ(r.task->state(), TaskState::kParked);
+  size_t from = r.tapped.size();
+  EXPECT_EQ(command(r, motion::Command::kFaultReset), 0x08000022u);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNotAllowedInState));
+  const Vec2 q = r.obs.cycles.back().m.q_rad;
+  EXPECT_EQ(r.move(q[0] + 0.1f, q[1], 2.0f), 0x08000022u);
+  EXPECT_EQ(command(r, motion::Command::kWaypointsStart), 0x08000022u);
+  EXPECT_EQ(r.state(), kStopped);
+  EXPECT_EQ(r.task->state(), TaskState::kParked);
+  for (uint8_t node : r.cfg.node_id) EXPECT_TRUE(requests_to(r, node, from).empty()) << "a walk of node " << int(node);
+  for (int i = 0; i < 2; ++i) EXPECT_EQ(r.drives->state(i), DriveState::kQuickStopActive);
+  // A hold brings it back: the walk, then the hold on the measured pose.
+  const size_t cycles_before = r.obs.cycles.size();
+  from = r.tapped.size();
+  ASSERT_EQ(command(r, motion::Command::kHold), 0u);
+  expect_walk_from_quick_stop(requests_to(r, r.cfg.node_id[0], from), r.cfg.node_id[0]);
+  expect_walk_from_quick_stop(requests_to(r, r.cfg.node_id[1], from), r.cfg.node_id[1]);
+  expect_fresh_hold(r, cycles_before);
+  r.run_cycles(200);
+  EXPECT_EQ(r.state(), kHolding);
+  // Stopped again; drive 2's heartbeat goes missing.
+  ASSERT_EQ(command(r, motion::Command::kStop), 0u);
+  r.drive_port->drop_id = cob_id(kCobHeartbeat, r.cfg.node_id[1]);
+  ASSERT_TRUE(r.run_until([&] { return r.task->fault().fault != TaskFault::kNone; },
+                          uint64_t{r.cfg.heartbeat_timeout_ms} * 1000u + 500'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kHeartbeatLost);
+  EXPECT_EQ(r.task->state(), TaskState::kParked);
+  EXPECT_EQ(r.state(), kFaultedState);
+  EXPECT_EQ(r.read(0x2001, 8), static_cast<uint32_t>(TaskFault::kHeartbeatLost));
+  EXPECT_EQ(r.read(0x2001, 9), uint32_t{r.cfg.node_id[1]});
+}
+
+// Catches: a fault in the walk after a reset that is lost (first fault wins
+// across episodes) or ends the run, the reset answered as done anyway, a
+// fault the supervisor does not report because it was idle in the walk.
+TEST(ServiceMode, AFaultDuringTheWalkAfterAResetLatchesAgainAndASecondResetRecovers) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  emcy_from(r, r.cfg.node_id[1], 0x3210);
+  ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
+  r.drive_port->drop_id = cob_id(kCobSdoTx, r.cfg.node_id[0]);  // drive 1's SDO answers lost
+  const SdoReply a = r.request(encode_sdo_download(kOwn, 0x2000, 1, static_cast<uint32_t>(motion::Command::kFaultReset), 2),
+                               uint64_t{r.cfg.sdo_timeout_ms} * 1000u + 500'000);
+  ASSERT_TRUE(a.answered);
+  EXPECT_TRUE(a.abort);
+  EXPECT_EQ(a.value, task::kResetAbortWalkFailed);
+  EXPECT_EQ(r.task->state(), TaskState::kParked);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kSdoTimeout);
+  EXPECT_EQ(r.task->fault().state, TaskState::kConfigure);
+  EXPECT_EQ(r.state(), kFaultedState);
+  EXPECT_EQ(r.read(0x2001, 8), static_cast<uint32_t>(TaskFault::kSdoTimeout));
+  EXPECT_EQ(r.read(0x2001, 9), uint32_t{r.cfg.node_id[0]});
+  EXPECT_EQ(r.obs.faults.size(), 2u);
+  r.drive_port->drop_id = 0xFFFFFFFFu;
+  const size_t cycles_before = r.obs.cycles.size();
+  ASSERT_EQ(command(r, motion::Command::kFaultReset), 0u);
+  expect_fresh_hold(r, cycles_before);
+  r.run_cycles(100);
+  EXPECT_EQ(r.state(), kHolding);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a reset that walks while the port is bus-off (nothing could
+// leave it), a refusal without its documented code, a bus-off that can
+// never be reset once the port recovered.
+TEST(ServiceMode, AFaultResetOfABusOffIsRefusedUntilThePortRecovers) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  r.bus.port(0).set_bus_state(hal::BusState::kBusOff);
+  hal::CanFrame err;
+  err.flags = hal::kCanFlagError;
+  r.bus.port(2).send(err);
+  ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kBusOff);
+  const size_t from = r.tapped.size();
+  EXPECT_EQ(command(r, motion::Command::kFaultReset), 0x06060000u);
+  EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNotResettable));
+  EXPECT_EQ(r.state(), kFaultedState);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kBusOff);
+  for (uint8_t node : r.cfg.node_id) EXPECT_TRUE(requests_to(r, node, from).empty());
+  r.bus.port(0).set_bus_state(hal::BusState::kErrorActive);
+  const size_t cycles_before = r.obs.cycles.size();
+  ASSERT_EQ(command(r, motion::Command::kFaultReset), 0u);
+  expect_fresh_hold(r, cycles_before);
+}
+
+// Catches: the parking leaking into a run without service mode: a fault
+// there still ends the run (the process exits with it), a stop() too.
+TEST(ServiceMode, WithoutServiceModeAFaultStillEndsTheRun) {
+  ControlConfig c = service_config();
+  c.service = false;
+  Rig r(c);
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  emcy_from(r, r.cfg.node_id[1], 0x3210);
+  ASSERT_TRUE(r.run_until([&] { return r.task->done(); }, 100'000));
+  EXPECT_EQ(r.task->state(), TaskState::kFaulted);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kEmcyReceived);
+  const size_t n = r.tapped.size();
+  r.run_until([] { return false; }, 1'500'000);
+  for (size_t k = n; k < r.tapped.size(); ++k) EXPECT_NE(r.tapped[k].id, cob_id(kCobHeartbeat, kOwn));
 }
 
 // Catches: a configuration value that validate() refuses being stored, a

@@ -232,6 +232,31 @@ TEST(MotionSupervisorTest, AFaultLatchesCodeAndNodeAndResetHoldsTheMeasuredPoseW
   EXPECT_EQ(r.command(Command::kFaultReset).refusal, CommandRefusal::kNotAllowedInState);
 }
 
+// Catches: a fault before the first hold that arms the law anyway (the
+// control task's walk after a fault reset faults with the supervisor idle),
+// a stop while faulted that replaces the fault (0x2001 would lose it and a
+// hold from stopped would bypass the fault reset).
+TEST(MotionSupervisorTest, AFaultBeforeTheFirstHoldLatchesWithoutArmingAndAStopWhileFaultedIsRefused) {
+  Rig r;
+  r.fault_code = 9;
+  r.fault_node = 1;
+  Output o = r.cycle();
+  EXPECT_EQ(o.state, MotionState::kFaulted);
+  EXPECT_FALSE(o.arm);
+  EXPECT_FALSE(o.torque_enabled);
+  EXPECT_EQ(o.fault_code, 9u);
+  EXPECT_EQ(o.fault_node, 1);
+  r.fault_code = 0;
+  r.fault_node = -1;
+  o = r.command(Command::kStop);
+  EXPECT_EQ(o.refusal, CommandRefusal::kNotAllowedInState);
+  EXPECT_EQ(o.state, MotionState::kFaulted);
+  EXPECT_EQ(o.fault_code, 9u);
+  o = r.command(Command::kFaultReset);
+  EXPECT_EQ(o.state, MotionState::kHolding);
+  EXPECT_TRUE(o.arm);
+}
+
 TEST(MotionSupervisorTest, MalformedCommandsAreRefusedWithTheirCodeAndChangeNothing) {
   Rig r;
   r.cycle();

@@ -11,7 +11,9 @@
 //          from ControlConfig::lockstep, or periodic only at compile time).
 // Faults (task/task_core.hpp): latched (first one wins) with a numbered
 //          code and the node; the task then commands zero torque with a
-//          quick-stop controlword.
+//          quick-stop controlword. Service mode parks instead of ending
+//          the run, until a fault reset walks the drives again
+//          (task/running.hpp).
 //
 // The layers, each one header: TaskCore (state, fault latch, quick stop, TX
 // queue, heartbeats) <- Running (the cyclic exchange) <- Boot (the drives'
@@ -115,7 +117,8 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
     this->begin_boot(now);
   }
 
-  // Requests an orderly stop (SIGINT): drives are quick-stopped.
+  // Requests an orderly stop (SIGINT): drives are quick-stopped. It ends
+  // the run in every state, parked included (service mode).
   void stop() {
     if (state_ == TaskState::kStopped || state_ == TaskState::kFaulted) return;
     if (state_ != TaskState::kIdle) this->quick_stop_drives();
@@ -146,9 +149,7 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
     }
     this->flush();
     service(clock_.now_us());
-    if constexpr (kService) {
-      if (done()) this->end_service();
-    }
+    if constexpr (kService) this->settle_service(clock_.now_us());
     this->flush();
   }
 
@@ -218,8 +219,20 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
       case TaskState::kWaitBoot: this->service_boot(now); break;
       case TaskState::kConfigure: this->service_configure(now); break;
       case TaskState::kRunning: this->service_running(now); break;
+      case TaskState::kParked:
+        if constexpr (kService) {
+          if (this->service_parked(now)) rewalk(now);
+        }
+        break;
       default: break;
     }
+  }
+
+  // Service mode: a hold from stopped or a fault reset walks the drives
+  // again (task/boot.hpp), the port's losses counted afresh.
+  void rewalk(uint64_t now) {
+    if constexpr (hal::has_rx_lost_v<Port>) rx_lost_at_start_ = port_.rx_lost();
+    Base::rewalk(now);
   }
 
   uint32_t rx_lost_at_start_ = 0;

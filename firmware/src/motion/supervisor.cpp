@@ -24,6 +24,7 @@ const char* to_string(CommandRefusal r) {
     case CommandRefusal::kNotAllowedInState: return "the command is not allowed in this state";
     case CommandRefusal::kMoveRefused: return "the move was refused by admission";
     case CommandRefusal::kBusyMoving: return "configuration cannot change while moving";
+    case CommandRefusal::kNotResettable: return "the fault cannot be reset";
   }
   return "unknown";
 }
@@ -85,7 +86,8 @@ CommandRefusal apply(const Params& p, State& s, const Input& in, Output& out) {
       s.reference.waypoints.clear();
       return CommandRefusal::kNone;
     case Command::kStop:
-      if (st == MotionState::kIdle) return CommandRefusal::kNotAllowedInState;
+      // Not while faulted: the fault stays readable until a fault reset.
+      if (st == MotionState::kIdle || st == MotionState::kFaulted) return CommandRefusal::kNotAllowedInState;
       s.state = MotionState::kStopped;
       s.check_pending = false;
       s.reference.following = false;
@@ -128,15 +130,17 @@ void configuration_changed(State& s) { s.rearm_on_next_step = true; }
 
 Output step(const Params& p, State& s, const Input& in) {
   Output out;
-  if (s.state == MotionState::kIdle) {
-    arm_hold(p, s, in.m.q_rad, in.k, out);
-  } else if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
+  // A fault first: one reported before the first hold (the control task's
+  // walk of the drives after a fault reset) latches without arming.
+  if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
     s.state = MotionState::kFaulted;
     s.fault_code = in.fault_code;
     s.fault_node = in.fault_node;
     s.check_pending = false;
     s.reference.following = false;
     s.reference.waypoints.clear();
+  } else if (s.state == MotionState::kIdle) {
+    arm_hold(p, s, in.m.q_rad, in.k, out);
   }
   if (in.has_command) out.refusal = apply(p, s, in, out);
   if (s.rearm_on_next_step && (s.state == MotionState::kHolding || s.state == MotionState::kArrived ||

@@ -13,9 +13,9 @@
 //   moving   -> arrived      at the first cycle with t >= tf, |q - q*| <= tolerance
 //            -> deadline missed   otherwise (the error at tf is reported)
 //   any but idle, faulted -> holding   hold: the reference frozen where it is
-//   any but idle -> stopped  stop (quick stop, torque off; not a fault)
+//   any but idle, faulted -> stopped   stop (quick stop, torque off; not a fault)
 //   stopped  -> holding      hold: hold the measured pose
-//   any but idle -> faulted  a fault reported by the cycle (code, node), latched
+//   any but faulted -> faulted   a fault reported by the caller (code, node), latched
 //   faulted  -> holding      fault reset: hold the measured pose
 //   holding, arrived, deadline missed -> following   waypoints start
 // A command that is malformed or not allowed in the state is refused with
@@ -70,6 +70,7 @@ enum class CommandRefusal : uint8_t {
   kNotAllowedInState = 3,  // e.g. a move while faulted, a fault reset while not faulted
   kMoveRefused = 4,        // admission refused it (move_refusal, move_detail)
   kBusyMoving = 5,         // a configuration write while moving, following or checking a move
+  kNotResettable = 6,      // a fault reset of a fault the caller cannot clear (the control task: bus-off)
 };
 
 const char* to_string(CommandRefusal r);

@@ -65,7 +65,21 @@ class Boot : public Running<Port, Clock, Observer, Ref, PacingT, kService> {
     if (sdo_.expire(now, ms(cfg_.sdo_timeout_ms))) latch(TaskFault::kSdoTimeout, sdo_.node(), sdo_.index());
   }
 
+  // A parked task (service mode, running.hpp) walks the drives again: the
+  // boot's walk from the first drive, with no fault latched (a fault in it
+  // latches anew) and the port's receive losses counted from now (the
+  // caller's). The NMT start is not repeated: the drives' heartbeats said
+  // operational throughout.
+  void rewalk(uint64_t now) {
+    this->fault_ = FaultReport{};
+    this->enter(TaskState::kConfigure, now);
+    configure_drive(0, now);
+  }
+
   void on_sdo(const hal::CanFrame& f, int i, uint64_t now) {
+    if constexpr (kService) {
+      if (this->state_ != TaskState::kConfigure) return;  // parked: a late answer of a walk that faulted
+    }
     const uint8_t node = cfg_.node_id[i];
     uint32_t value = 0;
     switch (sdo_.on_response(f, node, value)) {

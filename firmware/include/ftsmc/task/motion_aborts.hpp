@@ -34,6 +34,11 @@ constexpr uint32_t kStoreAbortSignature = kSdoAbortNotStored;
 constexpr uint32_t kStoreAbortBackend = kSdoAbortHardware;
 constexpr uint32_t kStoreAbortMoving = canopen::kSdoAbortState;
 
+// A fault reset (or a hold from stopped) whose walk of the drives latched a
+// fault before the first cycle (service mode, task/running.hpp): the
+// command did not take effect; 0x2001 says which fault.
+constexpr uint32_t kResetAbortWalkFailed = kSdoAbortGeneral;
+
 // Which numbered enum a row's code belongs to. Numbered.
 enum class RefusalKind : uint8_t {
   kCommand = 1,   // motion::CommandRefusal
@@ -67,7 +72,7 @@ constexpr uint32_t kState = canopen::kSdoAbortState;    // 0x08000022 present de
 // clang-format off
 constexpr RefusalAbort kRefusalAborts[] = {
   same(RK::kCommand, 1, kInvalid), same(RK::kCommand, 2, kInvalid),
-  same(RK::kCommand, 3, kState), same(RK::kCommand, 5, kState),
+  same(RK::kCommand, 3, kState), same(RK::kCommand, 5, kState), same(RK::kCommand, 6, kSdoAbortHardware),
   same(RK::kMove, 1, kState), same(RK::kMove, 2, kInvalid), ranged(RK::kMove, 3), ranged(RK::kMove, 4),
   same(RK::kMove, 5, kSdoAbortIncompatible), same(RK::kMove, 6, kState),
   same(RK::kMove, 7, kSdoAbortIncompatible), same(RK::kMove, 8, kSdoAbortIncompatible),

@@ -12,9 +12,21 @@
 // Service mode (ControlConfig::service, built in with kService): each
 // cycle runs the motion supervisor between the cycle's checks and the law
 // (service_cycle()); the supervisor decides when the law is armed, with
-// which Params and on which reference, and the run ends on a stop command,
-// stop() or a fault. The SDO server of the task's own node
-// (on_sdo_request()) serves the controller's object dictionary.
+// which Params and on which reference. The SDO server of the task's own
+// node (on_sdo_request()) serves the controller's object dictionary. Only
+// stop() ends the run, or a fault before the first cycle (the boot). A stop
+// command, and a fault once the task has run, park it instead
+// (TaskState::kParked): the drives quick-stopped (the fault latched as in
+// every mode), no SYNC and no torque, the SDO server and the heartbeat
+// watch going on, the supervisor stopped or faulted (code, node). A hold
+// from stopped, or a fault reset from faulted, walks the drives again
+// (the boot's walk, task/boot.hpp: the drives sit in quick stop active or
+// fault) and the first cycle after it is a fresh start (begin_running: law
+// time 0, the plausibility and pacing state new, the supervisor idle): the
+// law arms on the measured pose. The command's SDO answer waits for that
+// first cycle, or for the fault that ends the walk (kResetAbortWalkFailed).
+// A fault the walk cannot clear (bus-off while the port still is) refuses
+// the reset (CommandRefusal::kNotResettable) and changes nothing.
 #pragma once
 
 #include <cstdint>
@@ -37,8 +49,8 @@ namespace ftsmc::task {
 struct NoService {};
 
 template <class Port, class Clock, class Observer, class Ref, class PacingT, bool kService = false>
-class Running : public TaskCore<Port, Clock, Observer> {
-  using Core = TaskCore<Port, Clock, Observer>;
+class Running : public TaskCore<Port, Clock, Observer, kService> {
+  using Core = TaskCore<Port, Clock, Observer, kService>;
 
  protected:
   using Accept = CyclicExchange::Accept;
@@ -69,13 +81,22 @@ class Running : public TaskCore<Port, Clock, Observer> {
 
   void begin_running(uint64_t now) {
     this->enter(TaskState::kRunning, now);
-    count_ = CycleCount{};
+    if constexpr (kService) {
+      const uint32_t done = count_.done;  // service mode: the process's cycles, across walks
+      count_ = CycleCount{};
+      if (cfg_.service) count_.done = done;
+    } else {
+      count_ = CycleCount{};
+    }
     cyc_.reset(/*require_status=*/true);
     tel_phase_ = 0;
     control_.reset();
     for (int i = 0; i < kDrives; ++i) last_raw_[i] = 0;
     monitor_.rearm(now);
-    if constexpr (kService) svc_.stepping = cfg_.service;
+    if constexpr (kService) {
+      svc_.stepping = cfg_.service;
+      svc_.has_run = cfg_.service;
+    }
     pacing_.start(pacing_mode(), now, 1000000u / cfg_.rate_hz);
     if (pacing_.syncs_on_completion()) send_sync(now);
   }
@@ -180,9 +201,8 @@ class Running : public TaskCore<Port, Clock, Observer> {
     if constexpr (kService) {
       if (!cfg_.service) {
         control_.step(r, ref_, r);
-      } else if (service_cycle(r)) {
-        this->finish(now);  // a stop command: the drives quick-stopped, the run ends
-        return;
+      } else if (service_cycle(r, now)) {
+        return;  // a stop command: the drives quick-stopped, the task parked
       }
     } else {
       control_.step(r, ref_, r);
@@ -278,9 +298,10 @@ class Running : public TaskCore<Port, Clock, Observer> {
 
   // ---- service mode
   // The cycle's checks, the supervisor, the law on the supervisor's
-  // reference at its law time. True: the supervisor stopped (quick stop,
-  // the run ends); r.fault is then kNone (the checks passed).
-  bool service_cycle(CycleRecord& r) {
+  // reference at its law time. True: the supervisor stopped (the drives
+  // quick-stopped, the task parked); r.fault is then kNone (the checks
+  // passed).
+  bool service_cycle(CycleRecord& r, uint64_t now) {
     if (!control_.check(r, r)) return false;
     Service& s = svc_;
     motion::Input in;
@@ -293,9 +314,19 @@ class Running : public TaskCore<Port, Clock, Observer> {
     s.out = motion::step(s.params, s.state, in);
     const motion::Output& o = s.out;
     if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
-    answer_command(applied, o);
+    if (s.answer_walk) {  // the first cycle after a walk: the hold or fault reset took effect
+      s.answer_walk = false;
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, 0);
+    }
     r.t_s = o.law_t_s;
-    if (o.quick_stop) return true;
+    if (o.quick_stop) {
+      // Answered once the quick stop is on the bus.
+      this->quick_stop_drives();
+      this->enter(TaskState::kParked, now);
+      answer_command(applied, o);
+      return true;
+    }
+    answer_command(applied, o);
     control_.step_law(r.m, *o.law_params, o.arm, o.law_t_s, s.state.reference, r);
     return false;
   }
@@ -338,6 +369,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
     if (ds == canopen::DecodeStatus::kBadFlags) return;
     svc_.answer_queued = false;  // a new request supersedes a waiting answer
     svc_.answer_checking = false;
+    svc_.answer_walk = false;
     if (ds != canopen::DecodeStatus::kOk) {
       const uint16_t index = f.dlc >= 3 ? canopen::get_u16(&f.data[1]) : uint16_t{0};
       const uint8_t sub = f.dlc >= 4 ? f.data[3] : uint8_t{0};
@@ -356,15 +388,96 @@ class Running : public TaskCore<Port, Clock, Observer> {
                                 : canopen::encode_sdo_upload_response(own, m.index, m.subindex, u.value, u.size));
   }
 
-  // The run ended: the supervisor stops, a waiting answer is refused.
-  void end_service() {
-    if (svc_.answer_queued || svc_.answer_checking) {
-      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, canopen::kSdoAbortState);
+  // After each poll: a fault latched once the task has run parks it (the
+  // supervisor faulted); the run ended (stop(), or a fault at boot): the
+  // supervisor stops. Either way a waiting answer is refused.
+  void settle_service(uint64_t now) {
+    if (state_ == TaskState::kFaulted && svc_.has_run) {
+      park_on_fault(now);
+    } else if (this->done()) {
+      refuse_waiting_answer(canopen::kSdoAbortState);
+      svc_.has_command = false;
+      svc_.stepping = false;
+    }
+  }
+
+  void refuse_waiting_answer(uint32_t abort) {
+    if (svc_.answer_queued || svc_.answer_checking || svc_.answer_walk) {
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, abort);
     }
     svc_.answer_queued = false;
     svc_.answer_checking = false;
-    svc_.has_command = false;
-    svc_.stepping = false;
+    svc_.answer_walk = false;
+  }
+
+  // The latched fault to the supervisor (faulted: code, node; torque off),
+  // the task parked. A command that was waiting did not take effect: a
+  // hold or fault reset whose walk faulted answers kResetAbortWalkFailed.
+  void park_on_fault(uint64_t now) {
+    Service& s = svc_;
+    refuse_waiting_answer(s.answer_walk ? kResetAbortWalkFailed : canopen::kSdoAbortState);
+    s.has_command = false;
+    motion::Input in;
+    in.k = count_.k;
+    in.m = rec_.m;
+    in.fault_code = static_cast<uint32_t>(this->fault_.fault);
+    in.fault_node = this->fault_.node == 0 ? int32_t{-1} : int32_t{this->fault_.node};
+    s.out = motion::step(s.params, s.state, in);
+    s.stepping = true;  // commands are taken while parked
+    this->enter(TaskState::kParked, now);
+  }
+
+  // Parked: the drives' heartbeats, then a queued command. True: a hold
+  // from stopped or a fault reset was accepted; the caller walks the
+  // drives (Boot::rewalk) and the first cycle after it answers.
+  bool service_parked(uint64_t now) {
+    uint32_t age_ms = 0;
+    const int lost = monitor_.lost(now, ms(cfg_.heartbeat_timeout_ms), age_ms);
+    if (lost >= 0) {
+      latch(TaskFault::kHeartbeatLost, cfg_.node_id[lost], age_ms);
+      return false;
+    }
+    Service& s = svc_;
+    if (!s.has_command) return false;
+    s.has_command = false;
+    const bool answer = s.answer_queued;
+    s.answer_queued = false;
+    uint32_t refused = 0;
+    const bool reset = s.command.controlword == static_cast<uint16_t>(motion::Command::kFaultReset);
+    if (reset && s.state.state == motion::MotionState::kFaulted && !resettable()) {
+      s.note_refusal(motion::CommandRefusal::kNotResettable, motion::MoveRefusal::kNone, 0);
+      refused = command_abort(motion::CommandRefusal::kNotResettable, motion::MoveRefusal::kNone, 0);
+    } else {
+      // The supervisor decides what the command may do (its refusals
+      // change nothing); the measurement is the last cycle's, used by
+      // nothing that is kept: an accepted hold or reset starts afresh.
+      motion::Input in;
+      in.k = count_.k;
+      in.m = rec_.m;
+      in.has_command = true;
+      in.command = s.command;
+      const motion::Output o = motion::step(s.params, s.state, in);
+      if (o.refusal != motion::CommandRefusal::kNone) {
+        s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
+        refused = command_abort(o.refusal, o.move_refusal, o.move_detail);
+      } else if (o.state == motion::MotionState::kHolding) {
+        s.state = motion::State{};  // idle: the first cycle after the walk holds the measured pose
+        s.out = motion::Output{};
+        s.stepping = false;         // as during the boot's walk
+        s.answer_walk = answer;
+        return true;
+      } else {
+        s.out = o;  // a stop while stopped
+      }
+    }
+    if (answer) sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
+    return false;
+  }
+
+  // What a new walk of the drives can clear: not a bus-off while the port
+  // still is (the walk's SDOs could not leave it).
+  bool resettable() const {
+    return !(this->fault_.fault == TaskFault::kBusOff && port_.bus_state() == hal::BusState::kBusOff);
   }
 
   const Ref& ref_;

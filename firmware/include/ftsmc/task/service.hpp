@@ -63,8 +63,12 @@ struct Service {
   motion::Config defaults;
   motion::Params params;  // the supervisor's, copied from ControlConfig at start and on each configuration write
   motion::State state;
-  // The supervisor is stepped: service mode, the task running.
+  // The supervisor takes commands: service mode, the task running or
+  // parked (task/running.hpp).
   bool stepping = false;
+  // The task reached running once: a fault from then on parks it instead
+  // of ending the run.
+  bool has_run = false;
   // 0x2000: the last controlword written and the arguments of the next one.
   uint16_t controlword = 0;
   Vec2 q_target_rad;
@@ -76,6 +80,9 @@ struct Service {
   // command (queued), then for the end of a move's torque check (checking).
   bool answer_queued = false;
   bool answer_checking = false;
+  // ... or, for a hold from stopped or a fault reset, for the walk of the
+  // drives and the first cycle after it.
+  bool answer_walk = false;
   // 0x2001, from the last cycle.
   motion::Output out;
   motion::CommandRefusal last_refusal = motion::CommandRefusal::kNone;

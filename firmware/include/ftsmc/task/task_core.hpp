@@ -33,7 +33,9 @@ struct RunStats {
   uint32_t error_frames = 0;       // error frames the port reported
 };
 
-template <class Port, class Clock, class Observer>
+// kParks: the task may park (TaskState::kParked: service mode, running.hpp),
+// where the drives' heartbeats and EMCYs are watched as while running.
+template <class Port, class Clock, class Observer, bool kParks = false>
 class TaskCore {
  protected:
   TaskCore(Port& port, const Clock& clock, const ControlConfig& cfg, Observer& obs)
@@ -121,7 +123,7 @@ class TaskCore {
     if (state_ == TaskState::kWaitBoot && first) {
       obs_.on_note("drive present", node, static_cast<uint32_t>(st));
     }
-    if (state_ == TaskState::kRunning && st != canopen::NmtState::kOperational) {
+    if (watching() && st != canopen::NmtState::kOperational) {
       latch(TaskFault::kDriveNotOperational, node, static_cast<uint32_t>(st));
     }
   }
@@ -133,12 +135,16 @@ class TaskCore {
     if (e.error_code == canopen::kEmcyNoError) return;  // "error reset": informational
     // During boot a drive may report a fault left over from a previous run;
     // the 402 walk resets it. While running any EMCY is a fault.
-    if (state_ == TaskState::kRunning) {
+    if (watching()) {
       latch(TaskFault::kEmcyReceived, cfg_.node_id[i], e.error_code);
     } else {
       obs_.on_note("emcy during boot", cfg_.node_id[i], e.error_code);
     }
   }
+
+  // The drives' NMT state and EMCYs are faults: running, and parked (the
+  // drives quick-stopped, the run going on).
+  bool watching() const { return state_ == TaskState::kRunning || (kParks && state_ == TaskState::kParked); }
 
   // The producer heartbeat, every heartbeat_period_ms.
   void send_heartbeat(uint64_t now) {

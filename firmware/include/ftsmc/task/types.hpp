@@ -49,6 +49,9 @@ enum class TaskState : uint8_t {
   kRunning = 3,     // cyclic exchange
   kStopped = 4,     // finished or stopped on request: drives quick-stopped
   kFaulted = 5,     // fault latched: zero torque, quick stop
+  kParked = 6,      // service mode only: stopped or faulted (the supervisor says which), drives
+                    // quick-stopped; the run goes on (SDO served, heartbeats watched) until a
+                    // hold or fault reset walks the drives again (task/running.hpp)
 };
 const char* to_string(TaskState s);
 
