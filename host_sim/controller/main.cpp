@@ -39,7 +39,9 @@ const char* kUsage =
     "  --lockstep              SYNC k+1 right after cycle k's RPDOs (deterministic)\n"
     "  --service               service mode: hold the measured pose after the CiA 402 walk and take\n"
     "                          motion commands and configuration over SDO (node 127, docs/motion.md);\n"
-    "                          runs until SIGINT or a fault (--duration is ignored)\n"
+    "                          runs until SIGINT/SIGTERM, or for --duration S if given; a stop\n"
+    "                          command or a fault parks it (drives quick-stopped, SDO served) until\n"
+    "                          a hold or fault reset walks the drives again\n"
     "  --store FILE            with --service: the configuration record (0x1010 store, 0x1011 restore\n"
     "                          defaults, 0x2102) in FILE, loaded at start; a stored law and limits\n"
     "                          replace the flags' (the flags' are the defaults) [in memory, for the\n"
@@ -69,7 +71,8 @@ const char* kUsage =
     "law (defaults here: the bus tuning%s,\n"
     "     docs/paper-reproduction.md section 4; the [values] below are the paper's):\n%s"
     "exit status: 0 done or stopped by SIGINT/SIGTERM, 1 CAN interface unusable, 2 usage,\n"
-    "             3 fault latched (code on stderr and in the summary)\n";
+    "             3 fault latched at the end (code on stderr and in the summary; --service: a\n"
+    "             fault that a fault reset cleared is not)\n";
 
 double now_s(uint64_t t0_us, uint64_t now_us) { return static_cast<double>(now_us - t0_us) * 1e-6; }
 
@@ -83,6 +86,7 @@ struct Logger {
   ftsmc::sim::TrackingStats* tracking = nullptr;
   uint64_t running_since_us = 0;
   uint64_t boot_ms = 0;
+  uint32_t faults = 0;  // latched in the process (service mode: also those a fault reset cleared)
   // The port's receive losses (SocketCanPort::rx_lost()) when the task
   // started and when a fault latched (read in on_fault, inside the poll
   // that latched): the summary's rx_lost_at_fault, which a frames_lost
@@ -129,7 +133,13 @@ struct Logger {
   }
   void on_state(ftsmc::TaskState s) {
     log("state %s", ftsmc::to_string(s));
-    if (s == ftsmc::TaskState::kRunning) {
+    if (s == ftsmc::TaskState::kParked) {
+      log("parked: drives quick-stopped, node 127 serves SDO; a hold (from stopped) or a fault reset "
+          "walks the drives again");
+    }
+    if (s == ftsmc::TaskState::kRunning && running_since_us != 0) {
+      log("both drives operation enabled again; the hold re-arms on the measured pose");
+    } else if (s == ftsmc::TaskState::kRunning) {
       running_since_us = clock->now_us();
       boot_ms = (running_since_us - t0_us) / 1000u;
       log("both drives operation enabled after %llu ms; cyclic exchange starts",
@@ -137,6 +147,7 @@ struct Logger {
     }
   }
   void on_fault(const ftsmc::FaultReport& f) {
+    ++faults;
     if (port != nullptr) rx_lost_at_fault = port->rx_lost() - rx_lost_at_start;
     log("FAULT %u (%s) node %u detail 0x%X at cycle %u in state %s: zero torque, quick stop",
         static_cast<unsigned>(f.fault), ftsmc::to_string(f.fault), f.node, f.detail, f.cycle,
@@ -202,6 +213,7 @@ int main(int argc, char** argv) {
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
   std::string csv_path, json_path, store_path;
   double duration_s = 10.0;
+  bool duration_given = false;
   int fifo_prio = 0;
   bool want_mlockall = false;
   bool batching = true;
@@ -272,6 +284,7 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0) || d > 3600.0)
         return fail("--duration: must be a number in (0, 3600] s");
       duration_s = d;
+      duration_given = true;
     } else if (flag == "--torque-limit") {
       if (!cli::parse_float(value, fl) || !(fl > 0.0f) || fl > 327.0f)
         return fail("--torque-limit: must be in (0, 327] N m (int16 wire range)");
@@ -392,10 +405,19 @@ int main(int argc, char** argv) {
   // Waits for a frame, those that had to sleep (the spin, if any, saw
   // nothing), and those ended by a frame.
   uint64_t waits = 0, sleeps = 0, wakeups = 0;
+  // Service mode with --duration: the process's run time, whatever the
+  // supervisor did in it (a scripted run ends as SIGTERM would end it).
+  const uint64_t service_end_us =
+      cfg.service && duration_given ? clock.now_us() + static_cast<uint64_t>(std::llround(duration_s * 1e6)) : 0;
   while (!task.done()) {
     if (g_stop) {
       by_signal = true;
       obs.log("signal: stopping the drives (zero torque, quick stop)");
+      task.stop();
+      break;
+    }
+    if (service_end_us != 0 && clock.now_us() >= service_end_us) {
+      obs.log("--duration reached: stopping the drives (zero torque, quick stop)");
       task.stop();
       break;
     }
@@ -435,6 +457,10 @@ int main(int argc, char** argv) {
           static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback());
   int rc = 0;
   if (f.fault != TaskFault::kNone) rc = 3;
+  if (cfg.service) {
+    obs.log("service mode: %u fault(s) latched in the run, %s at the end", obs.faults,
+            f.fault == TaskFault::kNone ? "none latched" : to_string(f.fault));
+  }
   if (!csv_path.empty() && !ftsmc::cli::write_file_atomic(csv_path, obs.csv)) {
     std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
     if (rc == 0) rc = 1;

@@ -14,13 +14,15 @@ controller: ftsmc-drive-sim --lockstep and ftsmc-controller --service
    to its sentence on stderr, the state unchanged.
 4. `set law-parameters.v` while the arm rests is accepted and reads back
    with `get`; the same write during a move is refused (exit 4, 0x08000022).
-5. `stop`: the controller exits with status 0 and the drives report quick
-   stop active.
+5. `stop`: the controller stays alive, parked (`status` answers stopped,
+   also after twice the heartbeat timeout), and the drives end in quick
+   stop active; then SIGTERM ends it with exit status 0.
 usage: hil_client.py BIN_DIR OUT_DIR
 """
 import json
 import math
 import os
+import signal
 import struct
 import subprocess
 import sys
@@ -211,11 +213,19 @@ def main():
         rc, st, err, _ = client("status")
         h.check(rc == 0 and st["state"] == "holding", f"status after hold: {st}")
 
-        # 5. Stop.
+        # 5. Stop: the run goes on, parked; SIGTERM ends it.
         rc, r, err, _ = client("stop")
         h.check(rc == 0 and r == {"done": "stop"}, f"stop: exit {rc} {r} {err}")
+        # Longer than the controller's heartbeat timeout (1 s) twice over: a
+        # parked task that stopped watching or answering would show by then.
+        time.sleep(2.5)
+        h.check(ctrl.p.poll() is None, f"controller exited after stop: {ctrl.p.poll()}\n{ctrl.text()[-2000:]}")
+        rc, st, err, _ = client("status")
+        h.check(rc == 0 and st["state"] == "stopped", f"status after stop: exit {rc} {st} {err}")
+        h.check(ctrl.p.poll() is None, f"controller exited after stop: {ctrl.p.poll()}\n{ctrl.text()[-2000:]}")
+        ctrl.signal(signal.SIGTERM)
         crc = ctrl.wait(60)
-        h.check(crc == 0, f"controller after stop: exit {crc}, expected 0\n{ctrl.text()[-2000:]}")
+        h.check(crc == 0, f"controller after SIGTERM: exit {crc}, expected 0\n{ctrl.text()[-2000:]}")
     except h.Fail:
         # What both processes said last: a failure names its cause (a fault,
         # an exit, the drives' runtime bound) without the logs of the stage.
