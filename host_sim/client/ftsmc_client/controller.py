@@ -13,6 +13,14 @@ DEFAULT_EDS = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..
                                             "ftsmc-controller.eds"))
 
 
+# The answer to a fault reset, or to a hold from stopped, waits for the
+# controller's CiA 402 walk of both drives, one after the other: each walk is
+# bounded by the controller's enable timeout and one SDO timeout (3 s and
+# 0.5 s by default, ControlConfig), so 8 s covers both with a margin; a
+# healthy walk answers within a fraction of that.
+WALK_ANSWER_TIMEOUT_S = 8.0
+
+
 class Refused(Exception):
     """The controller refused a command after accepting its frame (a move
     refused by the admission check): code is the MoveRefusal, sentence says it."""
@@ -96,17 +104,31 @@ class Controller:
         self.set(motion.RESTORE, motion.RESTORE_SIGNATURE)
 
     # -- commands -------------------------------------------------------------
-    def _command(self, name):
-        self.set(motion.CONTROLWORD, motion.COMMAND[name])
+    def _command(self, name, timeout_s=None):
+        if timeout_s is None or timeout_s <= self.sdo.timeout_s:
+            self.set(motion.CONTROLWORD, motion.COMMAND[name])
+            return
+        saved = self.sdo.timeout_s
+        self.sdo.timeout_s = timeout_s
+        try:
+            self.set(motion.CONTROLWORD, motion.COMMAND[name])
+        finally:
+            self.sdo.timeout_s = saved
 
     def hold(self):
-        self._command("hold")
+        """From stopped the controller walks both drives again before it
+        answers (docs/motion.md): the answer may take WALK_ANSWER_TIMEOUT_S."""
+        self._command("hold", WALK_ANSWER_TIMEOUT_S)
 
     def stop(self):
+        """Quick stop; the controller stays up, stopped, until a hold."""
         self._command("stop")
 
     def reset(self):
-        self._command("fault_reset")
+        """Fault reset: answered once the controller walked both drives and
+        holds the measured pose, or refused (the walk faulted: 0x08000000;
+        not faulted: 0x08000022; not resettable: 0x06060000)."""
+        self._command("fault_reset", WALK_ANSWER_TIMEOUT_S)
 
     def _state(self):
         return self.get(motion.STATUSWORD)
