@@ -620,6 +620,40 @@ TEST(ServiceMode, WhileStoppedAFaultResetIsRefusedAHoldWalksAndAMissingHeartbeat
   EXPECT_EQ(r.read(0x2001, 9), uint32_t{r.cfg.node_id[1]});
 }
 
+// Catches: a reset in real-time pacing that keeps the old period grid or
+// law time (the first cycle after the walk would not be k = 0, or SYNCs
+// would burst to catch up the parked time), the same fresh hold as in
+// lockstep.
+TEST(ServiceMode, AFaultResetInPeriodicPacingRestartsThePeriodGridAndTheLawTime) {
+  ControlConfig c = service_config();
+  c.lockstep = false;
+  Rig r(c);
+  ASSERT_TRUE(r.running());
+  r.run_cycles(50);
+  emcy_from(r, r.cfg.node_id[1], 0x3210);
+  ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
+  r.run_until([] { return false; }, 300'000);  // 300 periods parked
+  const size_t cycles_before = r.obs.cycles.size();
+  const uint64_t syncs_before = r.task->syncs_sent();
+  ASSERT_EQ(command(r, motion::Command::kFaultReset), 0u);
+  expect_fresh_hold(r, cycles_before);
+  const uint64_t t0 = r.clock.now_us();
+  r.run_cycles(100);
+  const uint64_t periods = (r.clock.now_us() - t0) / 1000u;
+  // One SYNC per period from the walk's end, none for the parked time: the
+  // SYNCs since the reset are the 100 cycles' periods plus those before t0
+  // (the pacing's first SYNC at the walk's end and the first cycle's, whose
+  // completion answered the reset): at most 3 more than the periods.
+  const uint64_t syncs = r.task->syncs_sent() - syncs_before;
+  std::printf("periodic reset: %llu SYNCs in %llu periods after the answer\n",
+              static_cast<unsigned long long>(syncs), static_cast<unsigned long long>(periods));
+  EXPECT_GE(syncs, periods);
+  EXPECT_LE(syncs, periods + 3u);
+  EXPECT_EQ(r.obs.cycles.back().k, r.obs.cycles[cycles_before].k + (r.obs.cycles.size() - 1 - cycles_before));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.state(), kHolding);
+}
+
 // Catches: a fault in the walk after a reset that is lost (first fault wins
 // across episodes) or ends the run, the reset answered as done anyway, a
 // fault the supervisor does not report because it was idle in the walk.

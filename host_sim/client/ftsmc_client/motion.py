@@ -19,7 +19,7 @@ STATE_NAME = {v: k for k, v in STATE.items()}
 # motion::CommandRefusal, motion::MoveRefusal, motion::WaypointRefusal
 COMMAND_REFUSAL = {0: "none", 1: "unknown command", 2: "non-finite value", 3: "not allowed in this state",
                    4: "move refused by admission", 5: "configuration while moving",
-                   6: "the fault cannot be reset"}
+                   6: "fault not resettable"}
 MOVE_REFUSAL = {0: "none", 1: "limits invalid", 2: "target not finite", 3: "target outside the joint limits",
                 4: "duration out of range", 5: "move parameters invalid", 6: "start state invalid",
                 7: "torque limit exceeded", 8: "motion too fast"}
