@@ -698,6 +698,8 @@ TEST(ServiceMode, AFaultResetOfABusOffIsRefusedUntilThePortRecovers) {
   r.bus.port(2).send(err);
   ASSERT_TRUE(r.run_until([&] { return r.task->state() == TaskState::kParked; }, 100'000));
   EXPECT_EQ(r.task->fault().fault, TaskFault::kBusOff);
+  EXPECT_EQ(r.read(0x2001, 8), static_cast<uint32_t>(TaskFault::kBusOff));
+  EXPECT_EQ(r.read(0x2001, 9), 0xFFu) << "INTEGER8 -1: a fault of no drive";
   const size_t from = r.tapped.size();
   EXPECT_EQ(command(r, motion::Command::kFaultReset), 0x06060000u);
   EXPECT_EQ(r.read(0x2001, 2), static_cast<uint32_t>(motion::CommandRefusal::kNotResettable));
