@@ -24,6 +24,7 @@ const char* to_string(CommandRefusal r) {
     case CommandRefusal::kNotAllowedInState: return "the command is not allowed in this state";
     case CommandRefusal::kMoveRefused: return "the move was refused by admission";
     case CommandRefusal::kBusyMoving: return "configuration cannot change while moving";
+    case CommandRefusal::kNotResettable: return "the fault cannot be reset";
   }
   return "unknown";
 }
@@ -103,7 +104,8 @@ CommandRefusal apply(const Params& p, State& s, const Input& in, Output& out) {
       s.reference.waypoints.clear();
       return CommandRefusal::kNone;
     case Command::kStop:
-      if (st == MotionState::kIdle) return CommandRefusal::kNotAllowedInState;
+      // Not while faulted: the fault stays readable until a fault reset.
+      if (st == MotionState::kIdle || st == MotionState::kFaulted) return CommandRefusal::kNotAllowedInState;
       s.state = MotionState::kStopped;
       s.check_pending = false;
       s.reference.following = false;
@@ -144,6 +146,21 @@ CommandRefusal may_configure(const State& s) {
 
 void configuration_changed(State& s) { s.rearm_on_next_step = true; }
 
+void restart(State& s) {
+  s.state = MotionState::kIdle;
+  s.reference.following = false;
+  s.reference.pose_rad = Vec2{};
+  s.reference.waypoints.clear();
+  s.k_arm = 0;
+  s.check_pending = false;
+  s.move = MoveRequest{};
+  s.tf_reached = false;
+  s.e_at_tf_rad = Vec2{};
+  s.fault_code = 0;
+  s.fault_node = -1;
+  s.rearm_on_next_step = false;
+}
+
 void step(const Params& p, State& s, const Input& in, Output& out) {
   // The fields set only on some paths; every other one is written below.
   out.refusal = CommandRefusal::kNone;
@@ -151,15 +168,17 @@ void step(const Params& p, State& s, const Input& in, Output& out) {
   out.move_detail = 0;
   out.arm = false;
   out.time_to_tf_s = 0.0f;
-  if (s.state == MotionState::kIdle) {
-    arm_hold(p, s, in.m.q_rad, in.k, out);
-  } else if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
+  // A fault first: one reported before the first hold (the control task's
+  // walk of the drives after a fault reset) latches without arming.
+  if (in.fault_code != 0 && s.state != MotionState::kFaulted) {
     s.state = MotionState::kFaulted;
     s.fault_code = in.fault_code;
     s.fault_node = in.fault_node;
     s.check_pending = false;
     s.reference.following = false;
     s.reference.waypoints.clear();
+  } else if (s.state == MotionState::kIdle) {
+    arm_hold(p, s, in.m.q_rad, in.k, out);
   }
   if (in.has_command) out.refusal = apply(p, s, in, out);
   if (s.rearm_on_next_step && (s.state == MotionState::kHolding || s.state == MotionState::kArrived ||
