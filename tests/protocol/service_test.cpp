@@ -442,7 +442,7 @@ TEST(ServiceMode, MalformedRequestsGiveTheCia301AbortAndChangeNothing) {
   bad.data[0] = 0xE0;  // ccs 7: no such command specifier
   a = r.request(bad);
   EXPECT_TRUE(a.answered && a.abort && a.value == kSdoAbortCommand);
-  EXPECT_EQ(r.write(0x2002, 1, 0, 4), kSdoAbortNoObject);
+  EXPECT_EQ(r.write(0x2004, 1, 0, 4), kSdoAbortNoObject);
   EXPECT_EQ(r.write(0x2000, 5, 0, 4), kSdoAbortNoSubindex);
   EXPECT_EQ(r.request(encode_sdo_upload_request(kOwn, 0x2000, 5)).value, kSdoAbortNoSubindex);
   EXPECT_EQ(r.write_real(0x2000, 2, NAN), 0x06090030u);
@@ -455,14 +455,21 @@ TEST(ServiceMode, MalformedRequestsGiveTheCia301AbortAndChangeNothing) {
   EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
 }
 
-// Catches: the SDO server's id missing from the receive list (the SocketCAN
-// and FDCAN filters would drop every request), a task without service mode
+// Catches: the SDO server's or the waypoint RPDO's id missing from the
+// receive list (the SocketCAN and FDCAN filters would drop every request or
+// point), an own id that is a drive's, a task without service mode
 // accepting the option, service mode with a cycle count.
 TEST(ServiceMode, ReceiveListConfigurationAndBuildChecks) {
   const uint8_t nodes[2] = {1, 2};
   const task::RxIds l = task::rx_ids(nodes, kOwn);
-  ASSERT_EQ(l.count, task::rx_ids(nodes).count + 1);
-  EXPECT_EQ(l.id[l.count - 1], 0x67Fu);
+  const task::RxIds drives_only = task::rx_ids(nodes);
+  ASSERT_EQ(l.count, drives_only.count + 2);
+  EXPECT_EQ(l.id[l.count - 2], 0x67Fu);
+  EXPECT_EQ(l.id[l.count - 1], 0x27Fu);
+  for (size_t k = 0; k < drives_only.count; ++k) {
+    EXPECT_NE(drives_only.id[k], 0x67Fu);
+    EXPECT_NE(drives_only.id[k], 0x27Fu);
+  }
   EXPECT_EQ(task::rx_ids(nodes, 0).count, 0u);
   ControlConfig c = service_config();
   EXPECT_EQ(validate(c), ConfigStatus::kOk);

@@ -190,6 +190,10 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
         this->on_sdo_request(f);
         return;
       }
+      if (f.id == canopen::cob_id(canopen::kCobRpdo1, cfg_.own_node_id)) {
+        this->on_waypoint_pdo(f);
+        return;
+      }
     }
     // The cases below are task::kRxFunctionCodes (task/rx_ids.hpp), the list
     // every receive filter is built from.

@@ -11,6 +11,7 @@ const char* to_string(WaypointRefusal r) {
     case WaypointRefusal::kTooClose: return "the point is less than 5 ms after the last point";
     case WaypointRefusal::kOutsideJointLimits: return "the point is outside the joint limits";
     case WaypointRefusal::kTimeTooLarge: return "the point's time is beyond 1000 s";
+    case WaypointRefusal::kMalformedFrame: return "the waypoint frame is not 8 data bytes";
   }
   return "unknown";
 }

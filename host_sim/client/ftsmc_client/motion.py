@@ -23,7 +23,7 @@ MOVE_REFUSAL = {0: "none", 1: "limits invalid", 2: "target not finite", 3: "targ
                 4: "duration out of range", 5: "move parameters invalid", 6: "start state invalid",
                 7: "torque limit exceeded", 8: "motion too fast"}
 WAYPOINT_REFUSAL = {0: "none", 1: "non-finite", 2: "queue full", 3: "out of time order", 4: "too close",
-                    5: "outside the joint limits", 6: "time too large"}
+                    5: "outside the joint limits", 6: "time too large", 7: "malformed frame"}
 
 WAYPOINT_CAPACITY = 16        # kWaypointCapacity
 MIN_WAYPOINT_SPACING_S = 0.005  # kMinWaypointSpacing_s

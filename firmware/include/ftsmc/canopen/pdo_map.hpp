@@ -8,6 +8,10 @@
 //   TPDO2 0x280 + node, 2 bytes, synchronous (transmission type 1):
 //     [0x6041 statusword uint16], sampled at the same SYNC as TPDO1
 //   SYNC  0x080, 0 bytes.
+//   Waypoint RPDO 0x200 + controller node (service mode), 8 bytes, taken on
+//   the controller's next cycle (transmission type 0xFE):
+//     [t UNSIGNED32 us since the waypoints start, q1 INTEGER16, q2 INTEGER16
+//      in 2^-13 rad (+-4 rad)]
 //
 // Synchronous semantics: at SYNC k the drive samples its feedback (sent in
 // TPDO1) and applies the target torque received since SYNC k-1.
@@ -45,6 +49,21 @@ inline DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& stat
 }
 CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p);
 DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p);
+
+struct WaypointPdo {
+  uint32_t t_us = 0;        // since the waypoints start
+  int16_t q_raw[2] = {0, 0};  // kWaypointQLsb_rad per LSB
+};
+
+constexpr float kWaypointQLsb_rad = 1.0f / 8192.0f;  // 2^-13: int16 spans +-4 rad
+// The latest time a waypoint may carry: motion's kMaxTf_s (1000 s), beyond
+// which float time no longer resolves a 1 kHz cycle well.
+constexpr uint32_t kWaypointMaxT_us = 1000000000u;
+
+CanFrame encode_waypoint_rpdo(uint8_t node, const WaypointPdo& p);
+// kBadFlags (RTR, extended, error), kWrongId, kWrongDlc (not 8 bytes),
+// kBadValue (t above kWaypointMaxT_us); p is written only on kOk.
+DecodeStatus decode_waypoint_rpdo(const CanFrame& f, uint8_t node, WaypointPdo& p);
 
 // Wire -> SI (controller side). Always finite: an int32 times a finite lsb.
 // ftsmc-sim decodes with these same two functions (bit-identical inputs).

@@ -45,6 +45,7 @@ enum class WaypointRefusal : uint8_t {
   kTooClose = 4,             // t less than kMinWaypointSpacing_s after that
   kOutsideJointLimits = 5,   // q outside a joint range
   kTimeTooLarge = 6,         // t > law::kMaxTf_s (float time resolution)
+  kMalformedFrame = 7,       // the carrying frame is no 8-byte data frame (never reaches push())
 };
 
 const char* to_string(WaypointRefusal r);

@@ -32,6 +32,8 @@ namespace ftsmc::task::od {
 // task answers that write itself once the cycle has decided (running.hpp).
 constexpr uint16_t kMotionCommandIndex = 0x2000;
 constexpr uint8_t kMotionControlwordSub = 1;
+// The waypoint record: what the waypoint RPDO (RPDO5) maps.
+constexpr uint16_t kWaypointIndex = 0x2002;
 
 using canopen::od::Access;
 using canopen::od::DataType;
@@ -113,6 +115,10 @@ constexpr Entry kRows[] = {
   {0x1403, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO4 communication parameter", "Highest sub-index supported"},
   {0x1403, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "RPDO4 communication parameter", "COB-ID used by RPDO", "", R{&Objects::cob_of_drive<kCobTpdo2, 1>}},
   {0x1403, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO4 communication parameter", "Transmission type"},
+  // ---- RPDO5: the waypoints of service mode (0x2002; canopen/pdo_map.hpp), taken on the next cycle
+  {0x1404, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO5 communication parameter (waypoints)", "Highest sub-index supported"},
+  {0x1404, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kCobRpdo1, true, "RPDO5 communication parameter (waypoints)", "COB-ID used by RPDO"},
+  {0x1404, 2, OC::kRecord, DT::kUnsigned8, AC::kConst, false, kEventDriven, false, "RPDO5 communication parameter (waypoints)", "Transmission type"},
   {0x1600, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "RPDO1 mapping parameter", "Number of mapped objects"},
   {0x1600, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2010, 1, 32), false, "RPDO1 mapping parameter", "Mapped object 1"},
   {0x1600, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2011, 1, 32), false, "RPDO1 mapping parameter", "Mapped object 2"},
@@ -123,6 +129,10 @@ constexpr Entry kRows[] = {
   {0x1602, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2012, 1, 16), false, "RPDO3 mapping parameter", "Mapped object 1"},
   {0x1603, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 1, false, "RPDO4 mapping parameter", "Number of mapped objects"},
   {0x1603, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(0x2012, 2, 16), false, "RPDO4 mapping parameter", "Mapped object 1"},
+  {0x1604, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 3, false, "RPDO5 mapping parameter (waypoints)", "Number of mapped objects"},
+  {0x1604, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(kWaypointIndex, 1, 32), false, "RPDO5 mapping parameter (waypoints)", "Mapped object 1"},
+  {0x1604, 2, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(kWaypointIndex, 2, 16), false, "RPDO5 mapping parameter (waypoints)", "Mapped object 2"},
+  {0x1604, 3, OC::kRecord, DT::kUnsigned32, AC::kConst, false, map(kWaypointIndex, 3, 16), false, "RPDO5 mapping parameter (waypoints)", "Mapped object 3"},
   // ---- TPDO1/2: the drives' RPDO1 (target torque, controlword); TPDO3/4: telemetry
   {0x1800, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 2, false, "TPDO1 communication parameter", "Highest sub-index supported"},
   {0x1800, 1, OC::kRecord, DT::kUnsigned32, AC::kConst, false, kFromConfig, false, "TPDO1 communication parameter", "COB-ID used by TPDO", "", R{&Objects::cob_of_drive<kCobRpdo1, 0>}},
@@ -173,6 +183,17 @@ constexpr Entry kRows[] = {
   {0x2001, 8, OC::kRecord, DT::kUnsigned32, AC::kRo, false, 0, false, "Motion status", "Fault code", "", R{&M::fault_code}},
   {0x2001, 9, OC::kRecord, DT::kInteger8, AC::kRo, false, 0, false, "Motion status", "Fault node", "", R{&M::fault_node}},
   {0x2001, 10, OC::kRecord, DT::kBoolean, AC::kRo, false, 0, false, "Motion status", "Admission check pending", "", R{&M::check_pending}},
+  {kWaypointIndex, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 3, false, "Waypoint", "Highest sub-index supported"},
+  {kWaypointIndex, 1, OC::kRecord, DT::kUnsigned32, AC::kRo, true, 0, false, "Waypoint", "Time [us since the waypoints start]", "us", R{&M::waypoint_t}},
+  {kWaypointIndex, 2, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Waypoint", "q1 [2^-13 rad]", "2^-13 rad", R{&M::waypoint_q<0>}},
+  {kWaypointIndex, 3, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Waypoint", "q2 [2^-13 rad]", "2^-13 rad", R{&M::waypoint_q<1>}},
+  {0x2003, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 6, false, "Waypoint queue", "Highest sub-index supported"},
+  {0x2003, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Waypoint queue", "Queued", "", R{&M::waypoints_queued}},
+  {0x2003, 2, OC::kRecord, DT::kUnsigned32, AC::kRo, false, 0, false, "Waypoint queue", "Overflow count", "", R{&M::waypoint_overflows}},
+  {0x2003, 3, OC::kRecord, DT::kUnsigned32, AC::kRo, false, 0, false, "Waypoint queue", "Underflow count", "", R{&M::waypoint_underflows}},
+  {0x2003, 4, OC::kRecord, DT::kBoolean, AC::kRo, false, 0, false, "Waypoint queue", "Underflow now", "", R{&M::waypoint_underflow_now}},
+  {0x2003, 5, OC::kRecord, DT::kUnsigned8, AC::kRo, false, 0, false, "Waypoint queue", "Last waypoint refusal", "", R{&M::last_waypoint_refusal}},
+  {0x2003, 6, OC::kRecord, DT::kUnsigned32, AC::kRo, false, 0, false, "Waypoint queue", "Refused count", "", R{&M::waypoints_refused}},
   {0x2010, 0, OC::kArray, DT::kUnsigned8, AC::kConst, false, 2, false, "Joint position actual value", "Highest sub-index supported"},
   {0x2010, 1, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint position actual value", "Joint 1 position [counts]"},
   {0x2010, 2, OC::kArray, DT::kInteger32, AC::kRo, true, 0, false, "Joint position actual value", "Joint 2 position [counts]"},
@@ -228,7 +249,7 @@ constexpr Entry kRows[] = {
   {0x2111, 2, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Telemetry cycle", "S joint 1 [1e-3]"},
   {0x2111, 3, OC::kRecord, DT::kInteger16, AC::kRo, true, 0, false, "Telemetry cycle", "S joint 2 [1e-3]"},
   {0x2111, 4, OC::kRecord, DT::kUnsigned16, AC::kRo, true, 0, false, "Telemetry cycle", "Time to tf [ms]"},
-  {0x2111, 5, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry cycle", "Bus state (0 active 1 warning 2 passive 3 off)"},
+  {0x2111, 5, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry cycle", "Bus state | motion state << 4 (bus 0 active 1 warning 2 passive 3 off; MotionState)"},
   {0x2112, 0, OC::kRecord, DT::kUnsigned8, AC::kConst, false, 5, false, "Telemetry status", "Highest sub-index supported"},
   {0x2112, 1, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry status", "Fault code (TaskFault)"},
   {0x2112, 2, OC::kRecord, DT::kUnsigned8, AC::kRo, true, 0, false, "Telemetry status", "Fault node"},

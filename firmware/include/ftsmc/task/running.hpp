@@ -231,7 +231,10 @@ class Running : public TaskCore<Port, Clock, Observer> {
       t.s = r.cmd.s;
       t.time_to_tf_s = cfg_.law.tf_s - r.t_s;
       if constexpr (kService) {
-        if (cfg_.service) t.time_to_tf_s = svc_.out.time_to_tf_s;  // the active move's tf, 0 unless moving
+        if (cfg_.service) {
+          t.time_to_tf_s = svc_.out.time_to_tf_s;  // the active move's tf, 0 unless moving
+          t.motion_state = static_cast<uint8_t>(svc_.out.state);
+        }
       }
       t.bus = port_.bus_state();
       (void)tx_.push(encode_telemetry_cycle(cfg_.own_node_id, t));
@@ -290,6 +293,7 @@ class Running : public TaskCore<Port, Clock, Observer> {
     in.has_command = applied;
     in.command = s.command;
     s.has_command = false;
+    s.take_waypoints();
     s.out = motion::step(s.params, s.state, in);
     const motion::Output& o = s.out;
     if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
@@ -354,6 +358,12 @@ class Running : public TaskCore<Port, Clock, Observer> {
     const canopen::od::UploadResult u = canopen::od::upload(od::kDictionary, ctx, cfg_, own, m.index, m.subindex);
     (void)tx_.push(u.abort != 0 ? canopen::encode_sdo_abort(own, canopen::kCobSdoTx, m.index, m.subindex, u.abort)
                                 : canopen::encode_sdo_upload_response(own, m.index, m.subindex, u.value, u.size));
+  }
+
+  // A waypoint RPDO: decoded and kept for the next cycle (service.hpp).
+  // Out of line: the cycle's stack stays what it is without waypoints.
+  __attribute__((noinline)) void on_waypoint_pdo(const hal::CanFrame& f) {
+    svc_.receive_waypoint(f, cfg_.own_node_id);
   }
 
   // The run ended: the supervisor stops, a waiting answer is refused.

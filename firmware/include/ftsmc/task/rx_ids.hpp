@@ -6,8 +6,11 @@
 // filters of ftsmc-controller, the FDCAN acceptance list of a board), so a
 // filter cannot drop a frame the task needs. A task with service mode
 // (control_task.hpp, kService) also receives the SDO requests to its own
-// node (0x600 + own node id): rx_ids(node_id, own_node_id). SYNC, RPDO1,
-// SDO requests to the drives and NMT are sent only.
+// node (0x600 + own node id) and its waypoint RPDO (0x200 + own node id,
+// canopen/pdo_map.hpp): rx_ids(node_id, own_node_id). Neither collides with
+// a drive's id: ControlConfig's validate() keeps own_node_id off the drives'
+// node ids, and the drives' RPDO1 (0x200 + drive node) is sent only. SYNC,
+// RPDO1, SDO requests to the drives and NMT are sent only.
 #pragma once
 
 #include <cstddef>
@@ -22,8 +25,12 @@ constexpr uint32_t kRxFunctionCodes[] = {canopen::kCobTpdo1, canopen::kCobSdoTx,
                                          canopen::kCobEmcy, canopen::kCobTpdo2};
 constexpr size_t kRxFunctionCodeCount = sizeof kRxFunctionCodes / sizeof kRxFunctionCodes[0];
 
+// What service mode adds: the SDO requests and the waypoint RPDO of its own node.
+constexpr uint32_t kOwnRxFunctionCodes[] = {canopen::kCobSdoRx, canopen::kCobRpdo1};
+constexpr size_t kOwnRxFunctionCodeCount = sizeof kOwnRxFunctionCodes / sizeof kOwnRxFunctionCodes[0];
+
 struct RxIds {
-  uint32_t id[kDrives * kRxFunctionCodeCount + 1] = {};
+  uint32_t id[kDrives * kRxFunctionCodeCount + kOwnRxFunctionCodeCount] = {};
   size_t count = 0;
 };
 
@@ -39,12 +46,12 @@ constexpr RxIds rx_ids(const uint8_t (&node_id)[N]) {
   return l;
 }
 
-// The same and the SDO requests to own_node_id (service mode's SDO server).
+// The same and the ids of own_node_id (service mode's SDO server and waypoint RPDO).
 template <size_t N>
 constexpr RxIds rx_ids(const uint8_t (&node_id)[N], uint8_t own_node_id) {
   RxIds l = rx_ids(node_id);
   if (l.count == 0 || !canopen::node_id_valid(own_node_id)) return RxIds{};
-  l.id[l.count++] = canopen::cob_id(canopen::kCobSdoRx, own_node_id);
+  for (uint32_t fc : kOwnRxFunctionCodes) l.id[l.count++] = canopen::cob_id(fc, own_node_id);
   return l;
 }
 

@@ -11,6 +11,16 @@
 // once. A new request to the server drops a waiting answer (the client has
 // given up on it); the command itself goes on.
 //
+// A waypoint RPDO (0x200 + own node, canopen/pdo_map.hpp) is decoded when
+// it arrives and kept in an inbox of kWaypointCapacity points; the next
+// cycle pushes the inbox into the supervisor's queue, before its step (so a
+// point and a waypoints start that arrive in one cycle both apply). A frame
+// refused on arrival (malformed, out of range, the inbox full) and a point
+// the queue refuses are counted and the last refusal kept (0x2003); a PDO
+// gets no answer. Several points per cycle are bounded by the inbox: the
+// point beyond it is refused as kQueueFull and counted with the queue's
+// overflows.
+//
 // The configuration record (motion/config.hpp) reaches the task through
 // ConfigStorage, passed to start(): loaded there, stored by 0x1010:1 and
 // 0x1011:1. It is called at start and from the SDO server only, never on
@@ -19,6 +29,7 @@
 
 #include <cstdint>
 
+#include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/hal/storage.hpp"
 #include "ftsmc/math.hpp"
 #include "ftsmc/motion/config.hpp"
@@ -82,11 +93,68 @@ struct Service {
   motion::MoveRefusal last_move_refusal = motion::MoveRefusal::kNone;
   uint32_t last_move_detail = 0;
 
+  // Waypoints received by RPDO, not yet pushed to the queue (in order).
+  motion::Waypoint inbox[motion::kWaypointCapacity];
+  int32_t inbox_count = 0;
+  uint32_t inbox_overflows = 0;  // points refused because the inbox was full
+  // 0x2003: the last refusal of a waypoint (on arrival or by the queue) and
+  // how many were refused in all; 0x2002: the last point decoded.
+  motion::WaypointRefusal last_waypoint_refusal = motion::WaypointRefusal::kNone;
+  uint32_t waypoints_refused = 0;
+  canopen::WaypointPdo last_waypoint;
+
   void note_refusal(motion::CommandRefusal r, motion::MoveRefusal m, uint32_t detail) {
     last_refusal = r;
     last_move_refusal = m;
     last_move_detail = detail;
   }
+  void note_waypoint_refusal(motion::WaypointRefusal r) {
+    last_waypoint_refusal = r;
+    ++waypoints_refused;
+  }
+
+  // A waypoint RPDO of node `own`, on arrival: decoded and kept for the next cycle.
+  void receive_waypoint(const hal::CanFrame& f, uint8_t own) {
+    canopen::WaypointPdo p;
+    const canopen::DecodeStatus ds = canopen::decode_waypoint_rpdo(f, own, p);
+    if (ds != canopen::DecodeStatus::kOk) {
+      note_waypoint_refusal(ds == canopen::DecodeStatus::kBadValue ? motion::WaypointRefusal::kTimeTooLarge
+                                                                   : motion::WaypointRefusal::kMalformedFrame);
+      return;
+    }
+    last_waypoint = p;
+    if (inbox_count >= motion::kWaypointCapacity) {
+      ++inbox_overflows;
+      note_waypoint_refusal(motion::WaypointRefusal::kQueueFull);
+      return;
+    }
+    inbox[inbox_count++] = waypoint_of(p);
+  }
+
+  // The cycle, before motion::step: the inbox into the supervisor's queue.
+  void take_waypoints() {
+    for (int32_t i = 0; i < inbox_count; ++i) {
+      const motion::WaypointRefusal r = motion::push_waypoint(params, state, inbox[i]);
+      if (r != motion::WaypointRefusal::kNone) note_waypoint_refusal(r);
+    }
+    inbox_count = 0;
+  }
+
+  // The wire point in SI units. Whole seconds and the rest are converted
+  // apart: float(t_us) alone would round t to 2^-24 of itself before the
+  // scaling, and the product would round once more.
+  static motion::Waypoint waypoint_of(const canopen::WaypointPdo& p) {
+    motion::Waypoint w;
+    const uint32_t s = p.t_us / 1000000u;
+    w.t_s = static_cast<float>(s) + static_cast<float>(p.t_us - s * 1000000u) * 1e-6f;
+    w.q_rad = Vec2{static_cast<float>(p.q_raw[0]) * canopen::kWaypointQLsb_rad,
+                   static_cast<float>(p.q_raw[1]) * canopen::kWaypointQLsb_rad};
+    return w;
+  }
+
+  // 0x2003: the supervisor's queue with the inbox, and its counters.
+  int32_t waypoints_queued() const { return state.reference.waypoints.queued() + inbox_count; }
+  uint32_t waypoint_overflows() const { return state.reference.waypoints.overflow_count() + inbox_overflows; }
 };
 
 // The OD accessors' context: the service state (nullptr: a task without

@@ -1,6 +1,7 @@
 // The accessors of the controller's motion objects (docs/motion.md,
 // "Proposed CANopen objects"; rows in task/controller_od.hpp): 0x2000 the
-// motion command, 0x2001 the motion status, 0x2100 / 0x2101 the
+// motion command, 0x2001 the motion status, 0x2002 the last waypoint
+// received by RPDO, 0x2003 the waypoint queue, 0x2100 / 0x2101 the
 // configuration record's fields 0..20 (law) and 21..28 (limits), sub-index
 // = field + 1. REAL32 values travel as their IEEE 754 bits.
 //
@@ -226,6 +227,33 @@ struct MotionObjects {
   }
   static constexpr uint32_t check_pending(const Ctx& o, const ControlConfig&) {
     return o.service == nullptr ? 0u : (o.service->out.check_pending ? 1u : 0u);
+  }
+
+  // ---- 0x2002: the last waypoint received by RPDO; 0x2003: the queue
+  static constexpr uint32_t waypoint_t(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : o.service->last_waypoint.t_us;
+  }
+  template <int kJoint>
+  static constexpr uint32_t waypoint_q(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : static_cast<uint32_t>(o.service->last_waypoint.q_raw[kJoint]) & 0xFFFFu;
+  }
+  static constexpr uint32_t waypoints_queued(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : static_cast<uint32_t>(o.service->waypoints_queued());
+  }
+  static constexpr uint32_t waypoint_overflows(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : o.service->waypoint_overflows();
+  }
+  static constexpr uint32_t waypoint_underflows(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : o.service->state.reference.waypoints.underflow_count();
+  }
+  static constexpr uint32_t waypoint_underflow_now(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : (o.service->out.waypoint_underflow ? 1u : 0u);
+  }
+  static constexpr uint32_t last_waypoint_refusal(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : static_cast<uint32_t>(o.service->last_waypoint_refusal);
+  }
+  static constexpr uint32_t waypoints_refused(const Ctx& o, const ControlConfig&) {
+    return o.service == nullptr ? 0u : o.service->waypoints_refused;
   }
 };
 

@@ -8,8 +8,11 @@
 //     u8  phase (law::Phase: 1 TVSMC with alpha, 2 TVSMC, 3 NTSMC)
 //     i16 S of joint 1, i16 S of joint 2: the active sliding variable,
 //         kTelemetrySLsb (1e-3) per LSB, saturated to int16
-//     u16 time to tf [ms], saturated (0 after tf)
-//     u8  bus state (hal::BusState: 0 error active .. 3 bus off)
+//     u16 time to tf [ms], saturated (0 after tf; in service mode the active
+//         move's, 0 unless moving)
+//     u8  bus state | motion state << 4: bits 0..3 hal::BusState (0 error
+//         active .. 3 bus off), bits 4..7 motion::MotionState (the
+//         statusword of 0x2001:1; 0 idle outside service mode)
 //   TPDO2 0x280 + own node, 8 bytes, every `divider` completed cycles, half a
 //   divider later (k % divider == divider / 2), and at once when a fault latches:
 //     u8  fault code (TaskFault), u8 fault node (0 = none / not node specific)
@@ -37,7 +40,15 @@ struct TelemetryCycle {
   Vec2 s;
   float time_to_tf_s = 0.0f;
   hal::BusState bus = hal::BusState::kErrorActive;
+  uint8_t motion_state = 0;  // motion::MotionState; 0..7
 };
+
+// Byte 7 of the cycle frame: both fit a nibble (BusState 0..3, MotionState 0..7).
+constexpr uint8_t kTelemetryMotionStateShift = 4;
+inline uint8_t telemetry_bus_and_state(hal::BusState bus, uint8_t motion_state) {
+  return static_cast<uint8_t>((static_cast<uint8_t>(bus) & 0x0Fu) |
+                              ((motion_state & 0x0Fu) << kTelemetryMotionStateShift));
+}
 
 struct TelemetryStatus {
   uint8_t fault_code = 0;
@@ -68,7 +79,7 @@ inline hal::CanFrame encode_telemetry_cycle(uint8_t own_node, const TelemetryCyc
   if (!is_finite(ms) || ms < 0.0f) ms = 0.0f;
   f.data[5] = 0;
   canopen::put_u16(&f.data[5], ms >= 65535.0f ? uint16_t{0xFFFF} : static_cast<uint16_t>(ms + 0.5f));
-  f.data[7] = static_cast<uint8_t>(t.bus);
+  f.data[7] = telemetry_bus_and_state(t.bus, t.motion_state);
   return f;
 }
 
