@@ -7,6 +7,7 @@
 #include "ftsmc/canopen/cia301.hpp"
 #include "ftsmc/canopen/cia402.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/law.hpp"
 
 using namespace ftsmc;
 using namespace ftsmc::canopen;
@@ -179,6 +180,51 @@ TEST(Codec, CommandPdoRoundTripsTorqueAndControlword) {
   CanFrame s = f;
   s.dlc = 2;
   EXPECT_EQ(decode_rpdo1(s, 2, out), DecodeStatus::kWrongDlc);
+}
+
+// Catches: the waypoint's fields in another order, width or byte order, a
+// sign lost on q, the range edges refused or let through (t <= 1000 s is
+// accepted, one microsecond more is kBadValue), a frame of another length,
+// node or kind decoded, and a refused frame that writes the output.
+TEST(Codec, WaypointPdoRoundTripsAndRefusesMalformedFramesWithTheirStatus) {
+  const WaypointPdo edges[] = {{0u, {0, 0}},
+                               {kWaypointMaxT_us, {-32768, 32767}},
+                               {1234567u, {-1, 1}},
+                               {20000u, {8192, -8192}}};
+  for (const WaypointPdo& p : edges) {
+    const CanFrame f = encode_waypoint_rpdo(127, p);
+    EXPECT_EQ(f.id, 0x27Fu);
+    EXPECT_EQ(f.dlc, 8);
+    EXPECT_EQ(get_u32(&f.data[0]), p.t_us);  // t first, little-endian, then q1, q2
+    EXPECT_EQ(static_cast<int16_t>(get_u16(&f.data[4])), p.q_raw[0]);
+    WaypointPdo out{7u, {7, 7}};
+    ASSERT_EQ(decode_waypoint_rpdo(f, 127, out), DecodeStatus::kOk);
+    EXPECT_EQ(out.t_us, p.t_us);
+    EXPECT_EQ(out.q_raw[0], p.q_raw[0]);
+    EXPECT_EQ(out.q_raw[1], p.q_raw[1]);
+  }
+  // 2^-13 rad: the int16 range is [-4, 4) rad.
+  EXPECT_EQ(-32768.0f * kWaypointQLsb_rad, -4.0f);
+  EXPECT_LT(32767.0f * kWaypointQLsb_rad, 4.0f);
+  EXPECT_EQ(static_cast<float>(kWaypointMaxT_us) * 1e-6f, law::kMaxTf_s);
+  const WaypointPdo untouched{7u, {7, 7}};
+  WaypointPdo out = untouched;
+  CanFrame f = encode_waypoint_rpdo(127, {kWaypointMaxT_us + 1u, {0, 0}});
+  EXPECT_EQ(decode_waypoint_rpdo(f, 127, out), DecodeStatus::kBadValue);
+  f = encode_waypoint_rpdo(127, {0xFFFFFFFFu, {0, 0}});
+  EXPECT_EQ(decode_waypoint_rpdo(f, 127, out), DecodeStatus::kBadValue);
+  for (uint8_t dlc : {0, 4, 7}) {
+    f = encode_waypoint_rpdo(127, {100u, {1, 2}});
+    f.dlc = dlc;
+    EXPECT_EQ(decode_waypoint_rpdo(f, 127, out), DecodeStatus::kWrongDlc) << int(dlc);
+  }
+  f = encode_waypoint_rpdo(127, {100u, {1, 2}});
+  f.flags = hal::kCanFlagRtr;
+  EXPECT_EQ(decode_waypoint_rpdo(f, 127, out), DecodeStatus::kBadFlags);
+  EXPECT_EQ(decode_waypoint_rpdo(encode_waypoint_rpdo(126, {100u, {1, 2}}), 127, out), DecodeStatus::kWrongId);
+  EXPECT_EQ(out.t_us, untouched.t_us);
+  EXPECT_EQ(out.q_raw[0], untouched.q_raw[0]);
+  EXPECT_EQ(out.q_raw[1], untouched.q_raw[1]);
 }
 
 TEST(Codec, NonFiniteTorqueEncodesAsZeroAndReportsIt) {

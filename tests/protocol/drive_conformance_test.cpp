@@ -799,6 +799,7 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   t.s = Vec2{-1.234f, 0.5f};
   t.time_to_tf_s = 2.5f;
   t.bus = hal::BusState::kErrorPassive;
+  t.motion_state = static_cast<uint8_t>(motion::MotionState::kFollowing);
   const hal::CanFrame f1 = task::encode_telemetry_cycle(cfg.own_node_id, t);
   EXPECT_EQ(f1.id, 0x1FFu);
   uint32_t bits = 0;
@@ -816,7 +817,7 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   EXPECT_EQ(mapped_field(f1, 0x1A02, 2), -1234);
   EXPECT_EQ(mapped_field(f1, 0x1A02, 3), 500);
   EXPECT_EQ(mapped_field(f1, 0x1A02, 4), 2500);
-  EXPECT_EQ(mapped_field(f1, 0x1A02, 5), 2);
+  EXPECT_EQ(mapped_field(f1, 0x1A02, 5), 2 | 7 << 4);  // bus state | motion state << 4
   task::TelemetryStatus st;
   st.fault_code = 16;
   st.fault_node = 2;
@@ -829,6 +830,21 @@ TEST(ControllerEds, TelemetryMappingDescribesTheFramesTheTaskSends) {
   EXPECT_EQ(mapped_field(f2, 0x1A03, 3), 1234);
   EXPECT_EQ(mapped_field(f2, 0x1A03, 4), 65535);
   EXPECT_EQ(mapped_field(f2, 0x1A03, 5), 7);
+  // The waypoint RPDO (RPDO5): its COB-ID and mapping describe the frame
+  // the codec reads.
+  const hal::CanFrame w = encode_waypoint_rpdo(cfg.own_node_id, WaypointPdo{123456789u, {-32768, 4096}});
+  uint32_t wbits = 0;
+  for (const auto& e : c::kDictionary) {
+    if (e.index == 0x1604 && e.sub != 0) wbits += e.default_value & 0xFFu;
+    if (e.index == 0x1404 && e.sub == 1) {
+      EXPECT_TRUE(e.node_relative);
+      EXPECT_EQ(e.default_value + cfg.own_node_id, w.id);
+    }
+  }
+  EXPECT_EQ(wbits, w.dlc * 8u);
+  EXPECT_EQ(mapped_field(w, 0x1604, 1), 123456789);
+  EXPECT_EQ(mapped_field(w, 0x1604, 2), -32768);
+  EXPECT_EQ(mapped_field(w, 0x1604, 3), 4096);
   // The configuration values the EDS states are the controller's defaults.
   const auto def = [](uint16_t index, uint8_t sub) {
     const c::Entry* e = c::kDictionary.find(index, sub);

@@ -744,3 +744,300 @@ TEST(ServiceStore, AnInvalidStoredRecordGivesTheDefaultsAndItsCheckIn0x2102) {
                                    static_cast<uint32_t>(motion::LimitsStatus::kToleranceNotPositive));
   EXPECT_EQ(r.read_real(0x2100, 8), service_config().law.v);
 }
+
+// ---- Timed waypoints by RPDO (0x200 + own node), 0x2002 / 0x2003.
+namespace {
+
+constexpr uint32_t kFollowing = static_cast<uint32_t>(motion::MotionState::kFollowing);
+
+// The frame of (t, q) as a master rounds it, and the point the controller decodes.
+struct WirePoint {
+  hal::CanFrame frame;
+  motion::Waypoint decoded;
+};
+WirePoint wire_point(double t_s, double q1, double q2) {
+  WaypointPdo p;
+  p.t_us = static_cast<uint32_t>(std::llround(t_s * 1e6));
+  p.q_raw[0] = static_cast<int16_t>(std::lround(q1 * 8192.0));
+  p.q_raw[1] = static_cast<int16_t>(std::lround(q2 * 8192.0));
+  return {encode_waypoint_rpdo(kOwn, p), task::Service::waypoint_of(p)};
+}
+
+void send(Rig& r, const hal::CanFrame& f) { r.bus.port(2).send(f); }
+
+struct QueueReport {
+  uint32_t queued, overflows, underflows, underflow_now, last_refusal, refused;
+};
+QueueReport queue(Rig& r) {
+  return {r.read(0x2003, 1), r.read(0x2003, 2), r.read(0x2003, 3),
+          r.read(0x2003, 4), r.read(0x2003, 5), r.read(0x2003, 6)};
+}
+
+// The index of the last cycle whose law time is 0 (the waypoints start arms the hold).
+size_t start_cycle(const Rig& r) {
+  for (size_t k = r.obs.cycles.size(); k-- > 0;) {
+    if (r.obs.cycles[k].t_s == 0.0f) return k;
+  }
+  return 0;
+}
+
+}  // namespace
+
+// Catches: points by RPDO that never reach the queue (the id not dispatched
+// or not in the receive list), a point taken at another time or position
+// than its frame says (unit, byte order), points sent before the start not
+// followed, a stream paced by 0x2003:1 that still overflows, the reference
+// not passing through the points at their times, and the motion state
+// missing from the telemetry TPDO.
+// Tolerance at a knot: the reference there is the point itself (the
+// quintic's end value); what differs is float rounding. The law time
+// (k - k_arm) * 1e-3f and the knot's time from microseconds each carry a
+// rounding of a few ulps of t (t < 1 s: below 1e-6 s), which moves the
+// sample by at most max|q'| * 1e-6 s, and the evaluation of six
+// coefficients of order |q| <= 4 rad rounds to a few ulps of 4 rad (5e-6
+// rad). The other side: one cycle away from a knot the reference differs
+// from the point by about |q'| * 1 ms, far above that tolerance wherever
+// |q'| > 0.01 rad/s, so a reference one cycle early or late fails.
+TEST(ServiceWaypoints, AStreamByRpdoIsFollowedThroughThePointsAtTheirTimes) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().ref.q_rad;
+  const int kPoints = 40;  // 50 Hz for 0.8 s, more than two queues' worth
+  std::vector<WirePoint> pts;
+  for (int i = 0; i < kPoints; ++i) {
+    const double t = 0.02 * (i + 1);
+    pts.push_back(wire_point(t, q0[0] + 0.2 * std::sin(2.0 * M_PI * 0.8 * t),
+                             q0[1] - 0.1 * std::sin(2.0 * M_PI * 0.8 * t)));
+  }
+  // The master's sequence (docs/motion.md): the first points while holding,
+  // the start, then the rest while 0x2003:1 is below the capacity.
+  size_t next = 0;
+  for (; next < static_cast<size_t>(motion::kWaypointCapacity); ++next) send(r, pts[next].frame);
+  r.run_cycles(2);
+  EXPECT_EQ(r.read(0x2003, 1), static_cast<uint32_t>(motion::kWaypointCapacity));
+  ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kWaypointsStart), 2), 0u);
+  EXPECT_EQ(r.state(), kFollowing);
+  const size_t k0 = start_cycle(r);
+  while (next < pts.size()) {
+    const uint32_t queued = r.read(0x2003, 1);
+    for (uint32_t n = queued; n < static_cast<uint32_t>(motion::kWaypointCapacity) && next < pts.size(); ++n) {
+      send(r, pts[next++].frame);
+    }
+    r.run_cycles(5);
+  }
+  r.run_cycles(static_cast<size_t>(1000.0 * pts.back().decoded.t_s) + 50 - (r.obs.cycles.size() - k0));
+  const QueueReport q = queue(r);
+  EXPECT_EQ(q.overflows, 0u);
+  EXPECT_EQ(q.refused, 0u);
+  EXPECT_EQ(q.queued, 0u);
+  EXPECT_EQ(q.underflow_now, 1u);  // past the last point
+  EXPECT_EQ(r.state(), kFollowing);
+  // 0x2002: the last point received.
+  EXPECT_EQ(r.read(0x2002, 1), static_cast<uint32_t>(std::llround(0.02 * kPoints * 1e6)));
+  float max_dq = 0.0f;
+  for (size_t k = k0; k < r.obs.cycles.size(); ++k) max_dq = std::fmax(max_dq, max_abs(r.obs.cycles[k].ref.dq_radps));
+  const float tol = max_dq * 1e-6f + 5e-6f;
+  int checked = 0, shifted_caught = 0;
+  float max_track = 0.0f;
+  for (const WirePoint& p : pts) {
+    const size_t k = k0 + static_cast<size_t>(std::lround(p.decoded.t_s * 1000.0f));
+    ASSERT_LT(k + 1, r.obs.cycles.size());
+    const CycleRecord& c = r.obs.cycles[k];
+    ASSERT_NEAR(c.t_s, p.decoded.t_s, 1e-6f) << "the cycle of the knot";
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(c.ref.q_rad[i], p.decoded.q_rad[i], tol) << "t " << p.decoded.t_s << " joint " << i;
+      if (std::fabs(c.ref.dq_radps[i]) > 0.01f) {
+        ++shifted_caught;
+        EXPECT_GT(std::fabs(r.obs.cycles[k + 1].ref.q_rad[i] - p.decoded.q_rad[i]), tol);
+        EXPECT_GT(std::fabs(r.obs.cycles[k - 1].ref.q_rad[i] - p.decoded.q_rad[i]), tol);
+      }
+      max_track = std::fmax(max_track, std::fabs(c.m.q_rad[i] - c.ref.q_rad[i]));
+    }
+    ++checked;
+  }
+  EXPECT_EQ(checked, kPoints);
+  EXPECT_GT(shifted_caught, kPoints);  // most knots move: the one-cycle check has teeth
+  // Telemetry TPDO (0x1FF): the motion state in the high nibble of byte 7.
+  int following_frames = 0;
+  for (const hal::CanFrame& f : r.tapped) {
+    if (f.id == 0x1FF && (f.data[7] >> 4) == kFollowing) ++following_frames;
+  }
+  EXPECT_GT(following_frames, 0);
+  std::printf("waypoints: %d knots within %.2e rad, max |q - ref| at the knots %.4f rad\n", checked,
+              static_cast<double>(tol), static_cast<double>(max_track));
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a point beyond the queue's capacity queued (or silently
+// dropped: not counted), the burst of one cycle beyond the task's inbox
+// lost without a count, a refusal not reported in 0x2003:5, and a refused
+// point that changes the queue. Every point sent is either queued or counted:
+// sent = queued + overflow count.
+TEST(ServiceWaypoints, AFullQueueRefusesThePointCountedAndReportedIn0x2003) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().ref.q_rad;
+  const int cap = motion::kWaypointCapacity;
+  for (int i = 0; i < cap; ++i) send(r, wire_point(0.02 * (i + 1), q0[0], q0[1]).frame);
+  r.run_cycles(2);
+  QueueReport q = queue(r);
+  EXPECT_EQ(q.queued, static_cast<uint32_t>(cap));
+  EXPECT_EQ(q.overflows, 0u);
+  EXPECT_EQ(q.last_refusal, 0u);
+  send(r, wire_point(0.02 * (cap + 1), q0[0], q0[1]).frame);
+  r.run_cycles(2);
+  q = queue(r);
+  EXPECT_EQ(q.queued, static_cast<uint32_t>(cap));
+  EXPECT_EQ(q.overflows, 1u);
+  EXPECT_EQ(q.refused, 1u);
+  EXPECT_EQ(q.last_refusal, static_cast<uint32_t>(motion::WaypointRefusal::kQueueFull));
+  // cap + 1 frames within one cycle: the inbox takes cap, refuses one on
+  // arrival, and the queue refuses the cap it holds.
+  for (int i = 0; i < cap + 1; ++i) send(r, wire_point(0.02 * (cap + 2 + i), q0[0], q0[1]).frame);
+  r.run_cycles(2);
+  q = queue(r);
+  EXPECT_EQ(q.queued, static_cast<uint32_t>(cap));
+  EXPECT_EQ(q.overflows, static_cast<uint32_t>(2 + cap));
+  EXPECT_EQ(q.refused, static_cast<uint32_t>(2 + cap));
+  EXPECT_EQ(q.queued + q.overflows, static_cast<uint32_t>(2 * cap + 2)) << "every point sent is accounted for";
+  EXPECT_EQ(r.state(), kHolding);
+  // The queue is still the first cap points: a start follows them (the
+  // refused ones would come later in time).
+  ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kWaypointsStart), 2), 0u);
+  r.run_cycles(static_cast<size_t>(1000.0 * 0.02 * cap) + 20);
+  EXPECT_EQ(r.read(0x2003, 1), 0u);
+  EXPECT_EQ(r.read(0x2003, 4), 1u);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: an underflow not reported (0x2003:3 / :4), a reference that
+// drifts or keeps a velocity past the last point, an underflow counted every
+// cycle instead of once per entry, and a point after the underflow not
+// followed.
+TEST(ServiceWaypoints, AnUnderflowIsReportedAndHoldsTheLastPointAtRest) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().ref.q_rad;
+  const WirePoint pts[] = {wire_point(0.05, q0[0] + 0.05, q0[1]), wire_point(0.10, q0[0] + 0.1, q0[1] - 0.05),
+                           wire_point(0.15, q0[0] + 0.12, q0[1] - 0.1)};
+  for (const WirePoint& p : pts) send(r, p.frame);
+  r.run_cycles(2);
+  ASSERT_EQ(r.write(0x2000, 1, static_cast<uint32_t>(motion::Command::kWaypointsStart), 2), 0u);
+  const size_t k0 = start_cycle(r);
+  EXPECT_EQ(r.read(0x2003, 4), 0u);
+  r.run_cycles(400);
+  QueueReport q = queue(r);
+  EXPECT_EQ(q.underflow_now, 1u);
+  EXPECT_EQ(q.underflows, 1u);
+  EXPECT_EQ(q.queued, 0u);
+  EXPECT_EQ(r.state(), kFollowing);
+  const motion::Waypoint& last = pts[2].decoded;
+  size_t held = 0;
+  for (size_t k = k0; k < r.obs.cycles.size(); ++k) {
+    const CycleRecord& c = r.obs.cycles[k];
+    if (c.t_s < last.t_s) continue;
+    ++held;
+    for (int i = 0; i < 2; ++i) {
+      ASSERT_EQ(c.ref.q_rad[i], last.q_rad[i]) << "k " << k;
+      ASSERT_EQ(c.ref.dq_radps[i], 0.0f) << "k " << k;
+      ASSERT_EQ(c.ref.ddq_radps2[i], 0.0f) << "k " << k;
+    }
+  }
+  EXPECT_GT(held, 200u);  // 400 cycles from about the start, the last point at 150
+  // A later point ends the underflow and is followed from the held pose.
+  const WirePoint again = wire_point(r.obs.cycles.back().t_s + 0.1, q0[0], q0[1]);
+  send(r, again.frame);
+  r.run_cycles(3);
+  EXPECT_EQ(r.read(0x2003, 4), 0u);
+  r.run_cycles(150);
+  q = queue(r);
+  EXPECT_EQ(q.underflow_now, 1u);
+  EXPECT_EQ(q.underflows, 2u);
+  EXPECT_EQ(r.obs.cycles.back().ref.q_rad[0], again.decoded.q_rad[0]);
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+}
+
+// Catches: a malformed waypoint frame (another length, an RTR frame, a time
+// beyond 1000 s) or a point outside the joint limits that reaches the queue,
+// changes 0x2002, the state or the reference, or faults the task; a refusal
+// without its code in 0x2003:5 or not counted in 0x2003:6.
+TEST(ServiceWaypoints, MalformedWaypointFramesAreRefusedWithTheirCodeAndChangeNothing) {
+  Rig r;
+  ASSERT_TRUE(r.running());
+  r.run_cycles(20);
+  const Vec2 q0 = r.obs.cycles.back().ref.q_rad;
+  const WirePoint good = wire_point(0.5, q0[0], q0[1]);
+  send(r, good.frame);
+  r.run_cycles(2);
+  ASSERT_EQ(r.read(0x2003, 1), 1u);
+  const Vec2 ref0 = r.obs.cycles.back().ref.q_rad;
+  struct Case {
+    const char* what;
+    hal::CanFrame f;
+    motion::WaypointRefusal code;
+  };
+  std::vector<Case> cases;
+  hal::CanFrame f = wire_point(1.0, q0[0], q0[1]).frame;
+  f.dlc = 7;
+  cases.push_back({"7 bytes", f, motion::WaypointRefusal::kMalformedFrame});
+  f.dlc = 0;
+  cases.push_back({"no data", f, motion::WaypointRefusal::kMalformedFrame});
+  f = wire_point(1.0, q0[0], q0[1]).frame;
+  f.flags = hal::kCanFlagRtr;
+  cases.push_back({"RTR", f, motion::WaypointRefusal::kMalformedFrame});
+  f = wire_point(1.0, q0[0], q0[1]).frame;
+  put_u32(&f.data[0], kWaypointMaxT_us + 1u);
+  cases.push_back({"t beyond 1000 s", f, motion::WaypointRefusal::kTimeTooLarge});
+  cases.push_back({"q1 above its joint range", wire_point(1.0, 3.9, q0[1]).frame,
+                   motion::WaypointRefusal::kOutsideJointLimits});
+  cases.push_back({"t before the last point", wire_point(0.4, q0[0], q0[1]).frame,
+                   motion::WaypointRefusal::kOutOfTimeOrder});
+  cases.push_back({"t 1 ms after the last point", wire_point(0.501, q0[0], q0[1]).frame,
+                   motion::WaypointRefusal::kTooClose});
+  uint32_t refused = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.what);
+    const size_t k_before = r.obs.cycles.size();
+    const bool decodes = c.code != motion::WaypointRefusal::kMalformedFrame && c.code != motion::WaypointRefusal::kTimeTooLarge;
+    send(r, c.f);
+    r.run_cycles(2);
+    const QueueReport q = queue(r);
+    EXPECT_EQ(q.last_refusal, static_cast<uint32_t>(c.code));
+    EXPECT_EQ(q.refused, ++refused);
+    EXPECT_EQ(q.queued, 1u);
+    EXPECT_EQ(q.overflows, 0u);
+    // 0x2002 holds the last frame decoded: a frame refused on arrival leaves it.
+    const uint32_t t_last = r.read(0x2002, 1);
+    if (!decodes) {
+      EXPECT_EQ(t_last, static_cast<uint32_t>(std::llround(good.decoded.t_s * 1e6f)));
+    }
+    EXPECT_EQ(r.state(), kHolding);
+    for (size_t k = k_before; k < r.obs.cycles.size(); ++k) {
+      ASSERT_EQ(r.obs.cycles[k].ref.q_rad[0], ref0[0]);
+      ASSERT_EQ(r.obs.cycles[k].ref.q_rad[1], ref0[1]);
+    }
+  }
+  EXPECT_EQ(r.task->fault().fault, TaskFault::kNone);
+  EXPECT_EQ(r.task->state(), TaskState::kRunning);
+}
+
+// Catches: the wire's time or position read with another unit (ms, 2^-12
+// rad), q rounded on the way (it is exact: an int16 times a power of two).
+// Bound: three float roundings of 2^-24 relative each (service.hpp).
+TEST(ServiceWaypoints, TheWirePointIsItsTimeToFloatRoundingAndItsExactPosition) {
+  WaypointPdo p;
+  p.q_raw[0] = -32768;
+  p.q_raw[1] = 1;
+  for (uint32_t t_us : {0u, 5000u, 20000u, 1234567u, 999999999u, kWaypointMaxT_us}) {
+    p.t_us = t_us;
+    const motion::Waypoint w = task::Service::waypoint_of(p);
+    const double t = t_us * 1e-6;
+    EXPECT_NEAR(static_cast<double>(w.t_s), t, 3.0 * std::ldexp(t, -24)) << t_us;
+  }
+  const motion::Waypoint w = task::Service::waypoint_of(p);
+  EXPECT_EQ(w.q_rad[0], -4.0f);
+  EXPECT_EQ(w.q_rad[1], std::ldexp(1.0f, -13));
+}

@@ -13,8 +13,8 @@
 //
 // A waypoint RPDO (0x200 + own node, canopen/pdo_map.hpp) is decoded when
 // it arrives and kept in an inbox of kWaypointCapacity points; the next
-// cycle pushes the inbox into the supervisor's queue, before its step (so a
-// point and a waypoints start that arrive in one cycle both apply). A frame
+// cycle pushes the inbox into the supervisor's queue before its step, whose
+// update then enters the points that cycle reached. A frame
 // refused on arrival (malformed, out of range, the inbox full) and a point
 // the queue refuses are counted and the last refusal kept (0x2003); a PDO
 // gets no answer. Several points per cycle are bounded by the inbox: the
@@ -140,13 +140,11 @@ struct Service {
     inbox_count = 0;
   }
 
-  // The wire point in SI units. Whole seconds and the rest are converted
-  // apart: float(t_us) alone would round t to 2^-24 of itself before the
-  // scaling, and the product would round once more.
+  // The wire point in SI units: t to within three float roundings (the
+  // conversion, 1e-6f, the product: 2^-24 of t each), q exactly.
   static motion::Waypoint waypoint_of(const canopen::WaypointPdo& p) {
     motion::Waypoint w;
-    const uint32_t s = p.t_us / 1000000u;
-    w.t_s = static_cast<float>(s) + static_cast<float>(p.t_us - s * 1000000u) * 1e-6f;
+    w.t_s = static_cast<float>(p.t_us) * 1e-6f;
     w.q_rad = Vec2{static_cast<float>(p.q_raw[0]) * canopen::kWaypointQLsb_rad,
                    static_cast<float>(p.q_raw[1]) * canopen::kWaypointQLsb_rad};
     return w;
