@@ -31,6 +31,7 @@ class Responder:
         self.received_at = []   # (time.monotonic() at its receipt, frame)
         self.writes = []        # (index, sub, bytes) of every completed download
         self.on_write = None    # f(index, sub, data) -> abort code or None (then stored)
+        self.on_pdo = {}        # COB-ID -> f(data): frames other than SDO requests (the waypoint RPDO)
         self.silent = False     # answer nothing (a node that is not there)
         self.flip_upload_toggle = False  # answer upload segments with the wrong toggle
         self._seg = None        # the transfer in progress
@@ -60,6 +61,9 @@ class Responder:
     def _run(self):
         while not self._stop.is_set():
             msg = self.bus.recv(0.05)
+            if msg is not None and msg.arbitration_id in self.on_pdo:
+                self.on_pdo[msg.arbitration_id](bytes(msg.data))
+                continue
             if msg is None or msg.arbitration_id != 0x600 + self.node:
                 continue
             d = bytes(msg.data)

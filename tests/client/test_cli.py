@@ -19,7 +19,7 @@ from sdo_responder import Responder
 EDS = Eds.load(FIXTURE_EDS)
 ST = motion.STATE
 CW = EDS.find(motion.CONTROLWORD)
-WP = EDS.find(motion.WAYPOINT)
+WP_COB = EDS.find(motion.WAYPOINT_RPDO).default_value(127)
 
 
 class Cli:
@@ -258,39 +258,75 @@ class Commands(unittest.TestCase):
             self.assertEqual(len(p), 29)
             self.assertEqual(p["law-parameters.v"], 0.75)
 
-    # Catches: points sent into a full queue, packed with another unit or
-    # byte order, or out of order; the start not commanded after the first points.
-    def test_waypoints_from_a_csv_are_packed_and_streamed_as_the_queue_drains(self):
+    @staticmethod
+    def csv(pts):
         import tempfile
-        pts = [(0.02 * (i + 1), 0.1 * i - 1.0, -0.05 * i) for i in range(40)]
         with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
             f.write("t,q1,q2\n" + "".join("%g,%g,%g\n" % p for p in pts))
+        return f.name
+
+    def stream(self, pts, refuse=None):
+        """waypoints FILE against a responder whose queue takes the RPDOs
+        (refusing the point `refuse` says, as the controller counts it) and
+        drains one point per 10 ms after the start. Returns rc, lines, err
+        and the order of RPDOs and controlword writes."""
+        path = self.csv(pts)
         queued = [0]
         order = []
+        refused = [0]
         with Cli() as c:
-            def hook(index, sub, data):
-                if (index, sub) == (WP.index, WP.sub):
-                    if queued[0] >= motion.WAYPOINT_CAPACITY:
-                        return 0x08000020
+            lock = threading.Lock()
+
+            def on_rpdo(data):
+                with lock:
+                    order.append(("point", data))
+                    if refuse and refuse(len(order)):
+                        refused[0] += 1
+                        c.resp.set(motion.QUEUE[4], 2)  # queue full
+                        c.resp.set(motion.QUEUE[5], refused[0])
+                        return
+                    if queued[0] >= motion.WAYPOINT_CAPACITY:  # the controller's queue: counted, never more
+                        refused[0] += 1
+                        c.resp.set(motion.QUEUE[1], refused[0])
+                        c.resp.set(motion.QUEUE[4], 2)
+                        c.resp.set(motion.QUEUE[5], refused[0])
+                        return
                     queued[0] += 1
                     c.resp.set(motion.QUEUE[0], queued[0])
-                    order.append(("point", data))
-                elif (index, sub) == (CW.index, CW.sub):
+
+            def hook(index, sub, data):
+                if (index, sub) == (CW.index, CW.sub):
                     order.append(("cw", int.from_bytes(data, "little")))
                     threading.Thread(target=drain, daemon=True).start()
                 return None
 
             def drain():
-                while queued[0] > 0 or len(order) < len(pts) + 1:
+                for _ in range(2000):
                     time.sleep(0.01)
-                    if queued[0]:
-                        queued[0] -= 1
-                        c.resp.set(motion.QUEUE[0], queued[0])
+                    with lock:
+                        if queued[0]:
+                            queued[0] -= 1
+                            c.resp.set(motion.QUEUE[0], queued[0])
+            c.resp.on_pdo[WP_COB] = on_rpdo
             c.resp.on_write = hook
-            rc, lines, err = c.run("waypoints", f.name)
-        os.unlink(f.name)
+            rc, lines, err = c.run("waypoints", path)
+        os.unlink(path)
+        return rc, lines, err, order
+
+    # Catches: points sent into a full queue (the responder counts them as
+    # the controller does), packed with another unit or byte order, sent to
+    # another COB-ID than the EDS's RPDO5 (the responder would not see them),
+    # out of order, or all at once; the start not commanded after the
+    # first points; an exit before the controller took every point.
+    def test_waypoints_from_a_csv_are_streamed_by_rpdo_as_the_queue_drains(self):
+        pts = [(0.02 * (i + 1), 0.1 * i - 1.0, -0.05 * i) for i in range(40)]
+        rc, lines, err, order = self.stream(pts)
         self.assertEqual(rc, 0, err)
-        self.assertEqual(json.loads(lines[0])["sent"], 40)
+        r = json.loads(lines[0])
+        self.assertEqual(r["sent"], 40)
+        self.assertEqual((r["waypoint-queue.queued"], r["waypoint-queue.overflow-count"],
+                          r["waypoint-queue.refused-count"]), (0, 0, 0))
+        self.assertEqual(WP_COB, 0x27F)
         cap = motion.WAYPOINT_CAPACITY
         self.assertEqual(order[cap], ("cw", motion.COMMAND["waypoints_start"]))
         got = [motion.unpack_waypoint(d) for k, d in order if k == "point"]
@@ -302,6 +338,21 @@ class Commands(unittest.TestCase):
             self.assertAlmostEqual(q[1], p2, delta=2 ** -14)
         # An independent decoding of the first point: t = 20000 us, q1 = -1 rad = -8192.
         self.assertEqual(order[0][1], bytes.fromhex("204e0000" "00e0" "0000"))
+
+    # Catches: a refused point (no abort for a PDO) that the client does
+    # not notice, a wrong exit status or sentence for it.
+    def test_a_point_the_controller_refuses_exits_4_with_its_refusal(self):
+        pts = [(0.02 * (i + 1), 0.0, 0.0) for i in range(20)]
+        rc, lines, err, order = self.stream(pts, refuse=lambda n: n == 18)
+        self.assertEqual((rc, lines), (4, []), err)
+        self.assertIn("refused: 1 of the", err)
+        self.assertIn("queue full (WaypointRefusal 2)", err)
+
+    # Catches: a time the controller would refuse (above 1000 s) sent
+    # instead of refused before the bus.
+    def test_a_point_beyond_1000_s_is_bad_usage_and_nothing_is_sent(self):
+        rc, lines, err, order = self.stream([(0.5, 0.0, 0.0), (1000.5, 0.0, 0.0)])
+        self.assertEqual((rc, order), (2, []), err)
 
 
 class Monitor(unittest.TestCase):

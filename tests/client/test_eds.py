@@ -140,8 +140,23 @@ class MotionFixture(unittest.TestCase):
                 if len(names) == 1:
                     names = names * len(objs)
                 self.assertEqual([E.TYPE_NAMES[o.data_type] for o in objs], names, hex(index))
-        wp = eds.at(0x2002, 1)
-        self.assertEqual(E.size_of(wp.data_type), 8)  # t u32, q1 i16, q2 i16
+        # The waypoint RPDO maps t u32, q1 i16, q2 i16: 8 bytes.
+        bits = [int(eds.at(0x1604, k).default, 0) & 0xFF for k in (1, 2, 3)]
+        self.assertEqual(sum(bits), 64)
+
+    # Catches: the hand-written fixture drifting from the controller's
+    # generated EDS (the client tested against objects of another type or
+    # access than the controller serves).
+    def test_every_fixture_object_has_the_type_and_access_of_the_controller_eds(self):
+        fx, ctl = E.Eds.load(FIXTURE_EDS), E.Eds.load(CONTROLLER_EDS)
+        shared = 0
+        for o in fx.objects:
+            c = ctl.at(o.index, o.sub)
+            if c is None or o.index < 0x1010:
+                continue
+            shared += 1
+            self.assertEqual((c.data_type, c.access), (o.data_type, o.access), o)
+        self.assertGreaterEqual(shared, 60)
 
     # Catches: configuration sub-indices out of the record's field order.
     def test_the_configuration_records_follow_the_config_record_field_order(self):

@@ -69,15 +69,15 @@ class Segmented(unittest.TestCase):
             self.assertEqual([f[0] for f in r.resp.received], [0x40, 0x60, 0x70, 0x60])
 
     # Catches: the toggle not alternated, c (last) or n (unused bytes) wrong.
-    def test_an_8_byte_waypoint_is_downloaded_in_two_segments(self):
+    def test_an_8_byte_object_is_downloaded_in_two_segments(self):
         with Rig() as r:
             data = bytes(range(1, 9))
-            r.ctl.sdo.download(0x2002, 1, data)
+            r.ctl.sdo.download(0x2FF0, 0, data)
             self.assertEqual(r.resp.received, [
-                bytes([0x21, 0x02, 0x20, 0x01, 8, 0, 0, 0]),
+                bytes([0x21, 0xF0, 0x2F, 0x00, 8, 0, 0, 0]),
                 bytes([0x00]) + data[:7],
                 bytes([0x10 | 6 << 1 | 1, data[7], 0, 0, 0, 0, 0, 0])])
-            self.assertEqual(r.resp.writes, [(0x2002, 1, data)])
+            self.assertEqual(r.resp.writes, [(0x2FF0, 0, data)])
 
     # Catches: a server's segment of the wrong toggle accepted as data.
     def test_an_upload_segment_with_the_wrong_toggle_is_aborted_with_0x05030000(self):
@@ -101,7 +101,7 @@ class Aborts(unittest.TestCase):
             self.assertEqual((e.code, e.index, e.sub), (0x06090031, 0x2101, 7))
             self.assertEqual(e.sentence, "value of parameter written too high")
             with self.assertRaises(SdoAbort) as cm:
-                r.ctl.sdo.upload(0x2002, 1)  # write-only
+                r.ctl.sdo.upload(0x2FF0, 0)  # write-only
             self.assertEqual((cm.exception.code, cm.exception.sentence),
                              (0x06010001, "attempt to read a write only object"))
 
@@ -110,7 +110,7 @@ class Aborts(unittest.TestCase):
         with Rig() as r:
             r.resp.on_write = lambda i, s, d: 0x08000020
             with self.assertRaises(SdoAbort) as cm:
-                r.ctl.sdo.download(0x2002, 1, bytes(8))
+                r.ctl.sdo.download(0x2FF0, 0, bytes(8))
             self.assertEqual(cm.exception.code, 0x08000020)
 
 

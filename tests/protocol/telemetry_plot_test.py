@@ -25,6 +25,10 @@ else:
     # (k % 20 == 10) plus the one sent when the fault latched.
     if ncyc < 25 or nst < 26:
         fail.append(f"too few telemetry frames: {ncyc} / {nst}")
+# A run without service mode: the motion state nibble is 0 (idle), the bus
+# state nibble alone is the bus state.
+if "telemetry: motion states idle\n" not in r.stdout:
+    fail.append("the motion state nibble was not decoded as idle")
 if "last fault code 16 (drive_left_operation_enabled) node 2" not in r.stdout:
     fail.append("the fault frame was not decoded as code 16 node 2")
 for n in (1, 2):

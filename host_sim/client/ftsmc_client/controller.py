@@ -168,27 +168,66 @@ class Controller:
                       t_tf=round(t_end, 4))
         return result
 
-    def waypoints(self, points):
-        """Queues the (t, q1, q2) points, starts following them, and sends the
-        rest as the queue drains. Returns the queue's counters at the end."""
+    def waypoints(self, points, stall_s=None):
+        """Streams the (t_s, q1_rad, q2_rad) points (t since the start) by the
+        controller's waypoint RPDO: as many as the queue (0x2003:1) has room
+        for, the controlword "waypoints start", then the rest whenever the
+        queue has room, until the controller has taken every point into its
+        reference (queued 0). A PDO gets no answer: the refused count
+        (0x2003:6) says whether the controller refused a point, and then
+        Refused names the last refusal (0x2003:5). SdoError if the queue
+        stops draining for stall_s seconds (default 2 s + 10 times the
+        largest gap between points: the controller's clock, not the host's,
+        drains it). Returns the queue's counters and "sent"."""
         frames = [motion.pack_waypoint(t, (q1, q2)) for t, q1, q2 in points]
         if not frames:
             raise ValueError("no waypoints")
         if any(b[0] <= a[0] for a, b in zip(points, points[1:])):
             raise ValueError("waypoint times must increase")
-        o = self.eds.find(motion.WAYPOINT)
-        if not o.writable:
-            raise EdsError("%s (0x%04X:%d) is %s: not writable" % (o.name, o.index, o.sub, o.access))
-        first = min(len(frames), motion.WAYPOINT_CAPACITY)
-        for f in frames[:first]:
-            self.sdo.download(o.index, o.sub, f)
+        times = [0.0] + [p[0] for p in points]
+        stall = 2.0 + 10.0 * max(b - a for a, b in zip(times, times[1:])) if stall_s is None else stall_s
+        cob = self.eds.find(motion.WAYPOINT_RPDO).default_value(self.sdo.node)
+        refused_before = self.get(motion.QUEUE[5])
+        cap = motion.WAYPOINT_CAPACITY
+        sent = 0
+
+        def send_room():
+            nonlocal sent
+            room = cap - self.get(motion.QUEUE[0])
+            while room > 0 and sent < len(frames):
+                try:
+                    self.bus.send(can.Message(arbitration_id=cob, data=frames[sent], is_extended_id=False))
+                except can.CanError as e:
+                    raise SdoError("waypoint RPDO 0x%03X: %s" % (cob, e)) from None
+                sent += 1
+                room -= 1
+
+        def check_refused():
+            refused = self.get(motion.QUEUE[5]) - refused_before
+            if refused > 0:
+                code = self.get(motion.QUEUE[4])
+                raise Refused("%d of the %d waypoints sent were refused, the last: %s (WaypointRefusal %d)" % (
+                    refused, sent, motion.WAYPOINT_REFUSAL.get(code, "unknown"), code), code, refused)
+
+        send_room()
         self._command("waypoints_start")
-        for f in frames[first:]:
-            while self.get(motion.QUEUE[0]) >= motion.WAYPOINT_CAPACITY:
+        last, last_change = None, time.monotonic()
+        while True:
+            check_refused()
+            queued = self.get(motion.QUEUE[0])
+            if sent == len(frames) and queued == 0:
+                break
+            if queued != last:
+                last, last_change = queued, time.monotonic()
+            elif time.monotonic() - last_change > stall:
+                raise SdoError("the waypoint queue stayed at %d for %.1f s (%d of %d points sent)" % (
+                    queued, stall, sent, len(frames)))
+            if sent < len(frames) and queued < cap:
+                send_room()
+            else:
                 time.sleep(self.poll_s)
-            self.sdo.download(o.index, o.sub, f)
         r = self._read_all(motion.QUEUE)
-        r["sent"] = len(frames)
+        r["sent"] = sent
         return r
 
     def monitor(self, seconds, period_s=0.05):

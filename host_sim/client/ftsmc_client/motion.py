@@ -28,10 +28,13 @@ WAYPOINT_REFUSAL = {0: "none", 1: "non-finite", 2: "queue full", 3: "out of time
 WAYPOINT_CAPACITY = 16        # kWaypointCapacity
 MIN_WAYPOINT_SPACING_S = 0.005  # kMinWaypointSpacing_s
 
-# The waypoint object (0x2002 sub 1, 8 bytes, little-endian): t UNSIGNED32
-# in microseconds, q1 and q2 INTEGER16 in 2^-13 rad (+-4 rad).
+# The waypoint RPDO (RPDO5 of the controller, COB-ID 0x200 + node, the
+# objects 0x2002 sub 1..3, 8 bytes, little-endian): t UNSIGNED32 in
+# microseconds since the waypoints start, q1 and q2 INTEGER16 in 2^-13 rad
+# (+-4 rad). The controller refuses t above 1000 s (WaypointRefusal 6).
 WAYPOINT_T_UNIT_S = 1e-6
 WAYPOINT_Q_UNIT_RAD = 2.0 ** -13
+WAYPOINT_MAX_T_S = 1000.0
 
 # 0x1010 / 0x1011 signatures: "save" and "load" as UNSIGNED32 (CiA 301).
 STORE_SIGNATURE = int.from_bytes(b"save", "little")
@@ -50,9 +53,9 @@ ERROR_AT_TF = ("motion-status.error-at-tf-q1-rad", "motion-status.error-at-tf-q2
 FAULT_CODE = "motion-status.fault-code"
 FAULT_NODE = "motion-status.fault-node"
 CHECK_PENDING = "motion-status.admission-check-pending"
-WAYPOINT = "waypoint.waypoint"
+WAYPOINT_RPDO = "rpdo5-communication-parameter-waypoints.cob-id-used-by-rpdo"
 QUEUE = ("waypoint-queue.queued", "waypoint-queue.overflow-count", "waypoint-queue.underflow-count",
-         "waypoint-queue.underflow-now", "waypoint-queue.last-waypoint-refusal")
+         "waypoint-queue.underflow-now", "waypoint-queue.last-waypoint-refusal", "waypoint-queue.refused-count")
 CONFIG_RECORDS = ("law-parameters", "limits")
 CONFIG_SOURCE = ("configuration-source.source", "configuration-source.detail")
 STORE = "store-parameters.save-all-parameters"
@@ -66,8 +69,8 @@ def pack_waypoint(t_s, q_rad):
         raise ValueError("waypoint values must be finite: %r" % (vals,))
     t_us = round(t_s / WAYPOINT_T_UNIT_S)
     q = [round(v / WAYPOINT_Q_UNIT_RAD) for v in q_rad]
-    if not 0 <= t_us <= 0xFFFFFFFF:
-        raise ValueError("waypoint time %r s is outside 0..%.0f s" % (t_s, 0xFFFFFFFF * WAYPOINT_T_UNIT_S))
+    if not 0 <= t_us <= round(WAYPOINT_MAX_T_S / WAYPOINT_T_UNIT_S):
+        raise ValueError("waypoint time %r s is outside 0..%.0f s" % (t_s, WAYPOINT_MAX_T_S))
     if not all(-32768 <= v <= 32767 for v in q):
         raise ValueError("waypoint position %r rad is outside +-4 rad" % (q_rad,))
     return struct.pack("<Ihh", t_us, q[0], q[1])
