@@ -57,27 +57,6 @@ DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p) {
   return DecodeStatus::kOk;
 }
 
-CanFrame encode_waypoint_rpdo(uint8_t node, const WaypointPdo& p) {
-  CanFrame f;
-  f.id = cob_id(kCobRpdo1, node);
-  f.dlc = 8;
-  put_u32(&f.data[0], p.t_us);
-  put_u16(&f.data[4], static_cast<uint16_t>(p.q_raw[0]));
-  put_u16(&f.data[6], static_cast<uint16_t>(p.q_raw[1]));
-  return f;
-}
-
-DecodeStatus decode_waypoint_rpdo(const CanFrame& f, uint8_t node, WaypointPdo& p) {
-  const DecodeStatus s = check(f, cob_id(kCobRpdo1, node), 8);
-  if (s != DecodeStatus::kOk) return s;
-  const uint32_t t_us = get_u32(&f.data[0]);
-  if (t_us > kWaypointMaxT_us) return DecodeStatus::kBadValue;
-  p.t_us = t_us;
-  p.q_raw[0] = static_cast<int16_t>(get_u16(&f.data[4]));
-  p.q_raw[1] = static_cast<int16_t>(get_u16(&f.data[6]));
-  return DecodeStatus::kOk;
-}
-
 bool torque_to_raw(float torque_Nm, const WireUnits& w, int16_t& raw) {
   int32_t wide = 0;
   if (!to_fixed(torque_Nm, w.torque_lsb_Nm, wide)) {

@@ -60,10 +60,30 @@ constexpr float kWaypointQLsb_rad = 1.0f / 8192.0f;  // 2^-13: int16 spans +-4 r
 // which float time no longer resolves a 1 kHz cycle well.
 constexpr uint32_t kWaypointMaxT_us = 1000000000u;
 
-CanFrame encode_waypoint_rpdo(uint8_t node, const WaypointPdo& p);
+// Inline: only a task built with service mode uses them, so the library
+// (and an image without service mode) carries no code for them.
+inline CanFrame encode_waypoint_rpdo(uint8_t node, const WaypointPdo& p) {
+  CanFrame f;
+  f.id = cob_id(kCobRpdo1, node);
+  f.dlc = 8;
+  put_u32(&f.data[0], p.t_us);
+  put_u16(&f.data[4], static_cast<uint16_t>(p.q_raw[0]));
+  put_u16(&f.data[6], static_cast<uint16_t>(p.q_raw[1]));
+  return f;
+}
 // kBadFlags (RTR, extended, error), kWrongId, kWrongDlc (not 8 bytes),
 // kBadValue (t above kWaypointMaxT_us); p is written only on kOk.
-DecodeStatus decode_waypoint_rpdo(const CanFrame& f, uint8_t node, WaypointPdo& p);
+inline DecodeStatus decode_waypoint_rpdo(const CanFrame& f, uint8_t node, WaypointPdo& p) {
+  if (f.flags != 0) return DecodeStatus::kBadFlags;
+  if (f.id != cob_id(kCobRpdo1, node)) return DecodeStatus::kWrongId;
+  if (f.dlc != 8) return DecodeStatus::kWrongDlc;
+  const uint32_t t_us = get_u32(&f.data[0]);
+  if (t_us > kWaypointMaxT_us) return DecodeStatus::kBadValue;
+  p.t_us = t_us;
+  p.q_raw[0] = static_cast<int16_t>(get_u16(&f.data[4]));
+  p.q_raw[1] = static_cast<int16_t>(get_u16(&f.data[6]));
+  return DecodeStatus::kOk;
+}
 
 // Wire -> SI (controller side). Always finite: an int32 times a finite lsb.
 // ftsmc-sim decodes with these same two functions (bit-identical inputs).
