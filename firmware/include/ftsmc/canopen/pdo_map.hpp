@@ -8,6 +8,10 @@
 //   TPDO2 0x280 + node, 2 bytes, synchronous (transmission type 1):
 //     [0x6041 statusword uint16], sampled at the same SYNC as TPDO1
 //   SYNC  0x080, 0 bytes.
+//   Waypoint RPDO 0x200 + controller node (service mode), 8 bytes, taken on
+//   the controller's next cycle (transmission type 0xFE):
+//     [t UNSIGNED32 us since the waypoints start, q1 INTEGER16, q2 INTEGER16
+//      in 2^-13 rad (+-4 rad)]
 //
 // Synchronous semantics: at SYNC k the drive samples its feedback (sent in
 // TPDO1) and applies the target torque received since SYNC k-1.
@@ -45,6 +49,41 @@ inline DecodeStatus decode_tpdo2(const CanFrame& f, uint8_t node, uint16_t& stat
 }
 CanFrame encode_rpdo1(uint8_t node, const CommandPdo& p);
 DecodeStatus decode_rpdo1(const CanFrame& f, uint8_t node, CommandPdo& p);
+
+struct WaypointPdo {
+  uint32_t t_us = 0;        // since the waypoints start
+  int16_t q_raw[2] = {0, 0};  // kWaypointQLsb_rad per LSB
+};
+
+constexpr float kWaypointQLsb_rad = 1.0f / 8192.0f;  // 2^-13: int16 spans +-4 rad
+// The latest time a waypoint may carry: motion's kMaxTf_s (1000 s), beyond
+// which float time no longer resolves a 1 kHz cycle well.
+constexpr uint32_t kWaypointMaxT_us = 1000000000u;
+
+// Inline: only a task built with service mode uses them, so the library
+// (and an image without service mode) carries no code for them.
+inline CanFrame encode_waypoint_rpdo(uint8_t node, const WaypointPdo& p) {
+  CanFrame f;
+  f.id = cob_id(kCobRpdo1, node);
+  f.dlc = 8;
+  put_u32(&f.data[0], p.t_us);
+  put_u16(&f.data[4], static_cast<uint16_t>(p.q_raw[0]));
+  put_u16(&f.data[6], static_cast<uint16_t>(p.q_raw[1]));
+  return f;
+}
+// kBadFlags (RTR, extended, error), kWrongId, kWrongDlc (not 8 bytes),
+// kBadValue (t above kWaypointMaxT_us); p is written only on kOk.
+inline DecodeStatus decode_waypoint_rpdo(const CanFrame& f, uint8_t node, WaypointPdo& p) {
+  if (f.flags != 0) return DecodeStatus::kBadFlags;
+  if (f.id != cob_id(kCobRpdo1, node)) return DecodeStatus::kWrongId;
+  if (f.dlc != 8) return DecodeStatus::kWrongDlc;
+  const uint32_t t_us = get_u32(&f.data[0]);
+  if (t_us > kWaypointMaxT_us) return DecodeStatus::kBadValue;
+  p.t_us = t_us;
+  p.q_raw[0] = static_cast<int16_t>(get_u16(&f.data[4]));
+  p.q_raw[1] = static_cast<int16_t>(get_u16(&f.data[6]));
+  return DecodeStatus::kOk;
+}
 
 // Wire -> SI (controller side). Always finite: an int32 times a finite lsb.
 // ftsmc-sim decodes with these same two functions (bit-identical inputs).
