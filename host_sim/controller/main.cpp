@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli.hpp"
+#include "script.hpp"
 #include "trajectory.hpp"
 #include "ftsmc/canopen/bus_load.hpp"
 #include "ftsmc/canopen/cia301.hpp"
@@ -40,6 +41,10 @@ const char* kUsage =
     "  --service               service mode: hold the measured pose after the CiA 402 walk and take\n"
     "                          motion commands and configuration over SDO (node 127, docs/motion.md);\n"
     "                          runs until SIGINT or a fault (--duration is ignored)\n"
+    "  --script-out FILE       with --service: write each command the supervisor took, keyed by the\n"
+    "                          cycle that took it, and each configuration write, in ftsmc-sim --script's\n"
+    "                          format (docs/sim.md), with an end line: ftsmc-sim --script FILE with the\n"
+    "                          same flags replays the run in-process\n"
     "  --store FILE            with --service: the configuration record (0x1010 store, 0x1011 restore\n"
     "                          defaults, 0x2102) in FILE, loaded at start; a stored law and limits\n"
     "                          replace the flags' (the flags' are the defaults) [in memory, for the\n"
@@ -60,7 +65,8 @@ const char* kUsage =
     "                          busy while waiting; pays only with the drives on another CPU;\n"
     "                          ignored when this process may run on one CPU only) [0]\n"
     "  --telemetry-divider N   telemetry TPDOs of node 127 every N cycles, 0 = off, >= 8 [%u]\n"
-    "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase\n"
+    "  --csv FILE              t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase (with --service\n"
+    "                          also state,time_to_tf,command,refusal,move_refusal: docs/sim.md)\n"
     "  --summary-json FILE     tracking figures (as ftsmc-sim's, from the measurements), fault,\n"
     "                          cycles, boot time, latency percentiles, deadline misses\n"
     "  --paper-params          start from the paper's printed parameters (v = 5, eps = 0.001, paper\n"
@@ -105,15 +111,72 @@ struct Logger {
   // loop): the drives then integrate the plant while we format the row,
   // instead of waiting for it. Same rows, same order.
   std::vector<ftsmc::CycleRecord> pending;
+  // Service mode: the supervisor's columns of each pending row, and the
+  // commands it took (--script-out). `svc` is the task's service state.
+  const ftsmc::task::Service* svc = nullptr;
+  std::vector<ftsmc::sim::ServiceColumns> pending_svc;
+  std::string script;
+  bool have_cycle = false;
+  uint32_t last_k = 0;  // of the last completed cycle
+  uint32_t next_k() const { return have_cycle ? last_k + 1u : 0u; }
+  uint32_t end_k = 0;   // past every recorded command: the end line's least cycle
   void on_cycle(const ftsmc::CycleRecord& r) {
     latency_us.push_back(static_cast<uint32_t>(std::min<uint64_t>(r.command_us - r.sync_us, 0xFFFFFFFFu)));
     pending.push_back(r);
+    if (svc != nullptr) {
+      const ftsmc::motion::Output& o = svc->out;
+      const uint16_t cw = svc->command_applied ? svc->command.controlword : uint16_t{0};
+      pending_svc.push_back(ftsmc::sim::ServiceColumns{static_cast<uint8_t>(o.state), o.time_to_tf_s, cw,
+                                                       static_cast<uint8_t>(o.refusal),
+                                                       static_cast<uint8_t>(o.move_refusal)});
+      if (svc->command_applied) note_command(r.k, svc->command);
+    }
+    have_cycle = true;
+    last_k = r.k;
+  }
+  // A command the supervisor took in cycle k, as a script line.
+  void note_command(uint32_t k, const ftsmc::motion::CommandFrame& f) {
+    using ftsmc::motion::Command;
+    ftsmc::sim::ScriptCommand c;
+    c.k = k;
+    switch (static_cast<Command>(f.controlword)) {
+      case Command::kMove:
+        c.op = ftsmc::sim::ScriptOp::kMove;
+        c.q_rad[0] = f.q_target_rad[0];
+        c.q_rad[1] = f.q_target_rad[1];
+        c.D_s = f.D_s;
+        break;
+      case Command::kHold: c.op = ftsmc::sim::ScriptOp::kHold; break;
+      case Command::kStop: c.op = ftsmc::sim::ScriptOp::kStop; break;
+      case Command::kFaultReset: c.op = ftsmc::sim::ScriptOp::kFaultReset; break;
+      default:
+        // No script command yet (waypoints start): the replay would differ.
+        script += "# " + std::to_string(k) + ": controlword " + std::to_string(f.controlword) +
+                  " has no script command; the replay will differ from here\n";
+        return;
+    }
+    script += ftsmc::sim::format_command(c) + "\n";
+    end_k = std::max(end_k, k + 1u);
+  }
+  // A configuration write the SDO server applied: it reaches the
+  // supervisor in the next cycle's step.
+  void on_config_write(uint16_t index, uint8_t sub, uint32_t raw) {
+    if (svc == nullptr) return;
+    ftsmc::sim::ScriptCommand c;
+    c.k = next_k();
+    c.op = ftsmc::sim::ScriptOp::kSet;
+    c.index = index;
+    c.sub = sub;
+    c.raw = raw;
+    script += ftsmc::sim::format_command(c) + "\n";
+    end_k = std::max(end_k, c.k + 1u);
   }
   void drain() {
-    for (const ftsmc::CycleRecord& r : pending) record(r);
+    for (size_t i = 0; i < pending.size(); ++i) record(pending[i], i < pending_svc.size() ? &pending_svc[i] : nullptr);
     pending.clear();
+    pending_svc.clear();
   }
-  void record(const ftsmc::CycleRecord& r) {
+  void record(const ftsmc::CycleRecord& r, const ftsmc::sim::ServiceColumns* m) {
     // Tracking figures from the measurements (the controller cannot see the
     // true plant; ftsmc-sim's summary uses the true state).
     double e[2], de[2];
@@ -125,6 +188,10 @@ struct Logger {
     tracking->add(r.k, t, e, de, r.torque_Nm, r.cmd.s, r.cmd.phase);
     if (!want_csv) return;
     // Same format as ftsmc-sim: t as double k * dt.
+    if (m != nullptr) {
+      ftsmc::sim::append_service_csv_row(csv, t, r.m, r.ref, r.torque_Nm, r.cmd.s, r.cmd.phase, *m);
+      return;
+    }
     ftsmc::sim::append_csv_row(csv, t, r.m, r.ref, r.torque_Nm, r.cmd.s, r.cmd.phase);
   }
   void on_state(ftsmc::TaskState s) {
@@ -200,7 +267,7 @@ int main(int argc, char** argv) {
   }
   const char* env_iface = std::getenv("FTSMC_CAN_IFACE");
   std::string iface = env_iface && *env_iface ? env_iface : "vcan0";
-  std::string csv_path, json_path, store_path;
+  std::string csv_path, json_path, store_path, script_out_path;
   double duration_s = 10.0;
   int fifo_prio = 0;
   bool want_mlockall = false;
@@ -303,6 +370,9 @@ int main(int argc, char** argv) {
       csv_path = value;
     } else if (flag == "--summary-json") {
       json_path = value;
+    } else if (flag == "--script-out") {
+      if (*value == '\0') return fail("--script-out: a file path");
+      script_out_path = value;
     } else if (flag == "--store") {
       if (*value == '\0') return fail("--store: a file path");
       store_path = value;
@@ -317,6 +387,7 @@ int main(int argc, char** argv) {
   if (ps != law::ParamStatus::kOk) return fail(std::string(cli::flag_for(ps)) + ": " + law::to_string(ps));
   cfg.cycles = cfg.service ? 0u : static_cast<uint32_t>(std::llround(duration_s * static_cast<double>(cfg.rate_hz))) + 1;
   if (!store_path.empty() && !cfg.service) return fail("--store: only with --service (the record is service mode's)");
+  if (!script_out_path.empty() && !cfg.service) return fail("--script-out: only with --service (it records its commands)");
   const ConfigStatus cs = validate(cfg);
   if (cs != ConfigStatus::kOk) return fail(std::string("configuration: ") + to_string(cs));
 
@@ -340,7 +411,7 @@ int main(int argc, char** argv) {
   obs.want_csv = !csv_path.empty();
   if (obs.want_csv) {
     obs.csv.reserve(static_cast<size_t>(cfg.cycles) * 200 + 64);
-    obs.csv += ftsmc::sim::kCsvHeader;
+    obs.csv += cfg.service ? ftsmc::sim::kServiceCsvHeader : ftsmc::sim::kCsvHeader;
   }
   obs.latency_us.reserve(cfg.cycles);
   obs.pending.reserve(64);
@@ -365,6 +436,10 @@ int main(int argc, char** argv) {
   const PaperReference ref;
   ControlTask<hal::SocketCanPort, hal::PosixMonotonicClock, Logger, Reference, task::Pacing, /*kService=*/true> task(
       port, clock, cfg, ref, obs);
+  if (cfg.service) {
+    obs.svc = &task.service();
+    obs.script = "# ftsmc-controller --service --script-out: the commands the supervisor took, by cycle\n";
+  }
   obs.log("on %s, nodes %u and %u, %u Hz, %u cycles, %s", iface.c_str(), cfg.node_id[0],
           cfg.node_id[1], cfg.rate_hz, cfg.cycles, cfg.lockstep ? "lockstep" : "real time");
   // The per-cycle frame set's worst case (bit stuffing), for this rate on a
@@ -435,6 +510,19 @@ int main(int argc, char** argv) {
           static_cast<unsigned long long>(task.tick_misses()), task.replaced_feedback());
   int rc = 0;
   if (f.fault != TaskFault::kNone) rc = 3;
+  if (!script_out_path.empty()) {
+    // A stop ends the run in the cycle that takes it, before on_cycle.
+    const task::Service& s = task.service();
+    if (s.command_applied && s.command.controlword == static_cast<uint16_t>(motion::Command::kStop) &&
+        s.out.quick_stop) {
+      obs.note_command(obs.next_k(), s.command);
+    }
+    obs.script += std::to_string(std::max(obs.end_k, obs.next_k())) + " end\n";
+    if (!ftsmc::cli::write_file_atomic(script_out_path, obs.script)) {
+      std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", script_out_path.c_str(), std::strerror(errno));
+      if (rc == 0) rc = 1;
+    }
+  }
   if (!csv_path.empty() && !ftsmc::cli::write_file_atomic(csv_path, obs.csv)) {
     std::fprintf(stderr, "ftsmc-controller: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
     if (rc == 0) rc = 1;

@@ -1,4 +1,4 @@
-add_library(ftsmc_simcore STATIC closed_loop.cpp cli.cpp trajectory.cpp)
+add_library(ftsmc_simcore STATIC closed_loop.cpp cli.cpp script.cpp trajectory.cpp)
 add_library(ftsmc::simcore ALIAS ftsmc_simcore)
 target_include_directories(ftsmc_simcore PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(ftsmc_simcore PUBLIC ftsmc::plant ftsmc::float_plant ftsmc::firmware ftsmc::baselines)

@@ -9,7 +9,9 @@
 #include "drive_io.hpp"
 #include "float_plant.hpp"
 #include "ftsmc/canopen/pdo_map.hpp"
+#include "ftsmc/task/controller_od.hpp"
 #include "ftsmc/task/cycle.hpp"
+#include "ftsmc/task/service_step.hpp"
 #include "cli.hpp"
 #include "rng.hpp"
 
@@ -180,9 +182,72 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   task::CycleInput cin;
   task::CycleOutput cout;
 
+  // Service mode: the controller's configuration and service state, as the
+  // control task holds them (ControlTask::start, Running::begin_running).
+  ControlConfig ccfg;
+  ccfg.law = lp;
+  ccfg.motion_limits = c.motion_limits;
+  ccfg.rate_hz = static_cast<uint32_t>(std::llround(c.rate_hz));
+  ccfg.service = true;
+  task::Service svc;
+  svc.params = motion_params(ccfg);
+  svc.stepping = true;
+  task::ServiceObjects svc_ctx{&svc};
+  size_t next_command = 0;
+  int answer_for = -1;  // the outcome a waiting 0x2000:1 answer belongs to
+  // One SDO download as the task's server takes it: a new request drops a
+  // waiting answer (Running::on_sdo_request).
+  const auto download = [&](uint16_t index, uint8_t sub, uint32_t raw) {
+    svc.answer_queued = false;
+    svc.answer_checking = false;
+    answer_for = -1;
+    const auto* e = task::od::kDictionary.find(index, sub);
+    const uint8_t size = e == nullptr ? uint8_t{4} : canopen::od::size_of(e->type);
+    return canopen::od::download(task::od::kDictionary, svc_ctx, ccfg, index, sub, raw, size);
+  };
+  // The script's commands of cycle k, before its step.
+  const auto apply_commands = [&](uint32_t k) {
+    while (c.script != nullptr && next_command < c.script->commands.size() &&
+           c.script->commands[next_command].k == k) {
+      const ScriptCommand& sc = c.script->commands[next_command++];
+      CommandOutcome oc;
+      oc.line = sc.line;
+      oc.k = k;
+      oc.text = format_command(sc);
+      uint32_t abort = 0;
+      uint16_t controlword = 0;
+      switch (sc.op) {
+        case ScriptOp::kMove: controlword = static_cast<uint16_t>(motion::Command::kMove); break;
+        case ScriptOp::kHold: controlword = static_cast<uint16_t>(motion::Command::kHold); break;
+        case ScriptOp::kStop: controlword = static_cast<uint16_t>(motion::Command::kStop); break;
+        case ScriptOp::kFaultReset: controlword = static_cast<uint16_t>(motion::Command::kFaultReset); break;
+        case ScriptOp::kSet: abort = download(sc.index, sc.sub, sc.raw); break;
+        case ScriptOp::kEnd: break;
+      }
+      if (sc.op == ScriptOp::kMove) {
+        for (int i = 0; i < 3 && abort == 0; ++i) {
+          const float arg = i < 2 ? sc.q_rad[i] : sc.D_s;
+          abort = download(task::od::kMotionCommandIndex, static_cast<uint8_t>(2 + i), task::od::bits_of(arg));
+        }
+      }
+      if (controlword != 0 && abort == 0) {
+        abort = download(task::od::kMotionCommandIndex, task::od::kMotionControlwordSub, controlword);
+      }
+      if (abort == task::kSdoAnswerDeferred) {
+        answer_for = static_cast<int>(sum.outcomes.size());  // the step decides
+      } else {
+        oc.answered = true;
+        oc.k_answer = k;
+        oc.abort = abort;
+      }
+      sum.outcomes.push_back(oc);
+    }
+  };
+
   const double dt = 1.0 / c.rate_hz;
   const float dt_f = 1.0f / static_cast<float>(c.rate_hz);
-  const uint32_t n_samples = static_cast<uint32_t>(std::llround(c.duration_s * c.rate_hz)) + 1;
+  const uint32_t n_samples =
+      c.samples > 0 ? c.samples : static_cast<uint32_t>(std::llround(c.duration_s * c.rate_hz)) + 1;
   const double T = static_cast<double>(c.law.T_s);
   std::deque<Vec2> pending;  // commands not yet applied (the delay line)
   TrackingStats tracking(c.law, c.rate_hz);
@@ -206,14 +271,37 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
     }
     const float t_f = static_cast<float>(k) * dt_f;
     const law::Measurement y = sense(c, x, noisy ? &noise_rng : nullptr);
-    const RefSample r = ref.sample(t_f);
+    RefSample r = ref.sample(t_f);
     law::Command cmd;
+    task::ServiceStepResult service = task::ServiceStepResult::kStepped;
     switch (c.controller) {
       case baselines::Kind::kFtsmc:
         cin.k = k;
         cin.t_s = t_f;
         cin.m = y;
-        cycle.step(cin, ref, cout);
+        if (c.script == nullptr) {
+          cycle.step(cin, ref, cout);
+        } else {
+          apply_commands(k);
+          service = task::service_step(cycle, svc, cin, cout);
+          uint32_t abort = 0;
+          if (service != task::ServiceStepResult::kChecksFailed &&
+              task::command_answer(svc.command_applied, svc.out, svc.answer_queued, svc.answer_checking, abort) &&
+              answer_for >= 0) {
+            CommandOutcome& oc = sum.outcomes[static_cast<size_t>(answer_for)];
+            oc.answered = true;
+            oc.k_answer = k;
+            oc.abort = abort;
+            answer_for = -1;
+          }
+          if (service == task::ServiceStepResult::kQuickStop) {
+            // The controller ends the run in this cycle, before its row.
+            sum.stopped = true;
+            n_samples_run = k;
+            break;
+          }
+          r = cout.ref;
+        }
         cmd = cout.cmd;
         if (cout.fault == TaskFault::kImplausibleFeedback) {
           // With open limits only a non-finite value is implausible: the
@@ -233,6 +321,7 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
       case baselines::Kind::kBlSmc: cmd = baselines::step(bl, y, r); break;
       case baselines::Kind::kNtsmc: cmd = baselines::step(nt, y, r); break;
     }
+    if (sum.stopped) break;
     if (cmd.fault != law::Fault::kNone && sum.first_fault == law::Fault::kNone) {
       sum.first_fault = cmd.fault;
       sum.first_fault_sample = k;
@@ -256,6 +345,13 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
 
     Sample smp{t, x.q_rad, x.dq_radps, y, r.q_rad, r.dq_radps, cmd.torque_Nm, u_applied,
                cmd.s, cmd.phase, cmd.fault, minv_d};
+    if (c.script != nullptr) {
+      smp.motion_state = svc.out.state;
+      smp.time_to_tf_s = svc.out.time_to_tf_s;
+      smp.command = svc.command_applied ? svc.command.controlword : uint16_t{0};
+      smp.refusal = svc.out.refusal;
+      smp.move_refusal = svc.out.move_refusal;
+    }
     if (on_sample) on_sample(smp);
 
     // Summary figures, on the true plant state.

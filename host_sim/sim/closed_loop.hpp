@@ -14,10 +14,14 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "ftsmc/baselines.hpp"
 #include "ftsmc/law.hpp"
+#include "ftsmc/motion/limits.hpp"
+#include "ftsmc/motion/supervisor.hpp"
 #include "ftsmc/wire_units.hpp"
+#include "script.hpp"
 #include "trajectory.hpp"
 #include "two_link_plant.hpp"
 
@@ -54,6 +58,19 @@ struct Config {
   double noise_q_rad = 0.0;
   double noise_dq_radps = 0.0;
   uint64_t noise_seed = 1;
+
+  // Service mode (ftsmc-sim --script; the paper's law only, integer
+  // rate_hz): the cycle is the control task's service step
+  // (task/service_step.hpp) on a ControlConfig with this law, these limits
+  // and the rate; the supervisor arms on the start pose and holds, and each
+  // command of the script reaches it at its cycle through the controller's
+  // object dictionary, as an SDO write would. nullptr: the compiled-in
+  // reference from t = 0.
+  const Script* script = nullptr;
+  motion::Limits motion_limits = motion::kDefaultLimits;
+  // > 0: run exactly this many samples (a script's end line) instead of
+  // duration_s.
+  uint32_t samples = 0;
 };
 
 // The law's Params as run() uses them: c.law with period_s = 1 / rate_hz
@@ -84,6 +101,27 @@ struct Sample {
   law::Phase phase;
   law::Fault fault;
   plant::Vec2d minv_d;             // M0^-1 d at t_k (true plant, applied torque)
+  // Service mode: the supervisor's output of this cycle and the command it
+  // took (controlword, 0: none).
+  motion::MotionState motion_state = motion::MotionState::kIdle;
+  float time_to_tf_s = 0.0f;
+  uint16_t command = 0;
+  motion::CommandRefusal refusal = motion::CommandRefusal::kNone;
+  motion::MoveRefusal move_refusal = motion::MoveRefusal::kNone;
+};
+
+// What became of a script command (service mode): its answer as the
+// controller's SDO server gives it (0: accepted, else the abort code) and
+// the cycle that decided it. A move is answered when its torque check ends;
+// a later write before that supersedes its answer (answered false), as a
+// new SDO request does on the bus.
+struct CommandOutcome {
+  int line = 0;
+  uint32_t k = 0;
+  std::string text;  // format_command()
+  bool answered = false;
+  uint32_t k_answer = 0;
+  uint32_t abort = 0;
 };
 
 // Tracking figures (trajectory.hpp, on the true plant state) plus what only
@@ -96,6 +134,10 @@ struct Summary : Tracking {
   uint32_t first_fault_sample = 0;
   law::Fault first_fault = law::Fault::kNone;
   bool plant_ok = true;            // false: the float plant's solve2() rejected M(q) (the run stopped there)
+  // Service mode: every script command's outcome, and whether a stop ended
+  // the run (before the sample of its cycle, as on the bus).
+  std::vector<CommandOutcome> outcomes;
+  bool stopped = false;
 };
 
 // Runs the loop; `on_sample` (may be empty) sees every sample.

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <string>
 
 #include "cli.hpp"
@@ -45,6 +47,12 @@ const char* kUsage =
     "  --plant double|float  the true plant in double (reference) or in float,\n"
     "                    as in the MCU images (integer --rate-hz)           [double]\n"
     "  --pick-v MARGIN   choose v >= MARGIN x max|M0^-1 d| along the run, then run with it\n"
+    "Service mode (docs/sim.md, \"Command scripts\"):\n"
+    "  --script FILE     run the motion supervisor as ftsmc-controller --service does: hold the start\n"
+    "                    pose, apply FILE's timed commands at their cycles; the CSV gains the\n"
+    "                    supervisor's columns, the summary each command's outcome; the run ends at the\n"
+    "                    script's end line, else after --duration, else --settle after its last command\n"
+    "  --settle S        without an end line or --duration: run S s past the last command [2]\n"
     "Output:\n"
     "  --csv FILE            trajectory, one row per sample\n"
     "  --summary-json FILE   summary (- for stdout)\n";
@@ -61,6 +69,9 @@ int main(int argc, char** argv) {
   sim::Config cfg;
   std::string csv_path, json_path;
   double pick_margin = 0.0;
+  std::string script_path;
+  double settle_s = 2.0;
+  bool duration_set = false;
 
   for (int i = 1; i < argc; ++i) {
     const std::string flag = argv[i];
@@ -85,6 +96,13 @@ int main(int argc, char** argv) {
       if (!cli::parse_double(value, d) || !(d > 0.0) || d > 3600.0)
         return fail("--duration: must be a number in (0, 3600] s");
       cfg.duration_s = d;
+      duration_set = true;
+    } else if (flag == "--script") {
+      script_path = value;
+    } else if (flag == "--settle") {
+      if (!cli::parse_double(value, d) || !(d >= 0.0) || d > 3600.0)
+        return fail("--settle: must be a number in [0, 3600] s");
+      settle_s = d;
     } else if (flag == "--rate-hz") {
       if (!cli::parse_double(value, d) || !(d >= 10.0) || d > 100000.0)
         return fail("--rate-hz: must be a number in [10, 100000] Hz");
@@ -142,6 +160,30 @@ int main(int argc, char** argv) {
   if (cfg.float_plant && cfg.rate_hz != std::floor(cfg.rate_hz)) {
     return fail("--plant: float needs an integer --rate-hz");
   }
+  sim::Script script;
+  if (!script_path.empty()) {
+    std::ifstream f(script_path);
+    if (!f) return fail("--script: cannot read " + script_path + ": " + std::strerror(errno));
+    std::ostringstream text;
+    text << f.rdbuf();
+    sim::ScriptError se;
+    if (!sim::parse_script(text.str(), script, se)) {
+      return fail(script_path + ":" + std::to_string(se.line) + ": " + se.reason);
+    }
+    if (cfg.controller != baselines::Kind::kFtsmc) return fail("--script: service mode runs --law ftsmc only");
+    if (cfg.rate_hz != std::floor(cfg.rate_hz) || cfg.rate_hz > 10000.0) {
+      return fail("--script: service mode needs an integer --rate-hz in [10, 10000] (the controller's)");
+    }
+    if (pick_margin > 0.0) return fail("--script: not with --pick-v");
+    cfg.script = &script;
+    if (script.has_end) {
+      cfg.samples = script.end_k;
+    } else if (!duration_set) {
+      const uint32_t last = script.commands.empty() ? 0u : script.commands.back().k;
+      cfg.duration_s = static_cast<double>(last) / cfg.rate_hz + settle_s;
+    }
+    cfg.duration_s = cfg.samples > 0 ? static_cast<double>(cfg.samples - 1) / cfg.rate_hz : cfg.duration_s;
+  }
   std::string bad_flag;
   const std::string bad = sim::validate_controller(cfg, bad_flag);
   if (!bad.empty()) return fail(bad_flag + ": " + bad);
@@ -161,11 +203,18 @@ int main(int argc, char** argv) {
   std::string csv;
   if (!csv_path.empty()) {
     csv.reserve(static_cast<size_t>(cfg.duration_s * cfg.rate_hz + 2) * 200);
-    csv += sim::kCsvHeader;
+    csv += cfg.script != nullptr ? sim::kServiceCsvHeader : sim::kCsvHeader;
   }
   const sim::Summary sum = sim::run(cfg, [&](const sim::Sample& s) {
     if (csv_path.empty()) return;
     // The controller's view of the loop (what ftsmc-controller logs too).
+    if (cfg.script != nullptr) {
+      sim::append_service_csv_row(csv, s.t_s, s.y, RefSample{s.qd_rad, s.dqd_radps, {}}, s.u_cmd_Nm, s.s, s.phase,
+                                  sim::ServiceColumns{static_cast<uint8_t>(s.motion_state), s.time_to_tf_s, s.command,
+                                                      static_cast<uint8_t>(s.refusal),
+                                                      static_cast<uint8_t>(s.move_refusal)});
+      return;
+    }
     sim::append_csv_row(csv, s.t_s, s.y, RefSample{s.qd_rad, s.dqd_radps, {}}, s.u_cmd_Nm, s.s,
                         s.phase);
   });
@@ -173,7 +222,28 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", csv_path.c_str(), std::strerror(errno));
     return 1;
   }
-  const std::string json = sim::summary_json(cfg, sum);
+  std::string json = sim::summary_json(cfg, sum);
+  if (cfg.script != nullptr) {
+    // Service mode: each command's outcome, after the summary's fields.
+    std::string j = ",\n  \"stopped\": " + std::string(sum.stopped ? "true" : "false") + ",\n  \"commands\": [";
+    for (size_t i = 0; i < sum.outcomes.size(); ++i) {
+      const sim::CommandOutcome& o = sum.outcomes[i];
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s\n    {\"line\": %d, \"k\": %u, \"command\": \"", i ? "," : "", o.line, o.k);
+      j += buf;
+      j += o.text;
+      if (o.answered) {
+        std::snprintf(buf, sizeof buf, "\", \"outcome\": \"%s\", \"abort\": \"0x%08X\", \"k_answer\": %u}",
+                      o.abort == 0 ? "accepted" : "refused", o.abort, o.k_answer);
+      } else {
+        std::snprintf(buf, sizeof buf, "\", \"outcome\": \"unanswered\"}");
+      }
+      j += buf;
+    }
+    j += "\n  ]\n}\n";
+    json.resize(json.rfind("\n}"));
+    json += j;
+  }
   if (!json_path.empty() && !cli::write_file_atomic(json_path, json)) {
     std::fprintf(stderr, "ftsmc-sim: cannot write %s: %s\n", json_path.c_str(), std::strerror(errno));
     return 1;

@@ -30,6 +30,16 @@ void append_csv_row(std::string& csv, double t_s, const law::Measurement& y, con
   csv.append(row, static_cast<size_t>(p - row));
 }
 
+void append_service_csv_row(std::string& csv, double t_s, const law::Measurement& y, const RefSample& r,
+                            const Vec2& u_Nm, const Vec2& s, law::Phase phase, const ServiceColumns& m) {
+  append_csv_row(csv, t_s, y, r, u_Nm, s, phase);
+  csv.pop_back();  // the row's newline: the service columns follow
+  char row[96];
+  const int n = std::snprintf(row, sizeof row, ",%d,%.9g,%d,%d,%d\n", m.state, static_cast<double>(m.time_to_tf_s),
+                              m.command, m.refusal, m.move_refusal);
+  csv.append(row, static_cast<size_t>(n));
+}
+
 TrackingStats::TrackingStats(const law::Params& p, double rate_hz)
     : k_tf_(static_cast<uint32_t>(std::llround(static_cast<double>(p.tf_s) * rate_hz))),
       tf_s_(static_cast<double>(p.tf_s)),

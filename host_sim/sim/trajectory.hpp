@@ -18,6 +18,23 @@ constexpr const char* kCsvHeader = "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s
 void append_csv_row(std::string& csv, double t_s, const law::Measurement& y, const RefSample& r,
                     const Vec2& u_Nm, const Vec2& s, law::Phase phase);
 
+// Service mode (ftsmc-sim --script, ftsmc-controller --service): the same
+// columns and the supervisor's of the cycle: its statusword
+// (motion::MotionState), the time left to tf [s], the command it took
+// (controlword, 0: none) and this cycle's refusal (motion::CommandRefusal,
+// motion::MoveRefusal; an admission's verdict in the cycle that ends it).
+constexpr const char* kServiceCsvHeader =
+    "t,q1,q2,dq1,dq2,qd1,qd2,dqd1,dqd2,u1,u2,s1,s2,phase,state,time_to_tf,command,refusal,move_refusal\n";
+struct ServiceColumns {
+  uint8_t state = 0;
+  float time_to_tf_s = 0.0f;
+  uint16_t command = 0;
+  uint8_t refusal = 0;
+  uint8_t move_refusal = 0;
+};
+void append_service_csv_row(std::string& csv, double t_s, const law::Measurement& y, const RefSample& r,
+                            const Vec2& u_Nm, const Vec2& s, law::Phase phase, const ServiceColumns& m);
+
 // Tracking figures of a run.
 struct Tracking {
   double e_tf[2] = {0, 0};         // q - q_d at the sample t = tf

@@ -154,6 +154,13 @@ class ControlTask : task::Boot<Port, Clock, Observer, Ref, Pacing, kService> {
 
   TaskState state() const { return state_; }
   const FaultReport& fault() const { return this->fault_; }
+  // Service mode's state (the supervisor's last output, the command the
+  // last cycle took: Service::command_applied), for an observer that logs
+  // the commands (ftsmc-controller --script-out). Built with kService only.
+  template <bool kS = kService, std::enable_if_t<kS, int> = 0>
+  const task::Service& service() const {
+    return this->svc_;
+  }
   bool done() const { return Base::done(); }
   uint32_t cycles_done() const { return this->count_.done; }
   uint64_t tick_misses() const { return this->pacing_.missed(); }

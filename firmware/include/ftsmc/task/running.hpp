@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 
 #include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/reference.hpp"
@@ -28,6 +29,7 @@
 #include "ftsmc/task/controller_od.hpp"
 #include "ftsmc/task/motion_aborts.hpp"
 #include "ftsmc/task/service.hpp"
+#include "ftsmc/task/service_step.hpp"
 #include "ftsmc/task/task_core.hpp"
 #include "ftsmc/wire_units.hpp"
 
@@ -35,6 +37,16 @@ namespace ftsmc::task {
 
 // What a task built without service mode keeps of it: nothing.
 struct NoService {};
+
+// An observer that wants the configuration writes the SDO server applied
+// (0x2100 / 0x2101: index, sub-index, the value's bits) has
+// on_config_write(uint16_t, uint8_t, uint32_t); others need not.
+template <class O, class = void>
+struct HasConfigWriteHook : std::false_type {};
+template <class O>
+struct HasConfigWriteHook<O, std::void_t<decltype(std::declval<O&>().on_config_write(uint16_t{}, uint8_t{},
+                                                                                        uint32_t{}))>>
+    : std::true_type {};
 
 template <class Port, class Clock, class Observer, class Ref, class PacingT, bool kService = false>
 class Running : public TaskCore<Port, Clock, Observer> {
@@ -277,45 +289,21 @@ class Running : public TaskCore<Port, Clock, Observer> {
   }
 
   // ---- service mode
-  // The cycle's checks, the supervisor, the law on the supervisor's
-  // reference at its law time. True: the supervisor stopped (quick stop,
-  // the run ends); r.fault is then kNone (the checks passed).
+  // The service step (task/service_step.hpp), then the SDO answer to the
+  // command it took. True: the supervisor stopped (quick stop, the run
+  // ends); r.fault is then kNone (the checks passed).
   bool service_cycle(CycleRecord& r) {
-    if (!control_.check(r, r)) return false;
-    Service& s = svc_;
-    motion::Input in;
-    in.k = r.k;
-    in.m = r.m;
-    const bool applied = s.has_command;
-    in.has_command = applied;
-    in.command = s.command;
-    s.has_command = false;
-    s.out = motion::step(s.params, s.state, in);
-    const motion::Output& o = s.out;
-    if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
-    answer_command(applied, o);
-    r.t_s = o.law_t_s;
-    if (o.quick_stop) return true;
-    control_.step_law(r.m, *o.law_params, o.arm, o.law_t_s, s.state.reference, r);
-    return false;
+    const ServiceStepResult st = service_step(control_, svc_, r, r);
+    if (st == ServiceStepResult::kChecksFailed) return false;
+    answer_command(svc_.command_applied, svc_.out);
+    return st == ServiceStepResult::kQuickStop;
   }
 
   // The waiting answer to 0x2000:1 once the cycle decided (service.hpp).
   void answer_command(bool applied, const motion::Output& o) {
-    Service& s = svc_;
-    const uint32_t refused = o.refusal == motion::CommandRefusal::kNone
-                                 ? 0u
-                                 : command_abort(o.refusal, o.move_refusal, o.move_detail);
-    if (applied && s.answer_queued) {
-      s.answer_queued = false;
-      if (refused == 0 && o.check_pending) {
-        s.answer_checking = true;
-        return;
-      }
-      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
-    } else if (s.answer_checking && (refused != 0 || !o.check_pending)) {
-      s.answer_checking = false;
-      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
+    uint32_t abort = 0;
+    if (command_answer(applied, o, svc_.answer_queued, svc_.answer_checking, abort)) {
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, abort);
     }
   }
 
@@ -349,6 +337,11 @@ class Running : public TaskCore<Port, Clock, Observer> {
     if (m.kind == canopen::SdoKind::kDownload) {
       const uint32_t code = canopen::od::download(od::kDictionary, ctx, cfg_, m.index, m.subindex, m.value, m.size);
       if (code != kSdoAnswerDeferred) sdo_answer(m.index, m.subindex, code);
+      if constexpr (HasConfigWriteHook<Observer>::value) {
+        if (code == 0 && (m.index == od::kLawParametersIndex || m.index == od::kLimitsIndex)) {
+          obs_.on_config_write(m.index, m.subindex, m.value);
+        }
+      }
       return;
     }
     const canopen::od::UploadResult u = canopen::od::upload(od::kDictionary, ctx, cfg_, own, m.index, m.subindex);

@@ -69,8 +69,10 @@ struct Service {
   uint16_t controlword = 0;
   Vec2 q_target_rad;
   float D_s = 0.0f;
-  // A command queued for the next cycle.
+  // A command queued for the next cycle; command_applied: the last cycle's
+  // step took it (command is then what it took).
   bool has_command = false;
+  bool command_applied = false;
   motion::CommandFrame command;
   // The SDO answer to 0x2000:1 waits: for the cycle that applies the
   // command (queued), then for the end of a move's torque check (checking).
