@@ -23,7 +23,8 @@ foreach(t
     conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
     docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300
     bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200
-    client:HilClientCommandsTheServiceModeControllerOverSdo:600)
+    client:HilClientCommandsTheServiceModeControllerOverSdo:600
+    service_script:HilServiceRunEqualsFtsmcSimScriptBitForBit:600)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 script)
   list(GET parts 1 name)
