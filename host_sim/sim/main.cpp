@@ -47,7 +47,7 @@ const char* kUsage =
     "  --plant double|float  the true plant in double (reference) or in float,\n"
     "                    as in the MCU images (integer --rate-hz)           [double]\n"
     "  --pick-v MARGIN   choose v >= MARGIN x max|M0^-1 d| along the run, then run with it\n"
-    "Service mode (docs/sim.md, \"Command scripts\"):\n"
+    "Service mode (docs/ftsmc-sim.md, \"Command scripts\"):\n"
     "  --script FILE     run the motion supervisor as ftsmc-controller --service does: hold the start\n"
     "                    pose, apply FILE's timed commands at their cycles; the CSV gains the\n"
     "                    supervisor's columns, the summary each command's outcome; the run ends at the\n"

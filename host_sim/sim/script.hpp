@@ -1,4 +1,4 @@
-// Command scripts: the timed commands of a service-mode run (docs/sim.md,
+// Command scripts: the timed commands of a service-mode run (docs/ftsmc-sim.md,
 // "Command scripts"), one per line, keyed by the cycle index k at which the
 // motion supervisor takes the command. ftsmc-sim --script runs one
 // in-process; ftsmc-controller --service --script-out writes the commands

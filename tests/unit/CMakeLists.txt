@@ -8,7 +8,8 @@ add_executable(ftsmc_unit_tests
   law_robustness_test.cpp
   baselines_test.cpp
   study_test.cpp
-  cli_test.cpp)
+  cli_test.cpp
+  sim_script_test.cpp)
 target_link_libraries(ftsmc_unit_tests PRIVATE ftsmc::law ftsmc::plant ftsmc::simcore ftsmc::study GTest::gtest_main)
 gtest_discover_tests(ftsmc_unit_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
