@@ -40,6 +40,20 @@ expect_reject --rate-hz --rate-hz 1
 expect_reject --delay-samples --delay-samples -1
 expect_reject --bogus --bogus 1
 expect_reject --v --v
+# --script: the first malformed line, as FILE:LINE: reason (docs/ftsmc-sim.md).
+sd=$(mktemp -d); trap 'rm -rf "$d" "$sd"' EXIT
+printf '# ok\n10 move 0.1 0.2 1\n5 hold\n' > "$sd/order.txt"
+printf '1 move 0.1 0.2\n' > "$sd/args.txt"
+printf '1 set law-parameters.nope 1\n' > "$sd/name.txt"
+printf '1 waypoint 20000 1 2\n' > "$sd/waypoint.txt"
+printf '1 hold\n' > "$sd/ok.txt"
+expect_reject "$sd/order.txt:3: cycle index 5 is before" --script "$sd/order.txt"
+expect_reject "$sd/args.txt:1: move: expected 3 arguments" --script "$sd/args.txt"
+expect_reject "$sd/name.txt:1: set: 'law-parameters.nope'" --script "$sd/name.txt"
+expect_reject "$sd/waypoint.txt:1: waypoint: reserved" --script "$sd/waypoint.txt"
+expect_reject "--script: cannot read" --script "$sd/missing.txt"
+expect_reject "--script: service mode runs --law ftsmc only" --script "$sd/ok.txt" --law ctc-pd
+expect_reject "--script: service mode needs an integer --rate-hz" --script "$sd/ok.txt" --rate-hz 999.5
 # A valid run does write both files.
 "$sim" --duration 0.01 --csv "$d/ok.csv" --summary-json "$d/ok.json" || { echo "FAIL: valid run exit $?" >&2; fail=1; }
 [ -s "$d/ok.csv" ] && [ -s "$d/ok.json" ] || { echo "FAIL: valid run wrote no files" >&2; fail=1; }

@@ -26,7 +26,7 @@ for a in "--rate-hz 5" "--rate-hz 1e3" "--duration 0" "--duration nan" "--torque
          "--torque-limit -1" "--nodes 1,1" "--nodes 1,200" "--nodes 1" "--miss-limit 0" \
          "--miss-limit x" "--hb-timeout-ms 0" "--sdo-timeout-ms -5" "--feedback-timeout-ms 1e9" \
          "--boot-timeout-ms 700000" "--v 0" "--eps nan" "--ntsmc-layer odd" "--layer-dt 2" \
-         "--frames-lost-limit -1" "--frames-lost-limit 2000000" "--store cfg.rec" "--bogus 1" "--v"; do
+         "--frames-lost-limit -1" "--frames-lost-limit 2000000" "--store cfg.rec" "--script-out run.txt" "--bogus 1" "--v"; do
   set -- $a
   expect_reject "$ctrl" "$1" $a
 done
