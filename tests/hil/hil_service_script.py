@@ -6,7 +6,8 @@ Controller, imported once: no process start between commands):
 
 1. a move, and a second move that re-targets it mid-move (issued once the
    first has less than half its duration left);
-2. a hold while the second move runs;
+2. a hold while the second move runs, then a configuration write at rest
+   (law-parameters.v, which re-arms the hold with the new law);
 3. a move refused by admission (q1 outside the joint limits: 0x06090031);
 4. a move that arrives (waited for);
 5. SIGINT: the controller exits 0, its CSV and its recorded script written.
@@ -46,6 +47,9 @@ MOVE_1 = (0.3, -0.2, 2.0)
 MOVE_2 = (-0.2, 0.3, 1.5)
 REFUSED = (4.0, 0.0, 1.0)
 MOVE_3 = (0.1, 0.15, 1.0)
+# A configuration write at rest; 18.0 is exact in float32 (the read-back
+# equals it) and differs from the bus tuning's 19.5.
+kSetName, kSetValue = "law-parameters.v", 18.0
 kAbortTooHigh = 0x06090031  # docs/motion.md, "SDO abort codes": outside the joint limits
 
 
@@ -108,6 +112,8 @@ def main():
         wait_until("move 2 past half its duration", lambda: left() < MOVE_2[2] / 2, ctrl)
         c.hold()
         h.check(state() == motion.STATE["holding"], f"state after hold: {state()}")
+        c.set(kSetName, kSetValue)
+        h.check(c.get(kSetName) == kSetValue, f"{kSetName} after the write: {c.get(kSetName)}")
         try:
             c.move_to(REFUSED[:2], REFUSED[2])
             h.check(False, "the move outside the joint limits was accepted")
@@ -135,7 +141,7 @@ def main():
     print("recorded script:\n" + text)
     lines = [ln.split() for ln in text.splitlines() if ln.strip() and not ln.startswith("#")]
     ops = [ln[1] for ln in lines]
-    h.check(ops == ["move", "move", "hold", "move", "move", "end"], f"recorded commands {ops}")
+    h.check(ops == ["move", "move", "hold", "set", "move", "move", "end"], f"recorded commands {ops}")
 
     sim_csv = os.path.join(out, "service-script-sim.csv")
     sim_json = os.path.join(out, "service-script-sim.json")
@@ -145,7 +151,7 @@ def main():
     with open(sim_json) as f:
         outcomes = [o["outcome"] + ("" if o["outcome"] != "refused" else " " + o["abort"])
                     for o in json.load(f)["commands"]]
-    h.check(outcomes == ["accepted", "accepted", "accepted", f"refused 0x{kAbortTooHigh:08X}", "accepted"],
+    h.check(outcomes == ["accepted"] * 4 + [f"refused 0x{kAbortTooHigh:08X}", "accepted"],
             f"ftsmc-sim's outcomes {outcomes}")
 
     # The comparison can fail: the re-targeting move one cycle later.
