@@ -189,6 +189,14 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
   ccfg.motion_limits = c.motion_limits;
   ccfg.rate_hz = static_cast<uint32_t>(std::llround(c.rate_hz));
   ccfg.service = true;
+  if (c.script != nullptr) {
+    // The controller's output guard (ControlConfig::torque_limit_Nm, its
+    // --torque-limit) before the wire, as the task's set_limits(); this
+    // loop's --torque-limit stays the plant's clamp.
+    task::CycleLimits lim = cycle.limits();
+    lim.torque_limit_Nm = ccfg.torque_limit_Nm;
+    cycle.reset(lim);
+  }
   task::Service svc;
   svc.params = motion_params(ccfg);
   svc.stepping = true;
@@ -303,6 +311,8 @@ Summary run(const Config& c, const std::function<void(const Sample&)>& on_sample
           r = cout.ref;
         }
         cmd = cout.cmd;
+        // Service mode: the guarded torques, which the controller sends.
+        if (c.script != nullptr && cout.fault == TaskFault::kNone) cmd.torque_Nm = cout.torque_Nm;
         if (cout.fault == TaskFault::kImplausibleFeedback) {
           // With open limits only a non-finite value is implausible: the
           // command the law gives for it.
