@@ -3,8 +3,9 @@
 // command queued in Service, then the law on the supervisor's reference at
 // its law time. The control task's service cycle (running.hpp) and
 // ftsmc-sim --script (sim::run) both call it, so the rig and its in-process
-// twin run one service step, not two copies of it; the SDO answer to the
-// command stays the task's (it has the bus).
+// twin run one service step, not two copies of it. When the answer to a
+// command is due, and with which code, is command_answer()'s; sending it
+// stays the task's (it has the bus).
 #pragma once
 
 #include <cstdint>
