@@ -31,6 +31,7 @@
 
 #include <cstdint>
 #include <type_traits>
+#include <utility>
 
 #include "ftsmc/canopen/pdo_map.hpp"
 #include "ftsmc/reference.hpp"
@@ -40,6 +41,7 @@
 #include "ftsmc/task/controller_od.hpp"
 #include "ftsmc/task/motion_aborts.hpp"
 #include "ftsmc/task/service.hpp"
+#include "ftsmc/task/service_step.hpp"
 #include "ftsmc/task/task_core.hpp"
 #include "ftsmc/wire_units.hpp"
 
@@ -47,6 +49,16 @@ namespace ftsmc::task {
 
 // What a task built without service mode keeps of it: nothing.
 struct NoService {};
+
+// An observer that wants the configuration writes the SDO server applied
+// (0x2100 / 0x2101: index, sub-index, the value's bits) has
+// on_config_write(uint16_t, uint8_t, uint32_t); others need not.
+template <class O, class = void>
+struct HasConfigWriteHook : std::false_type {};
+template <class O>
+struct HasConfigWriteHook<O, std::void_t<decltype(std::declval<O&>().on_config_write(uint16_t{}, uint8_t{},
+                                                                                        uint32_t{}))>>
+    : std::true_type {};
 
 template <class Port, class Clock, class Observer, class Ref, class PacingT, bool kService = false>
 class Running : public TaskCore<Port, Clock, Observer, kService> {
@@ -300,59 +312,33 @@ class Running : public TaskCore<Port, Clock, Observer, kService> {
   }
 
   // ---- service mode
-  // The cycle's checks, the supervisor, the law on the supervisor's
-  // reference at its law time. True: the supervisor stopped (the drives
-  // quick-stopped, the task parked); r.fault is then kNone (the checks
-  // passed).
+  // The service step (task/service_step.hpp), then the SDO answers it
+  // makes due. True: the supervisor stopped (the drives quick-stopped, the
+  // task parked); r.fault is then kNone (the checks passed).
   bool service_cycle(CycleRecord& r, uint64_t now) {
-    if (!control_.check(r, r)) return false;
+    const ServiceStepResult st = service_step(control_, svc_, r, r);
+    if (st == ServiceStepResult::kChecksFailed) return false;
     Service& s = svc_;
-    // The Input and Output are the service state's, not locals: the cycle's
-    // stack (the law's step runs below this frame).
-    motion::Input& in = s.in;
-    in.k = r.k;
-    in.m = r.m;
-    const bool applied = s.has_command;
-    in.has_command = applied;
-    in.command = s.command;
-    s.has_command = false;
-    s.take_waypoints();
-    motion::step(s.params, s.state, in, s.out);
-    const motion::Output& o = s.out;
-    if (o.refusal != motion::CommandRefusal::kNone) s.note_refusal(o.refusal, o.move_refusal, o.move_detail);
     if (s.answer_walk) {  // the first cycle after a walk: the hold or fault reset took effect
       s.answer_walk = false;
       sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, 0);
     }
-    r.t_s = o.law_t_s;
-    if (o.quick_stop) {
+    if (st == ServiceStepResult::kQuickStop) {
       // Answered once the quick stop is on the bus.
       this->quick_stop_drives();
       this->enter(TaskState::kParked, now);
-      answer_command(applied, o);
+      answer_command(s.command_applied, s.out);
       return true;
     }
-    answer_command(applied, o);
-    control_.step_law(r.m, *o.law_params, o.arm, o.law_t_s, s.state.reference, r);
+    answer_command(s.command_applied, s.out);
     return false;
   }
 
   // The waiting answer to 0x2000:1 once the cycle decided (service.hpp).
   void answer_command(bool applied, const motion::Output& o) {
-    Service& s = svc_;
-    const uint32_t refused = o.refusal == motion::CommandRefusal::kNone
-                                 ? 0u
-                                 : command_abort(o.refusal, o.move_refusal, o.move_detail);
-    if (applied && s.answer_queued) {
-      s.answer_queued = false;
-      if (refused == 0 && o.check_pending) {
-        s.answer_checking = true;
-        return;
-      }
-      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
-    } else if (s.answer_checking && (refused != 0 || !o.check_pending)) {
-      s.answer_checking = false;
-      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, refused);
+    uint32_t abort = 0;
+    if (command_answer(applied, o, svc_.answer_queued, svc_.answer_checking, abort)) {
+      sdo_answer(od::kMotionCommandIndex, od::kMotionControlwordSub, abort);
     }
   }
 
@@ -387,6 +373,11 @@ class Running : public TaskCore<Port, Clock, Observer, kService> {
     if (m.kind == canopen::SdoKind::kDownload) {
       const uint32_t code = canopen::od::download(od::kDictionary, ctx, cfg_, m.index, m.subindex, m.value, m.size);
       if (code != kSdoAnswerDeferred) sdo_answer(m.index, m.subindex, code);
+      if constexpr (HasConfigWriteHook<Observer>::value) {
+        if (code == 0 && (m.index == od::kLawParametersIndex || m.index == od::kLimitsIndex)) {
+          obs_.on_config_write(m.index, m.subindex, m.value);
+        }
+      }
       return;
     }
     const canopen::od::UploadResult u = canopen::od::upload(od::kDictionary, ctx, cfg_, own, m.index, m.subindex);
