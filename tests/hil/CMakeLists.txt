@@ -23,7 +23,10 @@ foreach(t
     conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
     docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:300
     bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200
-    client:HilClientCommandsTheServiceModeControllerOverSdo:600)
+    client:HilClientCommandsTheServiceModeControllerOverSdo:600
+    client_store:HilClientStoresVAndARestartedControllerRestoresIt:300
+    controller_master:HilGenericMasterReadsAndWritesEveryControllerObject:300
+    client_realtime:HilClientRealTimeMoveArrivesWithinTheArrivalTolerance:300)
   string(REPLACE ":" ";" parts ${t})
   list(GET parts 0 script)
   list(GET parts 1 name)

@@ -269,4 +269,5 @@ def main():
         print(f"node {n}: last RPDO1 torque 0 controlword 0x{cw:04X}; drive ended quick_stop_active")
 
 
-h.run_main(main)
+if __name__ == "__main__":
+    h.run_main(main)

@@ -441,4 +441,5 @@ def main():
     part_b(bin_dir, out, ifname, ctrl_bin, drive_bin)
 
 
-h.run_main(main)
+if __name__ == "__main__":
+    h.run_main(main)

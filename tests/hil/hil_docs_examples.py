@@ -9,11 +9,20 @@ Each must exit 0 with no drive EMCY (other than 0x0000 error reset) and no
 controller fault, unless the block says what it demonstrates with a line
 `# expect: exit N, fault NAME` (the fault-injection example): then it must
 end exactly so (a documented example whose law leaves the drives' position
-limit ends in EMCY 0x8611 and fails here).
+limit ends in EMCY 0x8611 and fails here). A block with a line
+`# expect: last NAME = VALUE` (the client walk-through of docs/client.md)
+must also have printed, as the last of its ftsmc-client JSON lines that
+name NAME, the value VALUE: the final `get` after the restart shows the
+stored value, not the one the `set` before it printed.
+Each example runs in a fresh scratch directory with build/default (the
+tree under test) and host_sim (the client) linked into it, so that what
+it writes (a --store file) is not left from an earlier run.
 usage: hil_docs_examples.py BIN_DIR OUT_DIR"""
 import glob
+import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 
@@ -36,13 +45,34 @@ def expectation(block):
     return (int(m.group(1)), m.group(2)) if m else (0, None)
 
 
+def last_value(block):
+    """(NAME, VALUE) a block declares with `# expect: last NAME = VALUE`, or None."""
+    m = re.search(r"#\s*expect:\s*last\s+(\S+)\s*=\s*(\S+)", block)
+    return (m.group(1), float(m.group(2))) if m else None
+
+
+def printed_values(stdout, name):
+    """The values of the ftsmc-client JSON lines {"name": NAME, "value": v}, in order."""
+    out = []
+    for ln in stdout.splitlines():
+        if not ln.startswith("{"):
+            continue
+        try:
+            doc = json.loads(ln)
+        except ValueError:
+            continue
+        if isinstance(doc, dict) and doc.get("name") == name:
+            out.append(doc.get("value"))
+    return out
+
+
 def examples(path):
     text = open(path).read()
     out = []
     for block in sh_blocks(text):
         if "ftsmc-drive-sim" not in block:
             continue
-        expect = expectation(block)
+        expect = (*expectation(block), last_value(block))
         m = re.search(r"vcan-run -- bash -c '(.*?)'", block, re.S)
         if m:
             out.append(("vcan-run", m.group(1), expect))
@@ -68,14 +98,14 @@ def main():
     h.check(len(found) >= 3, f"expected the rig examples of the README and docs/ (docs/hil.md: 3 and more), found {len(found)}")
     h.check(any(e[1] for _, _, _, e in found),
             "expected the docs/hil.md fault-injection example (`# expect: exit N, fault NAME`)")
-    for n, (doc, kind, script, (want_rc, want_fault)) in enumerate(found):
+    for n, (doc, kind, script, (want_rc, want_fault, want_last)) in enumerate(found):
         # A scratch directory where build/default is the tree under test, so
         # that the example's relative paths and output files work as printed.
         work = os.path.join(out, f"docs-example-{n}")
-        os.makedirs(os.path.join(work, "build"), exist_ok=True)
-        link = os.path.join(work, "build", "default")
-        if not os.path.islink(link):
-            os.symlink(build, link)
+        shutil.rmtree(work, ignore_errors=True)
+        os.makedirs(os.path.join(work, "build"))
+        os.symlink(build, os.path.join(work, "build", "default"))
+        os.symlink(os.path.join(ROOT, "host_sim"), os.path.join(work, "host_sim"))
         print(f"--- {doc} ({kind}):\n{script}")
         # set -e: a failing command is the example's exit status; the trap
         # takes the background drive sim down whatever happens.
@@ -97,6 +127,13 @@ def main():
         h.check(r.returncode == 0, f"{doc} example exits {r.returncode}:\n{log[-3000:]}")
         h.check(not emcy, f"{doc} example: drive EMCY {emcy}:\n{log[-3000:]}")
         h.check("ftsmc-controller: fault" not in log, f"{doc} example: controller fault:\n{log[-3000:]}")
+        if want_last is not None:
+            name, value = want_last
+            got = printed_values(r.stdout, name)
+            h.check(got and got[-1] == value,
+                    f"{doc} example: the last {name} printed is {got[-1] if got else None}, expected {value} "
+                    f"(all: {got}):\n{log[-3000:]}")
+            print(f"{doc} ({kind}): the last {name} printed is {value}")
         print(f"{doc} ({kind}): exit 0, no EMCY, no fault")
 
 
