@@ -50,9 +50,14 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 EDS = os.path.join(HERE, "..", "..", "host_sim", "controller", "ftsmc-controller.eds")
 NODE = h.CONTROLLER_NODE
 REAL32 = 0x8
-SIZES = dict(conf.SIZES, **{REAL32: 4})
+SIZES = dict(conf.SIZES)
+SIZES[REAL32] = 4
 kSdoTimeoutS = 5.0  # a write of 0x2000:1 is answered once the cycle decided (lockstep under TCG)
 kLockstepMaxRateHz = 250  # as hil_client.py: leaves the guest CPUs to the master
+# TCG margins (drive --watchdog-ms and --hb-timeout-ms, controller --feedback-timeout-ms and
+# --hb-timeout-ms 5000): a loaded guest stalled a process for 1.6 s, which
+# the 500 ms RPDO watchdog and the 1000 ms heartbeat consumers latch; this
+# test is about the objects, the fault matrix about the timeouts.
 
 kAbortReadOnly = 0x06010002
 kAbortNoSub = 0x06090011
@@ -249,15 +254,19 @@ def main():
     bus = conf.Bus(ifname)
     m = Master(bus)
     drive = h.Proc("master-drive", [drive_bin, "--iface", h.peer_iface(), "--lockstep", "--lockstep-max-rate-hz",
-                                    str(kLockstepMaxRateHz), "--max-runtime", "900"], out)
+                                    str(kLockstepMaxRateHz), "--watchdog-ms", "5000",
+                                    "--hb-timeout-ms", "5000", "--max-runtime", "900"], out)
     ctrl = None
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
         ctrl = h.Proc("master-controller", [ctrl_bin, "--iface", ifname, "--lockstep", "--service",
-                                            "--feedback-timeout-ms", "5000"], out)
+                                            "--feedback-timeout-ms", "5000", "--hb-timeout-ms", "5000"], out)
         end = time.monotonic() + 60
         while True:
-            r = bus.sdo(NODE, False, 0x2001, 1, timeout=1.0) if ctrl.p.poll() is None else None
+            try:
+                r = bus.sdo(NODE, False, 0x2001, 1, timeout=1.0)
+            except h.Fail:  # no answer yet: the controller is still booting the drives
+                r = None
             if r is not None and r[0] == "ok" and r[1] == kHolding:
                 break
             h.check(time.monotonic() < end and ctrl.p.poll() is None,
