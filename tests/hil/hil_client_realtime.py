@@ -109,6 +109,9 @@ def main():
               f"(tolerance {tol} rad), t_tf {r['t_tf']:.3f} s on the host clock")
     except Exception as e:  # a Fail, or the client's SdoError / Refused
         if ctrl is not None:
+            # SIGTERM first: the controller's last lines say how many cycles
+            # the guest lost (deadline misses, missed ticks, latency).
+            ctrl.stop()
             print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
         print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
         if isinstance(e, h.Fail):

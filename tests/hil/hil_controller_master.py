@@ -8,9 +8,10 @@ host_sim/controller/ftsmc-controller.eds.
 Reads: every entry answers with the size of its DataType. Its value is the
 EDS's DefaultValue except where the EDS's value cannot hold at boot:
 - PDO-mappable entries (process data: what the PDOs carry this cycle);
-- 0x2001 (motion status): the supervisor's state, holding (1) once it runs;
-- 0x2102 (configuration source): what start() found in the store (here
-  the in-memory store, empty: 1), not a configuration value;
+- 0x2001:1.. (motion status): the supervisor's state, holding (1) once it
+  runs, and what the last command left;
+- 0x2102:1..2 (configuration source): what start() found in the store
+  (here the in-memory store, empty: 1), not a configuration value;
 - the law parameters that ftsmc-controller's default law changes: the EDS
   carries ControlConfig{}'s law (the paper's parameters), ftsmc-controller
   starts from law::kBusTuning, which `--print-defaults` lists as law flags
@@ -24,7 +25,8 @@ Writes, in an order that leaves the law and the state as they were:
    with a valid neighbour (x (1 + 2^-8), or x (1 - 2^-8) when that one is
    refused) and read back, then its own value back; an INTEGER32/UNSIGNED8
    gets its own value back. Then each gets an invalid value: NaN for every
-   REAL32 (non-finite: 0x06090030) and, per entry, the out-of-range value
+   REAL32 (non-finite: 0x06090030, NAN_ABORT for the two fields whose
+   status covers non-finite values) and, per entry, the out-of-range value
    of OUT_OF_RANGE with the abort code docs/motion.md's tables give; after
    each refusal the value reads back unchanged.
 2. The command arguments 0x2000:2..4: a value read back; NaN refused with
@@ -54,10 +56,12 @@ SIZES = dict(conf.SIZES)
 SIZES[REAL32] = 4
 kSdoTimeoutS = 5.0  # a write of 0x2000:1 is answered once the cycle decided (lockstep under TCG)
 kLockstepMaxRateHz = 250  # as hil_client.py: leaves the guest CPUs to the master
-# TCG margins (drive --watchdog-ms and --hb-timeout-ms, controller --feedback-timeout-ms and
-# --hb-timeout-ms 5000): a loaded guest stalled a process for 1.6 s, which
-# the 500 ms RPDO watchdog and the 1000 ms heartbeat consumers latch; this
-# test is about the objects, the fault matrix about the timeouts.
+# TCG margins on the drives (--watchdog-ms, --hb-timeout-ms 5000) and the
+# lockstep cycle (--feedback-timeout-ms 5000, as hil_client.py): a loaded
+# guest stalled a process for 1.6 s, which the 500 ms RPDO watchdog and the
+# 1000 ms heartbeat consumer latch. The controller's own heartbeat consumer
+# keeps its default: --hb-timeout-ms is 0x1016, which this test compares
+# with the EDS (with 5000 it fails on 0x1016:1).
 
 kAbortReadOnly = 0x06010002
 kAbortNoSub = 0x06090011
@@ -103,6 +107,13 @@ OUT_OF_RANGE = {
     "torque_limit_Nm": (-1.0, kAbortLow),          # 7
     "arrival_tolerance_rad": (0.0, kAbortLow),     # 8 tolerance not positive
 }
+
+
+# NaN gives ParamStatus 1 (non-finite: 0x06090030) except where law.hpp
+# gives the field a status of its own "also when not finite": period_s
+# (20) and ntsmc_eps (21), whose abort goes by the side of the value
+# written (motion_aborts.hpp side_of: NaN is neither above nor below 0).
+NAN_ABORT = {"period_s": kAbortLow, "ntsmc_eps": kAbortLow}
 
 
 def f32_bits(x):
@@ -180,7 +191,7 @@ def check_reads(m, eds, tuning):
             got = m.value(idx, sub, dt, what)
             want = eds_default(sec, dt)
             is_tuned, tv = tuned_value(name, tuning) if idx == 0x2100 else (False, None)
-            if sec.get("PDOMapping", "0") == "1" or idx in (0x2001, 0x2102):
+            if sec.get("PDOMapping", "0") == "1" or (idx in (0x2001, 0x2102) and sub > 0):
                 skipped.append(f"0x{idx:04X}:{sub}")
             elif is_tuned:
                 if tv is not None:
@@ -236,7 +247,7 @@ def write_config(m, entries):
         h.check(w[0] == "ok", f"{what}: writing its own value back gave {w}")
         h.check(m.value(idx, sub, dt, what) == x, f"{what}: not its value after the write back")
         if dt == REAL32:
-            expect_abort(m, idx, sub, dt, f32_bits(math.nan), kAbortInvalid, what + " = NaN", x)
+            expect_abort(m, idx, sub, dt, f32_bits(math.nan), NAN_ABORT.get(name, kAbortInvalid), what + " = NaN", x)
             n_bad += 1
         if name in OUT_OF_RANGE:
             bad, code = OUT_OF_RANGE[name]
@@ -260,7 +271,7 @@ def main():
     try:
         h.check(drive.wait_for("boot-up sent", 20), "drive sim did not start:\n" + drive.text())
         ctrl = h.Proc("master-controller", [ctrl_bin, "--iface", ifname, "--lockstep", "--service",
-                                            "--feedback-timeout-ms", "5000", "--hb-timeout-ms", "5000"], out)
+                                            "--feedback-timeout-ms", "5000"], out)
         end = time.monotonic() + 60
         while True:
             try:

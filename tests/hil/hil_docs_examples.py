@@ -23,8 +23,10 @@ import json
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import hil_common as h
@@ -33,6 +35,13 @@ import hil_common as h
 # text fails); default: this source tree.
 ROOT = os.environ.get("FTSMC_DOCS_ROOT") or os.path.abspath(
     os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+
+
+# Wall time one example may take: the client walk-through of docs/client.md
+# (two controller boots, three moves in lockstep at 250 SYNCs/s and a
+# dozen ftsmc-client starts, each seconds of Python start-up in the VM) is
+# the longest.
+kExampleTimeoutS = 400
 
 
 def sh_blocks(text):
@@ -111,11 +120,23 @@ def main():
         # takes the background drive sim down whatever happens.
         full = "set -e\ntrap 'kill $(jobs -p) 2>/dev/null || true' EXIT\n" + script + "\n"
         env = dict(os.environ, FTSMC_CAN_IFACE=ifname)
-        r = subprocess.run(["bash", "-c", full], cwd=work, capture_output=True, text=True,
-                           timeout=240, env=env)
+        # Its own session: on a timeout the whole group goes (the trap does
+        # not run on SIGKILL, and a left-over rig would disturb the next).
+        t0 = time.monotonic()
+        p = subprocess.Popen(["bash", "-c", full], cwd=work, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True, env=env, start_new_session=True)
+        try:
+            stdout, stderr = p.communicate(timeout=kExampleTimeoutS)
+        except subprocess.TimeoutExpired:
+            os.killpg(p.pid, signal.SIGKILL)
+            stdout, stderr = p.communicate()
+        r = subprocess.CompletedProcess(p.args, p.returncode, stdout, stderr)
         log = r.stdout + r.stderr
         with open(os.path.join(out, f"docs-example-{n}.log"), "w") as f:
             f.write(log)
+        took = time.monotonic() - t0
+        print(f"{doc} ({kind}): {took:.0f} s")
+        h.check(took < kExampleTimeoutS, f"{doc} example did not end in {kExampleTimeoutS} s:\n{log[-3000:]}")
         if want_fault is not None:
             # A demonstration of a fault: it must end in exactly that one.
             h.check(r.returncode == want_rc, f"{doc} example exits {r.returncode}, expected {want_rc}:\n{log[-3000:]}")
