@@ -34,6 +34,7 @@ time is the cycle index times the period).
 usage: hil_client_realtime.py BIN_DIR OUT_DIR
 """
 import os
+import re
 import signal
 import struct
 import sys
@@ -62,6 +63,17 @@ def last_positions(frames, t_end):
         if f[2] in tpdo and f[0] <= t_end:
             q[tpdo[f[2]]] = struct.unpack("<i", bytes.fromhex(f[3])[:4])[0] * c.kCountRad
     return q
+
+
+def starvation(log):
+    """What the controller's last line says of the guest: the periods it
+    completed against those it missed (a tick without a cycle)."""
+    m = re.search(r"(\d+) cycles; .*missed ticks (\d+)\)", log)
+    if not m:
+        return "the controller's cycle counts: not in its log"
+    done, missed = int(m.group(1)), int(m.group(2))
+    return (f"the controller completed {done} of {done + missed} periods ({done / max(1, done + missed):.0%}); "
+            "hil_realtime.py judges no tracking below 50 % (a starved guest)")
 
 
 def main():
@@ -113,6 +125,7 @@ def main():
             # the guest lost (deadline misses, missed ticks, latency).
             ctrl.stop()
             print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
+            print(starvation(ctrl.text()), file=sys.stderr)
         print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
         if isinstance(e, h.Fail):
             raise
