@@ -21,7 +21,7 @@ foreach(t
     interop:HilCaptureReplaysWithCanplayerAndDecodesInTshark:200
     realtime:HilRealTimeRunReportsLatencyAndDeadlineMisses:200
     conformance:HilGenericMasterChecksTheDriveThroughItsEdsAndSlowResetsBoot:300
-    docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:900
+    docs_examples:HilDocsRigExamplesRunAsPrintedWithoutEmcyOrFault:1200
     bus_state:HilErrorPassiveIsRiddenThroughAndBusOffLatchesAndSilencesTheController:200
     client:HilClientCommandsTheServiceModeControllerOverSdo:600
     client_store:HilClientStoresVAndARestartedControllerRestoresIt:300

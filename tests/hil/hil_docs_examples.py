@@ -40,8 +40,9 @@ ROOT = os.environ.get("FTSMC_DOCS_ROOT") or os.path.abspath(
 # Wall time one example may take: the client walk-through of docs/client.md
 # (two controller boots, three moves in lockstep at 250 SYNCs/s and a
 # dozen ftsmc-client starts, each seconds of Python start-up in the VM) is
-# the longest.
-kExampleTimeoutS = 400
+# the longest: on a host at load average 11 it had reached the restart
+# after 397 s (a client start took about 40 s there).
+kExampleTimeoutS = 800
 
 
 def sh_blocks(text):
