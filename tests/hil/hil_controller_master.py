@@ -112,8 +112,10 @@ OUT_OF_RANGE = {
 # NaN gives ParamStatus 1 (non-finite: 0x06090030) except where law.hpp
 # gives the field a status of its own "also when not finite": period_s
 # (20) and ntsmc_eps (21), whose abort goes by the side of the value
-# written (motion_aborts.hpp side_of: NaN is neither above nor below 0).
-NAN_ABORT = {"period_s": kAbortLow, "ntsmc_eps": kAbortLow}
+# written (motion_aborts.hpp side_of: NaN is neither above nor below 0, the
+# side of 0): 21 has one code, 0x06090032; 20 at zero is the docs' "period
+# 0 with delay compensation", 0x06040043.
+NAN_ABORT = {"period_s": kAbortIncompatible, "ntsmc_eps": kAbortLow}
 
 
 def f32_bits(x):
