@@ -140,7 +140,7 @@ def main():
     h.check(None not in q, f"no TPDO1 of a drive in the capture: {q}")
     err = [q[0] - q1, q[1] - q2]
     h.check(all(abs(x) <= tol + c.kFloatSlackRad for x in err),
-            f"the drives' last positions {q}: error {err} beyond {tol} rad")
+            f"the drives' last positions {q}: error {err} beyond {tol} rad; {starvation(ctrl.text())}")
     print(f"the drives' last TPDO1 before the status read arrived: error {err[0]:+.6f} {err[1]:+.6f} rad")
     # What real time did to the run (the controller's log line, if any).
     for line in ctrl.text().splitlines()[-6:]:
