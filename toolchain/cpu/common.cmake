@@ -13,8 +13,11 @@ endif()
 set(_ftsmc_common
   "${FTSMC_MCU_CPU_FLAGS} -ffunction-sections -fdata-sections -fno-math-errno -ffp-contract=${FTSMC_MCU_FP_CONTRACT} -Wdouble-promotion -Werror -fstack-usage")
 set(CMAKE_C_FLAGS_INIT "${_ftsmc_common}")
+# FTSMC_OD_NAMES=0: the object dictionaries' EDS text (names, units) is
+# not compiled into the images; the host's tools print it from the same
+# table (canopen/od.hpp, od::Text).
 set(CMAKE_CXX_FLAGS_INIT
-  "${_ftsmc_common} -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit -fcallgraph-info=su")
+  "${_ftsmc_common} -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit -fcallgraph-info=su -DFTSMC_OD_NAMES=0")
 set(CMAKE_ASM_FLAGS_INIT "${FTSMC_MCU_CPU_FLAGS}")
 # CMake appends its own "-O3 -DNDEBUG" to *_FLAGS_RELEASE_INIT, so the
 # release flags are seeded as cache entries instead.

@@ -225,6 +225,9 @@ ServiceSummary run_service_case(const ControlConfig& cfg, const Clock& clock, Id
     const size_t sent_before = bus.port(1).pending();
     if (meter != nullptr) meter->begin();
     task.poll();
+    // The script's stop parks the task (drives quick-stopped, SDO still
+    // served, as on the bus); the scripted run ends there.
+    if (task.state() == TaskState::kParked) task.stop();
     const uint32_t done = task.cycles_done();
     if (done != seen && !task.done()) {
       // The cycle that just completed: its class, hash and events.

@@ -19,6 +19,23 @@
 
 namespace ftsmc::canopen::od {
 
+// The EDS text of an entry (its names and unit): the host's tools (the EDS
+// generator, the docs, the tests) read it; the firmware never does. With
+// FTSMC_OD_NAMES=0 (the Cortex-M builds, toolchain/cpu/common.cmake) the
+// rows keep their text in the source and the image holds none of it: the
+// same table, its strings compiled to nothing.
+#ifndef FTSMC_OD_NAMES
+#define FTSMC_OD_NAMES 1
+#endif
+#if FTSMC_OD_NAMES
+using Text = const char*;
+#else
+struct Text {
+  constexpr Text() = default;
+  constexpr Text(const char*) {}  // NOLINT: implicit, as the rows' literals are
+};
+#endif
+
 template <class State, class Ctx = NoContext>
 struct Entry {
   using StateType = State;
@@ -32,9 +49,9 @@ struct Entry {
   bool pdo_mappable;
   uint32_t default_value;  // power-on value (raw bits); + node id when node_relative
   bool node_relative;      // EDS "$NODEID+..."
-  const char* object_name; // the index's name (EDS ParameterName of [XXXX])
-  const char* name;        // the sub-index's name (same as object_name for a VAR)
-  const char* unit = "";   // of the value on the wire, "" when it has none
+  Text object_name;        // the index's name (EDS ParameterName of [XXXX])
+  Text name;               // the sub-index's name (same as object_name for a VAR)
+  Text unit = "";          // of the value on the wire, "" when it has none
   Storage<State, Ctx> at = {};
   Range range = {};
 
