@@ -15,8 +15,9 @@ controller: ftsmc-drive-sim --lockstep and ftsmc-controller --service
 4. `set law-parameters.v` while the arm rests is accepted and reads back
    with `get`; the same write during a move is refused (exit 4, 0x08000022).
 5. `stop`: the controller stays alive, parked (`status` answers stopped,
-   also after twice the heartbeat timeout), and the drives end in quick
-   stop active; then SIGTERM ends it with exit status 0.
+   also after twice the heartbeat timeout), and the drives quick-stop
+   (quick stop active, or switch on disabled once the quick stop
+   completed); then SIGTERM ends it with exit status 0.
 usage: hil_client.py BIN_DIR OUT_DIR
 """
 import json
@@ -265,10 +266,14 @@ def main():
                 f"move to ({q1}, {q2}): the error at SYNC {k_tf} {e} is not the controller's e_at_tf {e_ctrl}")
     # The stop quick-stops the drives: the controller's last RPDO1 to each
     # carries zero torque and the CiA 402 quick stop command (0x6040 with
-    # bit 1 set and bit 2 clear: 0x0002), and each drive ended in quick
-    # stop active (its exit line; no SYNC follows the stop, so no TPDO2
-    # reports it on the bus).
+    # bit 1 set and bit 2 clear: 0x0002); each drive went from operation
+    # enabled to quick stop active at the stop (its log), and ended with
+    # torque off: still quick stop active, or switch on disabled once its
+    # quick stop completed (CiA 402 transition 12: the parked controller's
+    # stop() at SIGTERM sends the quick stop again with a SYNC). Its exit
+    # line says which; no TPDO2 reports it on the bus.
     e = h.drive_exit(drive.text())
+    dlog = drive.text()
     for n in h.DRIVE_NODES:
         rp = [bytes.fromhex(f[3]) for f in frames if f[2] == h.cob("rpdo1", n)]
         h.check(rp, f"node {n}: no RPDO1 captured")
@@ -276,8 +281,11 @@ def main():
         cw = int.from_bytes(rp[-1][2:4], "little")
         h.check(torque == 0 and (cw & 0x0006) == 0x0002,
                 f"node {n}: last RPDO1 torque {torque}, controlword 0x{cw:04X}: not a quick stop")
-        h.check(e.get(f"node{n}") == "quick_stop_active", f"node {n} ended in {e.get(f'node{n}')}")
-        print(f"node {n}: last RPDO1 torque 0 controlword 0x{cw:04X}; drive ended quick_stop_active")
+        h.check(f"node {n}: operation_enabled -> quick_stop_active" in dlog,
+                f"node {n}: the drive never entered quick stop active from operation enabled")
+        h.check(e.get(f"node{n}") in ("quick_stop_active", "switch_on_disabled"),
+                f"node {n} ended in {e.get(f'node{n}')}, not quick stop active or switch on disabled")
+        print(f"node {n}: last RPDO1 torque 0 controlword 0x{cw:04X}; drive quick-stopped, ended {e.get(f'node{n}')}")
 
 
 if __name__ == "__main__":
