@@ -231,9 +231,7 @@ def main():
     except h.Fail:
         # What both processes said last: a failure names its cause (a fault,
         # an exit, the drives' runtime bound) without the logs of the stage.
-        if ctrl is not None:
-            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
-        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+        h.print_log_tails(ctrl, drive)
         raise
     finally:
         if ctrl is not None:

@@ -124,9 +124,8 @@ def main():
             # SIGTERM first: the controller's last lines say how many cycles
             # the guest lost (deadline misses, missed ticks, latency).
             ctrl.stop()
-            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
             print(starvation(ctrl.text()), file=sys.stderr)
-        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+        h.print_log_tails(ctrl, drive)
         if isinstance(e, h.Fail):
             raise
         raise h.Fail(f"{type(e).__name__}: {e}") from e

@@ -137,9 +137,7 @@ def main():
         ctrl = None
         print(f"start 3: source 0 (the record 0x1011 wrote), v {v} (the default)")
     except Exception as e:  # a Fail, or the client's SdoError / EdsError
-        if ctrl is not None:
-            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
-        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+        h.print_log_tails(ctrl, drive)
         if isinstance(e, h.Fail):
             raise
         raise h.Fail(f"{type(e).__name__}: {e}") from e

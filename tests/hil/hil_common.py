@@ -230,6 +230,16 @@ class Capture(Proc):
         return rc
 
 
+def print_log_tails(ctrl=None, drive=None):
+    """On a failure: what the controller and the drive sim said last, on
+    stderr, so that the test's own output names the cause (a fault, an
+    exit, a runtime bound) without the stage's logs. None: not started."""
+    if ctrl is not None:
+        print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
+    if drive is not None:
+        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+
+
 def candump(name, out_dir, ifname, extra=()):
     """candump -L on ifname into OUT/name.log (complete once stopped)."""
     # stdbuf -oL: candump's stdout to a file is block-buffered and the tail

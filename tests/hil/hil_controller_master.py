@@ -312,8 +312,7 @@ def main():
               "(0x1010 save, 0x1011 load, 0x2000 arguments, unknown command refused, hold accepted)")
         h.check(ctrl.p.poll() is None, f"the controller exited\n{ctrl.text()[-2000:]}")
     except h.Fail:
-        if ctrl is not None:
-            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
+        h.print_log_tails(ctrl)
         raise
     finally:
         if ctrl is not None:

@@ -125,9 +125,7 @@ def main():
         crc = ctrl.wait(60)
         h.check(crc == 0, f"controller after SIGINT: exit {crc}\n{ctrl.text()[-2000:]}")
     except h.Fail:
-        if ctrl is not None:
-            print("--- controller log (tail)\n" + ctrl.text()[-3000:], file=sys.stderr)
-        print("--- drive sim log (tail)\n" + drive.text()[-1500:], file=sys.stderr)
+        h.print_log_tails(ctrl, drive)
         raise
     finally:
         if c is not None:
