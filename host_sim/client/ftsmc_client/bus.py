@@ -115,7 +115,6 @@ class SocketCanBus:
             try:
                 f = decode_frame(self._s.recv(64))
             except (BlockingIOError, InterruptedError):
-                f = None
                 left = None if deadline is None else deadline - time.monotonic()
                 if left is not None and left <= 0:
                     return None
